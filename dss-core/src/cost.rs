@@ -1,0 +1,369 @@
+//! Trajectory cost, obstacles and continuous collision checks.
+//!
+//! The tracking cost is the paper's quadratic form around a reference state,
+//! `sum_t [(x_t - x_ref)' Q (x_t - x_ref) + (u_t - u_ref)' R (u_t - u_ref)] + (x_H - x_ref)' Qf (x_H - x_ref)`
+//! with diagonal `Q`, `Qf`, `R` (`u_ref` is zero in the paper; a quadcopter may centre `R` on the
+//! hover thrust). Collisions are **counted**, not added: a step whose swept segment (from the
+//! position before to the position after the step) comes closer to an obstacle than the obstacle
+//! radius plus the agent radius is one collision per obstacle. The stochastic search ranks
+//! samples by `cost + penalty * collisions` without ever forming that sum in a narrow number
+//! type (see [`crate::ss`]), so a `1e10` penalty neither swamps the cost in `f32` nor overflows a
+//! fixed-point type. Checking the swept segment instead of the sampled instants catches agents
+//! that jump through an obstacle between two steps.
+
+use crate::error::ConfigError;
+use crate::scalar::Scalar;
+use heapless::Vec;
+
+/// A static obstacle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Obstacle<S> {
+    /// A disc in the plane (for planar robots; `z` is ignored).
+    Circle {
+        /// Centre `[x, y]` in metres.
+        center: [S; 2],
+        /// Radius in metres.
+        radius: S,
+    },
+    /// A vertical cylinder from `z_min` to `z_max` (for flying robots).
+    Cylinder {
+        /// Axis position `[x, y]` in metres.
+        center: [S; 2],
+        /// Radius in metres.
+        radius: S,
+        /// Bottom of the cylinder in metres.
+        z_min: S,
+        /// Top of the cylinder in metres.
+        z_max: S,
+    },
+}
+
+impl<S: Scalar> Obstacle<S> {
+    /// Whether a ball of radius `agent_radius` moving in a straight line from `p0` to `p1`
+    /// touches the obstacle at any point of the motion.
+    pub fn swept_hit(&self, p0: &[S; 3], p1: &[S; 3], agent_radius: S) -> bool {
+        match *self {
+            Obstacle::Circle { center, radius } => {
+                let reach = radius + agent_radius;
+                closest_approach_sq(&[p0[0], p0[1]], &[p1[0], p1[1]], &center) < reach * reach
+            }
+            Obstacle::Cylinder {
+                center,
+                radius,
+                z_min,
+                z_max,
+            } => swept_hits_cylinder(p0, p1, center, radius + agent_radius, z_min - agent_radius, z_max + agent_radius),
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        let (center, radius, z) = match *self {
+            Obstacle::Circle { center, radius } => (center, radius, None),
+            Obstacle::Cylinder {
+                center,
+                radius,
+                z_min,
+                z_max,
+            } => (center, radius, Some((z_min, z_max))),
+        };
+        if !center[0].is_finite() || !center[1].is_finite() {
+            return Err(ConfigError::NonFinite { field: "obstacle.center" });
+        }
+        if !radius.is_finite() || radius <= S::ZERO {
+            return Err(ConfigError::NotPositive { field: "obstacle.radius" });
+        }
+        if let Some((lo, hi)) = z {
+            if !lo.is_finite() || !hi.is_finite() {
+                return Err(ConfigError::NonFinite { field: "obstacle.z" });
+            }
+            if lo > hi {
+                return Err(ConfigError::EmptyRange { field: "obstacle.z" });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Squared distance between the point `c` and the segment `p0 -> p1`: the closest approach of
+/// a point moving linearly from `p0` to `p1` (also used with relative positions for two moving
+/// agents, whose relative motion over one step is linear too).
+#[inline]
+pub fn closest_approach_sq<S: Scalar, const D: usize>(p0: &[S; D], p1: &[S; D], c: &[S; D]) -> S {
+    let mut dv = S::ZERO;
+    let mut vv = S::ZERO;
+    for k in 0..D {
+        let d = p0[k] - c[k];
+        let v = p1[k] - p0[k];
+        dv += d * v;
+        vv += v * v;
+    }
+    let s = if vv > S::ZERO {
+        (-dv / vv).clamp_to(S::ZERO, S::ONE)
+    } else {
+        S::ZERO
+    };
+    let mut dist = S::ZERO;
+    for k in 0..D {
+        let e = p0[k] - c[k] + s * (p1[k] - p0[k]);
+        dist += e * e;
+    }
+    dist
+}
+
+/// Whether the segment `p0 -> p1` passes inside the vertical cylinder of radius `reach` about
+/// `center` between heights `z_lo` and `z_hi`: the part of the segment inside the infinite
+/// cylinder is found from a quadratic in the segment parameter, then its height range is
+/// compared with `[z_lo, z_hi]`.
+fn swept_hits_cylinder<S: Scalar>(p0: &[S; 3], p1: &[S; 3], center: [S; 2], reach: S, z_lo: S, z_hi: S) -> bool {
+    let (ax, ay) = (p0[0] - center[0], p0[1] - center[1]);
+    let (vx, vy) = (p1[0] - p0[0], p1[1] - p0[1]);
+    let a = vx * vx + vy * vy;
+    let b = ax * vx + ay * vy; // half the linear coefficient
+    let c = ax * ax + ay * ay - reach * reach;
+    let (s_in, s_out) = if a > S::ZERO {
+        let disc = b * b - a * c;
+        if !(disc > S::ZERO) {
+            return false;
+        }
+        let root = disc.sqrt();
+        let lo = ((-b - root) / a).max(S::ZERO);
+        let hi = ((-b + root) / a).min(S::ONE);
+        if lo > hi {
+            return false;
+        }
+        (lo, hi)
+    } else if c < S::ZERO {
+        (S::ZERO, S::ONE)
+    } else {
+        return false;
+    };
+    let z_in = p0[2] + s_in * (p1[2] - p0[2]);
+    let z_out = p0[2] + s_out * (p1[2] - p0[2]);
+    z_in.min(z_out) <= z_hi && z_in.max(z_out) >= z_lo
+}
+
+/// Box bounds on the controls, applied to every sample before it is rolled out.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlBounds<S, const NU: usize> {
+    /// Lower bound per control.
+    pub lower: [S; NU],
+    /// Upper bound per control.
+    pub upper: [S; NU],
+}
+
+impl<S: Scalar, const NU: usize> ControlBounds<S, NU> {
+    /// Symmetric bounds `[-limit, limit]`.
+    pub fn symmetric(limit: [S; NU]) -> Self {
+        Self {
+            lower: limit.map(|l| -l),
+            upper: limit,
+        }
+    }
+
+    /// Checks that every bound is finite and `lower <= upper`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (lo, hi) in self.lower.iter().zip(self.upper.iter()) {
+            if !lo.is_finite() || !hi.is_finite() {
+                return Err(ConfigError::NonFinite { field: "bounds" });
+            }
+            if lo > hi {
+                return Err(ConfigError::EmptyRange { field: "bounds" });
+            }
+        }
+        Ok(())
+    }
+
+    /// `u` limited to the box.
+    #[inline]
+    pub fn clamp(&self, u: &mut [S; NU]) {
+        for ((v, lo), hi) in u.iter_mut().zip(self.lower.iter()).zip(self.upper.iter()) {
+            *v = v.clamp_to(*lo, *hi);
+        }
+    }
+}
+
+/// Quadratic tracking cost with obstacles, holding at most `NO` obstacles.
+#[derive(Clone, Debug)]
+pub struct TrackingCost<S, const NX: usize, const NU: usize, const NO: usize> {
+    /// Diagonal of the running state weight `Q`.
+    pub q: [S; NX],
+    /// Diagonal of the terminal state weight `Qf`.
+    pub qf: [S; NX],
+    /// Diagonal of the control weight `R`.
+    pub r: [S; NU],
+    /// Reference (goal) state.
+    pub x_ref: [S; NX],
+    /// Reference control (zero in the paper).
+    pub u_ref: [S; NU],
+    /// Radius of the robot in metres, for collision checks.
+    pub agent_radius: S,
+    obstacles: Vec<Obstacle<S>, NO>,
+}
+
+impl<S: Scalar, const NX: usize, const NU: usize, const NO: usize> TrackingCost<S, NX, NU, NO> {
+    /// A cost with the given weights and goal, zero reference control, zero agent radius and no
+    /// obstacles.
+    pub fn new(q: [S; NX], qf: [S; NX], r: [S; NU], x_ref: [S; NX]) -> Self {
+        Self {
+            q,
+            qf,
+            r,
+            x_ref,
+            u_ref: [S::ZERO; NU],
+            agent_radius: S::ZERO,
+            obstacles: Vec::new(),
+        }
+    }
+
+    /// Adds an obstacle; a full list hands it back.
+    pub fn add_obstacle(&mut self, obstacle: Obstacle<S>) -> Result<(), Obstacle<S>> {
+        self.obstacles.push(obstacle)
+    }
+
+    /// The obstacles.
+    pub fn obstacles(&self) -> &[Obstacle<S>] {
+        &self.obstacles
+    }
+
+    /// Checks that weights are finite and non-negative, references finite, the radius finite
+    /// and non-negative, and every obstacle well formed.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let weights_ok = |w: &[S]| w.iter().all(|v| v.is_finite() && *v >= S::ZERO);
+        if !weights_ok(&self.q) {
+            return Err(ConfigError::Negative { field: "q" });
+        }
+        if !weights_ok(&self.qf) {
+            return Err(ConfigError::Negative { field: "qf" });
+        }
+        if !weights_ok(&self.r) {
+            return Err(ConfigError::Negative { field: "r" });
+        }
+        if !self.x_ref.iter().all(|v| v.is_finite()) {
+            return Err(ConfigError::NonFinite { field: "x_ref" });
+        }
+        if !self.u_ref.iter().all(|v| v.is_finite()) {
+            return Err(ConfigError::NonFinite { field: "u_ref" });
+        }
+        if !self.agent_radius.is_finite() || self.agent_radius < S::ZERO {
+            return Err(ConfigError::Negative { field: "agent_radius" });
+        }
+        self.obstacles.iter().try_for_each(Obstacle::validate)
+    }
+
+    /// Running cost of reaching `x_next` with control `u`.
+    #[inline]
+    pub fn stage(&self, x_next: &[S; NX], u: &[S; NU]) -> S {
+        weighted_sq(&self.q, x_next, &self.x_ref) + weighted_sq(&self.r, u, &self.u_ref)
+    }
+
+    /// Terminal cost of the last state.
+    #[inline]
+    pub fn terminal(&self, x: &[S; NX]) -> S {
+        weighted_sq(&self.qf, x, &self.x_ref)
+    }
+
+    /// Number of obstacles touched by the motion from `p0` to `p1`.
+    #[inline]
+    pub fn obstacle_hits(&self, p0: &[S; 3], p1: &[S; 3]) -> u32 {
+        self.obstacles
+            .iter()
+            .filter(|o| o.swept_hit(p0, p1, self.agent_radius))
+            .count() as u32
+    }
+}
+
+/// `sum_k w_k (a_k - b_k)^2`. Every component enters the sum (a zero weight still multiplies),
+/// so a non-finite state always shows up as a non-finite cost.
+#[inline]
+fn weighted_sq<S: Scalar, const N: usize>(w: &[S; N], a: &[S; N], b: &[S; N]) -> S {
+    let mut sum = S::ZERO;
+    for k in 0..N {
+        let d = a[k] - b[k];
+        sum += w[k] * d * d;
+    }
+    sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closest_approach_of_a_passing_segment() {
+        // Passing at distance 0.5 from the origin, both ends far away.
+        let d = closest_approach_sq(&[-3.0f64, 0.5], &[3.0, 0.5], &[0.0, 0.0]);
+        assert!((d - 0.25).abs() < 1e-12);
+        // Beyond the end: the end point is the closest.
+        let d = closest_approach_sq(&[1.0f64, 0.0], &[2.0, 0.0], &[0.0, 0.0]);
+        assert!((d - 1.0).abs() < 1e-12);
+        // Zero-length segment.
+        let d = closest_approach_sq(&[0.0f64, 2.0], &[0.0, 2.0], &[0.0, 0.0]);
+        assert!((d - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_jump_through_a_circle_is_a_hit() {
+        let o = Obstacle::Circle {
+            center: [0.0f64, 0.0],
+            radius: 0.2,
+        };
+        // Both end points are outside, the motion crosses the disc.
+        assert!(o.swept_hit(&[-0.5, 0.0, 0.0], &[0.5, 0.0, 0.0], 0.0));
+        // The agent radius widens the disc.
+        assert!(!o.swept_hit(&[-0.5, 0.25, 0.0], &[0.5, 0.25, 0.0], 0.0));
+        assert!(o.swept_hit(&[-0.5, 0.25, 0.0], &[0.5, 0.25, 0.0], 0.1));
+    }
+
+    #[test]
+    fn cylinder_checks_height_over_the_crossing() {
+        let o = Obstacle::Cylinder {
+            center: [0.0f64, 0.0],
+            radius: 0.5,
+            z_min: 0.0,
+            z_max: 2.0,
+        };
+        assert!(o.swept_hit(&[-1.0, 0.0, 1.0], &[1.0, 0.0, 1.0], 0.0));
+        // Over the top.
+        assert!(!o.swept_hit(&[-1.0, 0.0, 2.5], &[1.0, 0.0, 2.5], 0.0));
+        // Climbing steeply: below the top at entry, above it at exit of the footprint.
+        assert!(o.swept_hit(&[-1.0, 0.0, 1.0], &[1.0, 0.0, 4.0], 0.0));
+        // Climbing, but above the top already where the footprint is entered (s = 0.25).
+        assert!(!o.swept_hit(&[-1.0, 0.0, 2.1], &[1.0, 0.0, 4.0], 0.0));
+        // Hovering inside the footprint.
+        assert!(o.swept_hit(&[0.1, 0.1, 1.0], &[0.1, 0.1, 1.0], 0.0));
+        // Beside it.
+        assert!(!o.swept_hit(&[-1.0, 0.6, 1.0], &[1.0, 0.6, 1.0], 0.0));
+    }
+
+    #[test]
+    fn cost_counts_hits_and_rejects_bad_fields() {
+        let mut c = TrackingCost::<f32, 3, 2, 2>::new([1.0; 3], [1.0; 3], [1.0; 2], [0.0; 3]);
+        let o = Obstacle::Circle {
+            center: [0.0, 0.0],
+            radius: 0.1,
+        };
+        assert!(c.add_obstacle(o).is_ok());
+        assert!(c.add_obstacle(o).is_ok());
+        assert_eq!(c.add_obstacle(o), Err(o), "a full list hands the obstacle back");
+        assert_eq!(c.obstacle_hits(&[-1.0, 0.0, 0.0], &[1.0, 0.0, 0.0]), 2);
+        assert!(c.validate().is_ok());
+        c.r[1] = -1.0;
+        assert_eq!(c.validate(), Err(ConfigError::Negative { field: "r" }));
+        c.r[1] = 1.0;
+        c.x_ref[0] = f32::NAN;
+        assert_eq!(c.validate(), Err(ConfigError::NonFinite { field: "x_ref" }));
+    }
+
+    #[test]
+    fn bounds_clamp_and_validate() {
+        let b = ControlBounds::symmetric([1.0f32, 2.0]);
+        let mut u = [3.0, -3.0];
+        b.clamp(&mut u);
+        assert_eq!(u, [1.0, -2.0]);
+        let bad = ControlBounds {
+            lower: [1.0f32, 0.0],
+            upper: [0.0, 1.0],
+        };
+        assert_eq!(bad.validate(), Err(ConfigError::EmptyRange { field: "bounds" }));
+    }
+}

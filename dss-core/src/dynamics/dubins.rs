@@ -1,0 +1,58 @@
+//! Dubins car with speed state: state `[px, py, theta, v]`, control `[omega, a]`.
+
+use super::Dynamics;
+use crate::scalar::Scalar;
+
+/// `F = [v cos(theta), v sin(theta), omega, a]` (paper eq. for the Dubins car).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Dubins;
+
+impl<S: Scalar> Dynamics<S, 4, 2> for Dubins {
+    #[inline]
+    fn derivative(&self, x: &[S; 4], u: &[S; 2]) -> [S; 4] {
+        let (sin, cos) = x[2].sin_cos();
+        [x[3] * cos, x[3] * sin, u[0], u[1]]
+    }
+
+    #[inline]
+    fn position(&self, x: &[S; 4]) -> [S; 3] {
+        [x[0], x[1], S::ZERO]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constant_acceleration_along_a_line() {
+        // theta = 0, a constant: v_k = v0 + k a dt and, for explicit Euler,
+        // p_k = p0 + dt * sum_{i<k} v_i = p0 + k dt v0 + a dt^2 k (k - 1) / 2.
+        let (a, dt, v0) = (0.5f64, 0.02, 1.0);
+        let mut x = [0.0f64, 0.0, 0.0, v0];
+        let k = 200;
+        for _ in 0..k {
+            x = Dubins.step(&x, &[0.0, a], dt);
+        }
+        let kf = k as f64;
+        assert!((x[3] - (v0 + kf * a * dt)).abs() < 1e-12);
+        let p = kf * dt * v0 + a * dt * dt * kf * (kf - 1.0) / 2.0;
+        assert!((x[0] - p).abs() < 1e-10, "{} vs {p}", x[0]);
+        assert_eq!(x[1], 0.0);
+    }
+
+    #[test]
+    fn constant_rate_turn_follows_the_circle() {
+        let (v, w, dt) = (2.0f64, 0.5, 1e-4);
+        let mut x = [0.0f64, 0.0, 0.0, v];
+        let steps = (core::f64::consts::PI / (w * dt)) as usize; // half a turn
+        for _ in 0..steps {
+            x = Dubins.step(&x, &[w, 0.0], dt);
+        }
+        let radius = v / w;
+        let r = (x[0] * x[0] + (x[1] - radius) * (x[1] - radius)).sqrt();
+        assert!((r - radius).abs() < 2e-3, "radius {r}");
+        assert!((x[1] - 2.0 * radius).abs() < 2e-3, "{x:?}");
+        assert_eq!(x[3], v);
+    }
+}

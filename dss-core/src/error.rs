@@ -1,0 +1,98 @@
+//! Error types: one small enum per operation, each with `Display`.
+
+use core::fmt;
+
+/// A configuration value that the core refuses, naming the field and the reason.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConfigError {
+    /// The field must be strictly positive (counts: at least one).
+    NotPositive {
+        /// Field name.
+        field: &'static str,
+    },
+    /// The field must not be negative.
+    Negative {
+        /// Field name.
+        field: &'static str,
+    },
+    /// The field must be a finite number.
+    NonFinite {
+        /// Field name.
+        field: &'static str,
+    },
+    /// A lower bound exceeds its upper bound.
+    EmptyRange {
+        /// Field name.
+        field: &'static str,
+    },
+    /// The field lies outside its valid range.
+    OutOfRange {
+        /// Field name.
+        field: &'static str,
+        /// The valid range, as text.
+        valid: &'static str,
+    },
+    /// A count exceeds the compile-time capacity.
+    ExceedsCapacity {
+        /// Field name.
+        field: &'static str,
+        /// The value given.
+        value: usize,
+        /// The capacity (a const generic).
+        capacity: usize,
+    },
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigError::NotPositive { field } => write!(f, "`{field}` must be positive"),
+            ConfigError::Negative { field } => {
+                write!(f, "`{field}` must be finite and not negative")
+            }
+            ConfigError::NonFinite { field } => write!(f, "`{field}` must be a finite number"),
+            ConfigError::EmptyRange { field } => {
+                write!(f, "`{field}`: lower bound exceeds upper bound")
+            }
+            ConfigError::OutOfRange { field, valid } => {
+                write!(f, "`{field}` must lie in {valid}")
+            }
+            ConfigError::ExceedsCapacity {
+                field,
+                value,
+                capacity,
+            } => write!(f, "`{field}` = {value} exceeds the capacity {capacity}"),
+        }
+    }
+}
+
+/// Why a solve did not run. Not converging is not an error: see [`crate::ss::SsStatus`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolveError {
+    /// The initial state (or another input of the problem) holds NaN or infinity.
+    NonFiniteInput,
+    /// The problem asks for more control blocks than the workspace holds.
+    TooManyBlocks {
+        /// Blocks requested.
+        requested: usize,
+        /// Workspace capacity.
+        capacity: usize,
+    },
+}
+
+impl fmt::Display for SolveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SolveError::NonFiniteInput => write!(f, "the problem's input is not finite"),
+            SolveError::TooManyBlocks {
+                requested,
+                capacity,
+            } => write!(f, "{requested} control blocks requested, workspace holds {capacity}"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ConfigError {}
+#[cfg(feature = "std")]
+impl std::error::Error for SolveError {}

@@ -1,0 +1,216 @@
+//! Counter-based Gaussian noise streams.
+//!
+//! Every random draw of the core comes from a PCG32 stream keyed by
+//! (seed, agent, tick, ADMM round, SS iteration, sample). A stream can be re-created at any time
+//! from its key, which is what lets the stochastic search regenerate a sample's noise in its
+//! second pass instead of storing `M x H x NU` numbers, and what makes a swarm run independent of
+//! the order (or thread) in which agents and samples are evaluated.
+//!
+//! Normals are made from one 32-bit draw each, in integers only: the top bit is the sign, the
+//! next 8 bits pick an interval of the half-normal quantile function (a 257-knot table in Q8.24)
+//! and the low 23 bits interpolate linearly inside it. The result is the same on every target and
+//! for every number type (fixed point included), costs one table lookup, and matches N(0, 1) to
+//! within 0.1 % in variance (the tail interval keeps the true conditional mean; the largest value
+//! is 3.47). Tests check the moments and the tail mass.
+
+use crate::noise_table::HALF_NORMAL_Q24;
+use crate::scalar::Scalar;
+use rand_core::Rng;
+use rand_pcg::Pcg32;
+
+/// Fractional bits of [`standard_normal_q24`].
+pub const NORMAL_FRAC_BITS: u32 = 24;
+
+/// Identifies one family of noise streams: all samples of one SS iteration of one agent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct NoiseKey {
+    /// Run seed.
+    pub seed: u64,
+    /// Agent id.
+    pub agent: u32,
+    /// MPC tick (control step).
+    pub tick: u32,
+    /// ADMM round within the tick (0 for single-agent MPC).
+    pub round: u32,
+    /// SS iteration within the round.
+    pub iteration: u32,
+}
+
+impl NoiseKey {
+    /// Key for `seed` with every counter at zero.
+    pub const fn new(seed: u64) -> Self {
+        Self {
+            seed,
+            agent: 0,
+            tick: 0,
+            round: 0,
+            iteration: 0,
+        }
+    }
+
+    /// The same key for another SS iteration.
+    pub const fn with_iteration(self, iteration: u32) -> Self {
+        Self { iteration, ..self }
+    }
+
+    /// A 64-bit digest of the key; every field changes it.
+    pub const fn digest(&self) -> u64 {
+        let mut h = mix64(self.seed ^ 0x6473_732d_6e6f_6973);
+        h = mix64(h ^ self.agent as u64);
+        h = mix64(h ^ ((self.tick as u64) << 32 | self.round as u64));
+        mix64(h ^ self.iteration as u64)
+    }
+
+    /// The noise stream of one sample.
+    pub fn stream(&self, sample: u32) -> NoiseStream {
+        NoiseStream::from_digest(self.digest(), sample)
+    }
+}
+
+/// SplitMix64's finaliser: a bijective 64-bit mixer.
+pub const fn mix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// One sample's stream of standard normals.
+#[derive(Clone, Debug)]
+pub struct NoiseStream {
+    rng: Pcg32,
+}
+
+impl NoiseStream {
+    /// The stream of `sample` under a key digest (see [`NoiseKey::digest`]); hoisting the digest
+    /// out of the sample loop saves four mixes per sample.
+    #[inline]
+    pub fn from_digest(digest: u64, sample: u32) -> Self {
+        let state = mix64(digest.wrapping_add((sample as u64).wrapping_mul(0xD1B5_4A32_D192_ED03)));
+        Self {
+            rng: Pcg32::new(state, digest ^ sample as u64),
+        }
+    }
+
+    /// Next raw 32-bit draw.
+    #[inline]
+    pub fn next_u32(&mut self) -> u32 {
+        self.rng.next_u32()
+    }
+
+    /// Next standard normal in Q8.24.
+    #[inline]
+    pub fn next_q24(&mut self) -> i32 {
+        standard_normal_q24(self.rng.next_u32())
+    }
+
+    /// Next standard normal in the scalar type.
+    #[inline]
+    pub fn next_normal<S: Scalar>(&mut self) -> S {
+        S::from_fixed(self.next_q24(), NORMAL_FRAC_BITS)
+    }
+}
+
+/// Maps 32 uniform bits to a standard normal in Q8.24 (see the module docs).
+#[inline]
+pub fn standard_normal_q24(bits: u32) -> i32 {
+    let index = ((bits >> 23) & 0xFF) as usize;
+    let frac = (bits & 0x7F_FFFF) as u64;
+    // `index + 1 <= 256` always holds, so both knots exist; `get` keeps this panic-free anyway.
+    let (lo, hi) = match (HALF_NORMAL_Q24.get(index), HALF_NORMAL_Q24.get(index + 1)) {
+        (Some(&lo), Some(&hi)) => (lo, hi),
+        _ => (0, 0),
+    };
+    let magnitude = lo + (((hi - lo) as u64 * frac) >> 23) as u32;
+    if bits >> 31 == 0 {
+        magnitude as i32
+    } else {
+        -(magnitude as i32)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_moments_are_standard() {
+        // Exact moments of the piecewise-linear quantile function: each of the 256 intervals
+        // holds probability 1/256 and its values run linearly from a to b.
+        let mut second = 0.0f64;
+        for w in HALF_NORMAL_Q24.windows(2) {
+            let (a, b) = (w[0] as f64 / 16777216.0, w[1] as f64 / 16777216.0);
+            second += (a * a + a * b + b * b) / 3.0 / 256.0;
+        }
+        assert!((second - 1.0).abs() < 1e-3, "variance {second}");
+    }
+
+    #[test]
+    fn sampled_moments_and_tails() {
+        let mut stream = NoiseKey::new(7).stream(3);
+        let n = 400_000;
+        let (mut s1, mut s2, mut s4, mut beyond2) = (0.0f64, 0.0f64, 0.0f64, 0u32);
+        for _ in 0..n {
+            let z: f64 = stream.next_normal();
+            s1 += z;
+            s2 += z * z;
+            s4 += z * z * z * z;
+            if z.abs() > 2.0 {
+                beyond2 += 1;
+            }
+        }
+        let n = n as f64;
+        let mean = s1 / n;
+        let var = s2 / n - mean * mean;
+        assert!(mean.abs() < 0.01, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.01, "variance {var}");
+        assert!((s4 / n - 3.0).abs() < 0.1, "fourth moment {}", s4 / n);
+        let tail = beyond2 as f64 / n;
+        assert!((tail - 0.0455).abs() < 0.003, "P(|z| > 2) = {tail}");
+    }
+
+    #[test]
+    fn streams_replay_and_differ() {
+        let key = NoiseKey {
+            seed: 1,
+            agent: 2,
+            tick: 3,
+            round: 4,
+            iteration: 5,
+        };
+        let a: [i32; 8] = core::array::from_fn({
+            let mut s = key.stream(9);
+            move |_| s.next_q24()
+        });
+        let b: [i32; 8] = core::array::from_fn({
+            let mut s = key.stream(9);
+            move |_| s.next_q24()
+        });
+        assert_eq!(a, b);
+        for other in [
+            NoiseKey { seed: 2, ..key },
+            NoiseKey { agent: 3, ..key },
+            NoiseKey { tick: 4, ..key },
+            NoiseKey { round: 5, ..key },
+            NoiseKey { iteration: 6, ..key },
+        ] {
+            let c: [i32; 8] = core::array::from_fn({
+                let mut s = other.stream(9);
+                move |_| s.next_q24()
+            });
+            assert_ne!(a, c, "{other:?}");
+        }
+        let mut s = key.stream(10);
+        let d: [i32; 8] = core::array::from_fn(|_| s.next_q24());
+        assert_ne!(a, d);
+    }
+
+    #[test]
+    fn extremes_are_bounded() {
+        assert_eq!(standard_normal_q24(0), 0);
+        let top = standard_normal_q24(0x7FFF_FFFF);
+        let bottom = standard_normal_q24(0xFFFF_FFFF);
+        assert_eq!(top, -bottom);
+        assert!(top > 3 << 24 && top < 4 << 24);
+    }
+}

@@ -1,0 +1,238 @@
+//! Shape functions: how a sample's cost becomes its weight in the stochastic-search update.
+//!
+//! The search works on the *shifted* cost `dj = J - J_min >= 0` of each sample (the best sample
+//! has `dj = 0`; see [`crate::ss`] for how collisions enter `dj`). Shapes that need a threshold
+//! use `gamma`, the shifted cost of the `ceil(elite * M)`-th best valid sample (the elite
+//! quantile). Every weight lies in `[0, 1]` and the best sample's weight is positive, so the
+//! normalising sum is at least that weight and never zero:
+//!
+//! | shape | weight `w(dj)` |
+//! |---|---|
+//! | MPPI | `exp(-dj / eta)` |
+//! | Tsallis | `(1 - dj / gamma)^(1 / (1 - q))` for `dj < gamma`, else 0, computed as `exp(ln(1 - dj/gamma) / (1 - q))` |
+//! | CEM, hard | 1 for `dj <= gamma`, else 0: exactly the elite set when costs are distinct |
+//! | CEM, soft | `1 / (1 + exp(k (dj - gamma) / gamma))`: the logistic with midpoint at the elite threshold |
+//!
+//! Tsallis is the paper's reparameterisation `eta = (1 - q) gamma` of the q-exponential
+//! `exp_q(-J / eta)`; with `gamma = eta / (1 - q)` it tends to MPPI's `exp(-J / eta)` as `q -> 1`.
+//! The soft-CEM steepness `k` is relative to `gamma` (the paper's logistic rate is `k / gamma`)
+//! so that one value works across cost scales, the same reason the paper sets `gamma` by an
+//! elite fraction. When `gamma = 0` (the elite samples all tie with the best) Tsallis and both
+//! CEM shapes give weight 1 to the samples at `dj = 0` and 0 to the rest.
+
+use crate::error::ConfigError;
+use crate::scalar::Scalar;
+
+/// A shape function with its parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape<S> {
+    /// MPPI / variational optimisation, `exp(-dj / eta)`.
+    Mppi {
+        /// Temperature, in cost units (> 0). It must match the cost scale: too small and the
+        /// update follows one noisy sample, too large and it averages everything.
+        eta: S,
+    },
+    /// Tsallis MPPI (q-exponential with an elite threshold).
+    Tsallis {
+        /// Entropic index, `q < 1` (0.5 gives weights `(1 - dj/gamma)^2`).
+        q: S,
+        /// Elite fraction in `(0, 1]` that sets `gamma`.
+        elite: S,
+    },
+    /// Cross-entropy method with the hard elite indicator.
+    CemHard {
+        /// Elite fraction in `(0, 1]`.
+        elite: S,
+    },
+    /// Cross-entropy method with a logistic (soft) threshold at the elite quantile.
+    CemSoft {
+        /// Elite fraction in `(0, 1]`.
+        elite: S,
+        /// Steepness relative to `gamma` (> 0); 10 is close to the hard indicator.
+        steepness: S,
+    },
+}
+
+impl<S: Scalar> Shape<S> {
+    /// Tsallis with the parameters that worked in the reference NumPy study: q = 0.5, 10 % elite.
+    pub fn tsallis_default() -> Self {
+        Shape::Tsallis {
+            q: S::from_f64(0.5),
+            elite: S::from_f64(0.1),
+        }
+    }
+
+    /// Hard CEM with a 10 % elite.
+    pub fn cem_default() -> Self {
+        Shape::CemHard {
+            elite: S::from_f64(0.1),
+        }
+    }
+
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let elite_ok = |e: S| e.is_finite() && e > S::ZERO && e <= S::ONE;
+        match *self {
+            Shape::Mppi { eta } => {
+                if !eta.is_finite() || eta <= S::ZERO {
+                    return Err(ConfigError::NotPositive { field: "mppi.eta" });
+                }
+            }
+            Shape::Tsallis { q, elite } => {
+                if !q.is_finite() || q >= S::ONE {
+                    return Err(ConfigError::OutOfRange {
+                        field: "tsallis.q",
+                        valid: "(-inf, 1)",
+                    });
+                }
+                if !elite_ok(elite) {
+                    return Err(ConfigError::OutOfRange {
+                        field: "tsallis.elite",
+                        valid: "(0, 1]",
+                    });
+                }
+            }
+            Shape::CemHard { elite } => {
+                if !elite_ok(elite) {
+                    return Err(ConfigError::OutOfRange {
+                        field: "cem.elite",
+                        valid: "(0, 1]",
+                    });
+                }
+            }
+            Shape::CemSoft { elite, steepness } => {
+                if !elite_ok(elite) {
+                    return Err(ConfigError::OutOfRange {
+                        field: "cem.elite",
+                        valid: "(0, 1]",
+                    });
+                }
+                if !steepness.is_finite() || steepness <= S::ZERO {
+                    return Err(ConfigError::NotPositive {
+                        field: "cem.steepness",
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The elite fraction, for the shapes that use a threshold.
+    pub fn elite(&self) -> Option<S> {
+        match *self {
+            Shape::Mppi { .. } => None,
+            Shape::Tsallis { elite, .. } | Shape::CemHard { elite } | Shape::CemSoft { elite, .. } => Some(elite),
+        }
+    }
+
+    /// The weight of a sample with shifted cost `dj >= 0` under threshold `gamma`
+    /// (ignored by MPPI). Always in `[0, 1]`, and finite for any non-negative `dj`.
+    #[inline]
+    pub fn weight(&self, dj: S, gamma: S) -> S {
+        match *self {
+            Shape::Mppi { eta } => (-dj / eta).exp(),
+            Shape::Tsallis { q, .. } => {
+                if gamma <= S::ZERO {
+                    tie_weight(dj)
+                } else if dj < gamma {
+                    ((S::ONE - dj / gamma).ln() / (S::ONE - q)).exp()
+                } else {
+                    S::ZERO
+                }
+            }
+            Shape::CemHard { .. } => {
+                if dj <= gamma {
+                    S::ONE
+                } else {
+                    S::ZERO
+                }
+            }
+            Shape::CemSoft { steepness, .. } => {
+                if gamma <= S::ZERO {
+                    tie_weight(dj)
+                } else {
+                    // Saturate the exponent: beyond 80 the weight is below 1e-34 anyway, and a
+                    // bounded argument keeps narrow number types from overflowing.
+                    let z = (steepness * (dj / gamma - S::ONE)).min(S::from_f64(80.0));
+                    S::ONE / (S::ONE + z.exp())
+                }
+            }
+        }
+    }
+}
+
+#[inline]
+fn tie_weight<S: Scalar>(dj: S) -> S {
+    if dj <= S::ZERO {
+        S::ONE
+    } else {
+        S::ZERO
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tsallis_tends_to_mppi_as_q_goes_to_one() {
+        let eta = 2.0f64;
+        let mppi = Shape::Mppi { eta };
+        let mut previous_error = f64::INFINITY;
+        for &q in &[0.5, 0.9, 0.99, 0.999, 0.9999] {
+            let tsallis = Shape::Tsallis { q, elite: 0.1 };
+            let gamma = eta / (1.0 - q); // the paper's eta = (1 - q) gamma
+            let error = (0..200)
+                .map(|i| i as f64 * 0.05)
+                .map(|dj| (tsallis.weight(dj, gamma) - mppi.weight(dj, 0.0)).abs())
+                .fold(0.0, f64::max);
+            assert!(error < previous_error, "q = {q}: {error} >= {previous_error}");
+            previous_error = error;
+        }
+        assert!(previous_error < 1e-4, "{previous_error}");
+    }
+
+    #[test]
+    fn weights_stay_in_unit_interval() {
+        let shapes = [
+            Shape::Mppi { eta: 1e-3f32 },
+            Shape::Tsallis { q: 0.5, elite: 0.1 },
+            Shape::Tsallis { q: -3.0, elite: 0.1 },
+            Shape::CemHard { elite: 0.1 },
+            Shape::CemSoft {
+                elite: 0.1,
+                steepness: 50.0,
+            },
+        ];
+        for shape in shapes {
+            for &gamma in &[0.0f32, 1e-6, 1.0, 1e12] {
+                for &dj in &[0.0f32, 1e-6, 0.5, 1.0, 1e6, 1e12, f32::MAX] {
+                    let w = shape.weight(dj, gamma);
+                    assert!(w.is_finite() && (0.0..=1.0).contains(&w), "{shape:?} {dj} {gamma}: {w}");
+                }
+                assert!(shape.weight(0.0, gamma) > 0.0, "{shape:?}: best sample weight");
+            }
+        }
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        assert_eq!(
+            Shape::Tsallis { q: 1.0f32, elite: 0.1 }.validate(),
+            Err(ConfigError::OutOfRange {
+                field: "tsallis.q",
+                valid: "(-inf, 1)"
+            })
+        );
+        assert!(Shape::CemHard { elite: 0.0f32 }.validate().is_err());
+        assert!(Shape::CemHard { elite: 1.5f32 }.validate().is_err());
+        assert!(Shape::Mppi { eta: f32::NAN }.validate().is_err());
+        assert!(Shape::CemSoft {
+            elite: 0.5f32,
+            steepness: 0.0
+        }
+        .validate()
+        .is_err());
+        assert!(Shape::<f32>::tsallis_default().validate().is_ok());
+    }
+}

@@ -1,0 +1,486 @@
+//! Stochastic search: Config / Workspace / solve.
+//!
+//! The decision is a mean control sequence `zeta` of `B` blocks (one block per robot whose
+//! controls are searched: 1 for a single agent, 1 + neighbours under ADMM), each `horizon x NU`.
+//! One iteration:
+//! 1. **Pass 1.** For every sample `m`: draw `eps_m` from the sample's own noise stream, roll
+//!    out `u_m = clamp(zeta + eps_m)` and keep only its cost `c_m` and collision count `n_m`.
+//! 2. **Threshold.** The best valid sample is the least `(n, c)` in lexicographic order. Each
+//!    sample's shifted cost is `dj = penalty * (n - n_best) + (c - c_best)` (the cost difference
+//!    clipped at zero when `n > n_best`, so that a sample with more collisions never ranks above
+//!    the best); forming the *difference* keeps a `1e10` penalty from swamping the cost in `f32`
+//!    and from overflowing narrow types. For shapes with an elite fraction, `gamma` is the elite
+//!    quantile of `dj`, found by selection (no sort).
+//! 3. **Pass 2.** Regenerate each weighted sample's noise from its stream (no `M x H x NU`
+//!    storage) and accumulate `sum w_m (u_m - zeta)`; then
+//!    `zeta <- zeta + alpha * sum w_m (u_m - zeta) / sum w_m`.
+//!
+//! The workspace is `O(M + B H NU)`: costs, collision counts and a selection buffer per sample
+//! and two `B x H x NU` arrays. For the unicycle at M = 1024, H = 30 in `f32` it is about 12 KiB.
+//!
+//! **Non-finite samples.** A sample whose cost is NaN or infinite (a diverging rollout, a NaN in
+//! the dynamics) is excluded: it gets no weight and is counted in
+//! [`SsStatus::rejected_samples`]. If every sample of an iteration is excluded the plan is left
+//! as it was and the iteration is counted in [`SsStatus::skipped_iterations`]. The plan is
+//! therefore always finite. A non-finite *input* (initial state) is a [`SolveError`].
+
+use crate::cost::ControlBounds;
+use crate::error::{ConfigError, SolveError};
+use crate::noise::{NoiseKey, NoiseStream};
+use crate::scalar::Scalar;
+use crate::shape::Shape;
+
+/// What one rollout step or the terminal state adds to a sample's score.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageCost<S> {
+    /// Cost in cost units.
+    pub cost: S,
+    /// Collisions (each weighs [`SsConfig::collision_penalty`]).
+    pub collisions: u32,
+}
+
+/// The problem the search scores samples against: it rolls a control sequence out step by step.
+///
+/// `B` is the number of control blocks the workspace holds; [`Rollout::blocks`] may use fewer.
+pub trait Rollout<S: Scalar, const NU: usize, const B: usize> {
+    /// The rolled-out state (for a single agent its state vector).
+    type State: Copy;
+
+    /// Number of blocks in use, at most `B`.
+    fn blocks(&self) -> usize {
+        B
+    }
+    /// Checks the problem's input (initial state, references) before a solve.
+    fn check_input(&self) -> Result<(), SolveError>;
+    /// The state at the start of every rollout.
+    fn initial(&self) -> Self::State;
+    /// Applies the controls of step `t` (one per block; unused blocks hold zeros) and scores
+    /// the step. A rollout must let non-finite states show up as a non-finite cost.
+    fn step(&self, t: usize, state: &mut Self::State, u: &[[S; NU]; B]) -> StageCost<S>;
+    /// Scores the final state.
+    fn terminal(&self, state: &Self::State) -> StageCost<S>;
+}
+
+/// Stochastic-search settings. [`SsConfig::new`] fills the documented defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SsConfig<S, const NU: usize> {
+    /// Samples per iteration, `1..=M` (paper: 1024).
+    pub samples: usize,
+    /// Planning horizon in steps, `1..=H` (paper: 30).
+    pub horizon: usize,
+    /// SS iterations per solve, at least 1 (paper, distributed: 2).
+    pub iterations: usize,
+    /// Sampling standard deviation per control, > 0 (paper, unicycle: 0.8, 0.8).
+    pub sigma: [S; NU],
+    /// Step size in `(0, 1]` (default 1: the mean moves to the weighted sample mean).
+    pub alpha: S,
+    /// Shape function (default Tsallis, q = 0.5, 10 % elite).
+    pub shape: Shape<S>,
+    /// Penalty per collision, >= 0 (default 1e10, as in the paper).
+    pub collision_penalty: S,
+    /// Box bounds on the controls, applied to every sample (default none).
+    pub bounds: Option<ControlBounds<S, NU>>,
+    /// Whether sample 0 is the current mean itself, without noise (default true), so that an
+    /// iteration can always keep the plan it started from.
+    pub include_mean: bool,
+}
+
+impl<S: Scalar, const NU: usize> SsConfig<S, NU> {
+    /// A configuration with the given sizes and noise and the documented defaults otherwise.
+    pub fn new(samples: usize, horizon: usize, iterations: usize, sigma: [S; NU]) -> Self {
+        Self {
+            samples,
+            horizon,
+            iterations,
+            sigma,
+            alpha: S::ONE,
+            shape: Shape::tsallis_default(),
+            collision_penalty: S::from_f64(1e10),
+            bounds: None,
+            include_mean: true,
+        }
+    }
+
+    /// Checks every field against the capacities `M` (samples) and `H` (horizon).
+    pub fn validate<const H: usize, const M: usize>(&self) -> Result<(), ConfigError> {
+        check_count("samples", self.samples, M)?;
+        check_count("horizon", self.horizon, H)?;
+        if self.iterations == 0 {
+            return Err(ConfigError::NotPositive { field: "iterations" });
+        }
+        if !self.sigma.iter().all(|s| s.is_finite() && *s > S::ZERO) {
+            return Err(ConfigError::NotPositive { field: "sigma" });
+        }
+        if !self.alpha.is_finite() || self.alpha <= S::ZERO || self.alpha > S::ONE {
+            return Err(ConfigError::OutOfRange {
+                field: "alpha",
+                valid: "(0, 1]",
+            });
+        }
+        if !self.collision_penalty.is_finite() || self.collision_penalty < S::ZERO {
+            return Err(ConfigError::Negative {
+                field: "collision_penalty",
+            });
+        }
+        if let Some(bounds) = &self.bounds {
+            bounds.validate()?;
+        }
+        self.shape.validate()
+    }
+}
+
+fn check_count(field: &'static str, value: usize, capacity: usize) -> Result<(), ConfigError> {
+    if value == 0 {
+        Err(ConfigError::NotPositive { field })
+    } else if value > capacity {
+        Err(ConfigError::ExceedsCapacity {
+            field,
+            value,
+            capacity,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// How a solve went. Not converging is reported here, not as an error.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SsStatus<S> {
+    /// Iterations run.
+    pub iterations: u32,
+    /// Iterations that found no valid sample and left the plan unchanged.
+    pub skipped_iterations: u32,
+    /// Samples excluded for a non-finite cost, over all iterations.
+    pub rejected_samples: u32,
+    /// Samples with a positive weight in the last update.
+    pub weighted_samples: u32,
+    /// Cost of the best sample of the last iteration that had a valid sample.
+    pub best_cost: S,
+    /// Collisions of that sample.
+    pub best_collisions: u32,
+}
+
+/// Per-sample scores and the plan; everything a solve needs, with no allocation.
+#[derive(Clone, Debug)]
+pub struct Workspace<S, const NU: usize, const B: usize, const H: usize, const M: usize> {
+    plan: [[[S; NU]; H]; B],
+    step_sum: [[[S; NU]; H]; B],
+    costs: [S; M],
+    collisions: [u16; M],
+    shifted: [S; M],
+}
+
+/// Stochastic-search solver: a validated [`SsConfig`] and its [`Workspace`].
+///
+/// Capacities: `NU` controls per block, `B` blocks, horizon `H`, samples `M`.
+#[derive(Clone, Debug)]
+pub struct Solver<S, const NU: usize, const B: usize, const H: usize, const M: usize> {
+    config: SsConfig<S, NU>,
+    ws: Workspace<S, NU, B, H, M>,
+}
+
+impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize> Solver<S, NU, B, H, M> {
+    /// A solver with a zero plan, or the field that is wrong.
+    pub fn new(config: SsConfig<S, NU>) -> Result<Self, ConfigError> {
+        const {
+            assert!(NU > 0 && B > 0 && H > 0 && M > 0, "capacities must be positive");
+            assert!(M <= u32::MAX as usize, "sample indices are u32");
+        }
+        config.validate::<H, M>()?;
+        Ok(Self {
+            config,
+            ws: Workspace {
+                plan: [[[S::ZERO; NU]; H]; B],
+                step_sum: [[[S::ZERO; NU]; H]; B],
+                costs: [S::ZERO; M],
+                collisions: [0; M],
+                shifted: [S::ZERO; M],
+            },
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SsConfig<S, NU> {
+        &self.config
+    }
+
+    /// Replaces the configuration after validating it; the plan is kept.
+    pub fn set_config(&mut self, config: SsConfig<S, NU>) -> Result<(), ConfigError> {
+        config.validate::<H, M>()?;
+        self.config = config;
+        Ok(())
+    }
+
+    /// Sets every step of every block to `u` (clamped to the bounds).
+    pub fn reset(&mut self, u: [S; NU]) {
+        let u = self.clamped(u);
+        for block in self.ws.plan.iter_mut() {
+            *block = [u; H];
+        }
+    }
+
+    /// Sets block `b`'s plan to `u` for every step (clamped); `false` if `b >= B`.
+    pub fn reset_block(&mut self, b: usize, u: [S; NU]) -> bool {
+        let u = self.clamped(u);
+        match self.ws.plan.get_mut(b) {
+            Some(block) => {
+                *block = [u; H];
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn clamped(&self, mut u: [S; NU]) -> [S; NU] {
+        if let Some(bounds) = &self.config.bounds {
+            bounds.clamp(&mut u);
+        }
+        u
+    }
+
+    /// The plan of block `b` over the horizon (empty if `b >= B`).
+    pub fn plan(&self, b: usize) -> &[[S; NU]] {
+        match self.ws.plan.get(b) {
+            Some(block) => &block[..self.config.horizon],
+            None => &[],
+        }
+    }
+
+    /// Mutable plan of block `b` over the horizon (empty if `b >= B`); values written here
+    /// should respect the bounds.
+    pub fn plan_mut(&mut self, b: usize) -> &mut [[S; NU]] {
+        let horizon = self.config.horizon;
+        match self.ws.plan.get_mut(b) {
+            Some(block) => &mut block[..horizon],
+            None => &mut [],
+        }
+    }
+
+    /// The first control of block `b` (the one to apply now); zeros if `b >= B`.
+    pub fn first_control(&self, b: usize) -> [S; NU] {
+        self.plan(b).first().copied().unwrap_or([S::ZERO; NU])
+    }
+
+    /// Warm start for the next tick: every block drops its first step and repeats its last.
+    pub fn shift(&mut self) {
+        let horizon = self.config.horizon;
+        for block in self.ws.plan.iter_mut() {
+            block.copy_within(1..horizon, 0);
+        }
+    }
+
+    /// Runs [`SsConfig::iterations`] iterations on `problem`, drawing noise from `key` (its
+    /// `iteration` field is set per iteration).
+    pub fn solve<R: Rollout<S, NU, B>>(&mut self, problem: &R, key: NoiseKey) -> Result<SsStatus<S>, SolveError> {
+        problem.check_input()?;
+        let blocks = problem.blocks();
+        if blocks > B {
+            return Err(SolveError::TooManyBlocks {
+                requested: blocks,
+                capacity: B,
+            });
+        }
+        let mut status = SsStatus::default();
+        for iteration in 0..self.config.iterations {
+            let digest = key.with_iteration(iteration as u32).digest();
+            self.iterate(problem, blocks, digest, &mut status);
+            status.iterations += 1;
+        }
+        Ok(status)
+    }
+
+    fn iterate<R: Rollout<S, NU, B>>(&mut self, problem: &R, blocks: usize, digest: u64, status: &mut SsStatus<S>) {
+        let samples = self.config.samples;
+        let horizon = self.config.horizon;
+
+        // Pass 1: roll out, keep only the scores.
+        for m in 0..samples {
+            let mut noise = self.sample_noise(digest, m);
+            let mut state = problem.initial();
+            let mut cost = S::ZERO;
+            let mut collisions = 0u32;
+            let mut u = [[S::ZERO; NU]; B];
+            for t in 0..horizon {
+                self.sample_controls(&mut noise, blocks, t, &mut u);
+                let stage = problem.step(t, &mut state, &u);
+                cost += stage.cost;
+                collisions = collisions.saturating_add(stage.collisions);
+            }
+            let end = problem.terminal(&state);
+            cost += end.cost;
+            collisions = collisions.saturating_add(end.collisions);
+            self.ws.costs[m] = cost;
+            self.ws.collisions[m] = collisions.min(u16::MAX as u32) as u16;
+        }
+
+        // Best valid sample, lexicographic in (collisions, cost).
+        let mut best: Option<(u16, S)> = None;
+        let mut valid = 0u32;
+        for (&c, &n) in self.ws.costs[..samples].iter().zip(self.ws.collisions[..samples].iter()) {
+            if !c.is_finite() {
+                continue;
+            }
+            valid += 1;
+            best = match best {
+                Some((bn, bc)) if (bn, bc) <= (n, c) => Some((bn, bc)),
+                _ => Some((n, c)),
+            };
+        }
+        status.rejected_samples += samples as u32 - valid;
+        let Some((best_n, best_c)) = best else {
+            status.skipped_iterations += 1;
+            return;
+        };
+        status.best_cost = best_c;
+        status.best_collisions = best_n as u32;
+
+        // Threshold at the elite quantile of the shifted costs (invalid samples sort last).
+        let penalty = self.config.collision_penalty;
+        let gamma = match self.config.shape.elite() {
+            None => S::ZERO,
+            Some(elite) => {
+                for m in 0..samples {
+                    self.ws.shifted[m] = shifted_cost(self.ws.costs[m], self.ws.collisions[m], best_c, best_n, penalty);
+                }
+                let rank = elite_rank(elite, valid);
+                let shifted = &mut self.ws.shifted[..samples];
+                let (_, gamma, _) = shifted.select_nth_unstable_by(rank, |a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+                *gamma
+            }
+        };
+
+        // Pass 2: regenerate the weighted samples' noise and accumulate.
+        for block in self.ws.step_sum[..blocks].iter_mut() {
+            *block = [[S::ZERO; NU]; H];
+        }
+        let mut weight_sum = S::ZERO;
+        let mut weighted = 0u32;
+        for m in 0..samples {
+            let dj = shifted_cost(self.ws.costs[m], self.ws.collisions[m], best_c, best_n, penalty);
+            if dj == S::MAX {
+                continue;
+            }
+            let w = self.config.shape.weight(dj, gamma);
+            if !(w > S::ZERO) {
+                continue;
+            }
+            weight_sum += w;
+            weighted += 1;
+            let mut noise = self.sample_noise(digest, m);
+            if noise.is_none() {
+                continue; // the noise-free mean contributes weight but no step
+            }
+            let mut u = [[S::ZERO; NU]; B];
+            for t in 0..horizon {
+                self.sample_controls(&mut noise, blocks, t, &mut u);
+                for b in 0..blocks {
+                    for j in 0..NU {
+                        self.ws.step_sum[b][t][j] += w * (u[b][j] - self.ws.plan[b][t][j]);
+                    }
+                }
+            }
+        }
+        status.weighted_samples = weighted;
+
+        // The best sample's weight is positive (see `shape`), so weight_sum > 0 here.
+        if weight_sum > S::ZERO {
+            let gain = self.config.alpha / weight_sum;
+            for b in 0..blocks {
+                for t in 0..horizon {
+                    for j in 0..NU {
+                        self.ws.plan[b][t][j] += gain * self.ws.step_sum[b][t][j];
+                    }
+                }
+            }
+        }
+    }
+
+    /// The noise stream of sample `m`, or `None` for the noise-free mean sample.
+    #[inline]
+    fn sample_noise(&self, digest: u64, m: usize) -> Option<NoiseStream> {
+        if m == 0 && self.config.include_mean {
+            None
+        } else {
+            Some(NoiseStream::from_digest(digest, m as u32))
+        }
+    }
+
+    /// Controls of step `t` for every block in use: `clamp(zeta + sigma * z)`.
+    #[inline(always)]
+    fn sample_controls(&self, noise: &mut Option<NoiseStream>, blocks: usize, t: usize, u: &mut [[S; NU]; B]) {
+        for b in 0..blocks {
+            let mean = &self.ws.plan[b][t];
+            let ub = &mut u[b];
+            match noise {
+                Some(stream) => {
+                    for j in 0..NU {
+                        ub[j] = mean[j] + self.config.sigma[j] * stream.next_normal::<S>();
+                    }
+                }
+                None => *ub = *mean,
+            }
+            if let Some(bounds) = &self.config.bounds {
+                bounds.clamp(ub);
+            }
+        }
+    }
+}
+
+/// `dj` of a sample (see the module docs); `S::MAX` for an excluded (non-finite) sample.
+#[inline]
+fn shifted_cost<S: Scalar>(cost: S, collisions: u16, best_cost: S, best_collisions: u16, penalty: S) -> S {
+    if !cost.is_finite() {
+        return S::MAX;
+    }
+    let extra = collisions.saturating_sub(best_collisions);
+    let dc = cost - best_cost;
+    if extra == 0 {
+        dc.max(S::ZERO)
+    } else {
+        // Saturating: penalty * extra can exceed a narrow type's range.
+        let p = penalty * S::from_u32(extra as u32);
+        let p = if p.is_finite() { p } else { S::MAX };
+        let sum = p + dc.max(S::ZERO);
+        if sum.is_finite() && sum < S::MAX {
+            sum
+        } else {
+            // Just below the exclusion marker, so it still counts as valid.
+            S::MAX * S::from_f64(0.5)
+        }
+    }
+}
+
+/// Zero-based rank of the elite threshold among `valid` samples: `ceil(elite * valid) - 1`.
+fn elite_rank<S: Scalar>(elite: S, valid: u32) -> usize {
+    let n = elite * S::from_u32(valid);
+    let mut k = 0u32;
+    // Smallest k with k >= n, found without float-to-int casts (fixed-point friendly).
+    while S::from_u32(k) < n && k < valid {
+        k += 1;
+    }
+    k.max(1) as usize - 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn elite_rank_is_the_ceiling() {
+        assert_eq!(elite_rank(0.1f32, 1024), 102); // ceil(102.4) = 103 samples
+        assert_eq!(elite_rank(1.0f32, 10), 9);
+        assert_eq!(elite_rank(1e-6f32, 10), 0);
+        assert_eq!(elite_rank(0.5f64, 4), 1);
+    }
+
+    #[test]
+    fn shifted_cost_orders_collisions_first() {
+        let p = 1e10f32;
+        assert_eq!(shifted_cost(5.0, 0, 2.0, 0, p), 3.0);
+        // One collision more but a lower cost: still at least the penalty worse.
+        assert_eq!(shifted_cost(1.0, 1, 2.0, 0, p), 1e10);
+        assert_eq!(shifted_cost(f32::NAN, 0, 2.0, 0, p), f32::MAX);
+        let huge = shifted_cost(1.0, u16::MAX, 0.0, 0, f32::MAX);
+        assert!(huge.is_finite() && huge < f32::MAX);
+    }
+}
