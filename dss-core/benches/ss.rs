@@ -9,9 +9,17 @@ use std::time::Instant;
 
 const M: usize = 1024;
 const H: usize = 30;
+/// Every measured iteration starts from the same plan (straight ahead at 0.5 m/s), so that
+/// each one does the same work.
+const START_PLAN: [f32; 2] = [0.5, 0.0];
 
 fn problem_cost() -> TrackingCost<f32, 3, 2, 4> {
-    let mut cost = TrackingCost::new([0.8, 0.8, 0.0], [10.0, 10.0, 0.0], [0.1, 0.05], [3.0, 0.0, 0.0]);
+    let mut cost = TrackingCost::new(
+        [0.8, 0.8, 0.0],
+        [10.0, 10.0, 0.0],
+        [0.1, 0.05],
+        [3.0, 0.0, 0.0],
+    );
     cost.agent_radius = 0.1;
     cost.add_obstacle(Obstacle::Circle {
         center: [1.5, 0.0],
@@ -47,7 +55,11 @@ fn bench(c: &mut Criterion) {
         group.bench_function(name, |b| {
             b.iter(|| {
                 tick = tick.wrapping_add(1);
-                let key = NoiseKey { tick, ..NoiseKey::new(1) };
+                let key = NoiseKey {
+                    tick,
+                    ..NoiseKey::new(1)
+                };
+                s.reset(START_PLAN);
                 black_box(s.solve(black_box(&problem), key).expect("finite input"))
             })
         });
@@ -74,6 +86,7 @@ fn headline() {
                 tick: round * reps + r,
                 ..NoiseKey::new(2)
             };
+            s.reset(START_PLAN);
             black_box(s.solve(&problem, key).expect("finite input"));
         }
         per_iteration.push(start.elapsed().as_secs_f64() / reps as f64);

@@ -43,16 +43,25 @@ impl<S: Scalar> Obstacle<S> {
     /// touches the obstacle at any point of the motion.
     pub fn swept_hit(&self, p0: &[S; 3], p1: &[S; 3], agent_radius: S) -> bool {
         match *self {
-            Obstacle::Circle { center, radius } => {
-                let reach = radius + agent_radius;
-                closest_approach_sq(&[p0[0], p0[1]], &[p1[0], p1[1]], &center) < reach * reach
-            }
+            Obstacle::Circle { center, radius } => segment_enters_ball(
+                &[p0[0], p0[1]],
+                &[p1[0], p1[1]],
+                &center,
+                radius + agent_radius,
+            ),
             Obstacle::Cylinder {
                 center,
                 radius,
                 z_min,
                 z_max,
-            } => swept_hits_cylinder(p0, p1, center, radius + agent_radius, z_min - agent_radius, z_max + agent_radius),
+            } => swept_hits_cylinder(
+                p0,
+                p1,
+                center,
+                radius + agent_radius,
+                z_min - agent_radius,
+                z_max + agent_radius,
+            ),
         }
     }
 
@@ -67,17 +76,25 @@ impl<S: Scalar> Obstacle<S> {
             } => (center, radius, Some((z_min, z_max))),
         };
         if !center[0].is_finite() || !center[1].is_finite() {
-            return Err(ConfigError::NonFinite { field: "obstacle.center" });
+            return Err(ConfigError::NonFinite {
+                field: "obstacle.center",
+            });
         }
         if !radius.is_finite() || radius <= S::ZERO {
-            return Err(ConfigError::NotPositive { field: "obstacle.radius" });
+            return Err(ConfigError::NotPositive {
+                field: "obstacle.radius",
+            });
         }
         if let Some((lo, hi)) = z {
             if !lo.is_finite() || !hi.is_finite() {
-                return Err(ConfigError::NonFinite { field: "obstacle.z" });
+                return Err(ConfigError::NonFinite {
+                    field: "obstacle.z",
+                });
             }
             if lo > hi {
-                return Err(ConfigError::EmptyRange { field: "obstacle.z" });
+                return Err(ConfigError::EmptyRange {
+                    field: "obstacle.z",
+                });
             }
         }
         Ok(())
@@ -110,11 +127,51 @@ pub fn closest_approach_sq<S: Scalar, const D: usize>(p0: &[S; D], p1: &[S; D], 
     dist
 }
 
+/// Whether the segment `p0 -> p1` comes closer than `reach` to `c`: the same test as
+/// `closest_approach_sq(p0, p1, c) < reach^2`, without a division (this is the inner loop of
+/// every rollout step, and a division is slow in floats and fragile in fixed point).
+#[inline]
+pub fn segment_enters_ball<S: Scalar, const D: usize>(
+    p0: &[S; D],
+    p1: &[S; D],
+    c: &[S; D],
+    reach: S,
+) -> bool {
+    let (mut dd, mut dv, mut vv) = (S::ZERO, S::ZERO, S::ZERO);
+    for k in 0..D {
+        let d = p0[k] - c[k];
+        let v = p1[k] - p0[k];
+        dd += d * d;
+        dv += d * v;
+        vv += v * v;
+    }
+    let outside = dd - reach * reach;
+    if outside < S::ZERO {
+        return true; // starts inside
+    }
+    if dv >= S::ZERO {
+        return false; // moving away: the start is the closest point
+    }
+    if -dv >= vv {
+        // The closest point is the end: |d + v|^2 < reach^2.
+        return outside + dv + dv + vv < S::ZERO;
+    }
+    // Interior minimum |d|^2 - dv^2 / vv, compared after multiplying through by vv > 0.
+    outside * vv < dv * dv
+}
+
 /// Whether the segment `p0 -> p1` passes inside the vertical cylinder of radius `reach` about
 /// `center` between heights `z_lo` and `z_hi`: the part of the segment inside the infinite
 /// cylinder is found from a quadratic in the segment parameter, then its height range is
 /// compared with `[z_lo, z_hi]`.
-fn swept_hits_cylinder<S: Scalar>(p0: &[S; 3], p1: &[S; 3], center: [S; 2], reach: S, z_lo: S, z_hi: S) -> bool {
+fn swept_hits_cylinder<S: Scalar>(
+    p0: &[S; 3],
+    p1: &[S; 3],
+    center: [S; 2],
+    reach: S,
+    z_lo: S,
+    z_hi: S,
+) -> bool {
     let (ax, ay) = (p0[0] - center[0], p0[1] - center[1]);
     let (vx, vy) = (p1[0] - p0[0], p1[1] - p0[1]);
     let a = vx * vx + vy * vy;
@@ -122,7 +179,7 @@ fn swept_hits_cylinder<S: Scalar>(p0: &[S; 3], p1: &[S; 3], center: [S; 2], reac
     let c = ax * ax + ay * ay - reach * reach;
     let (s_in, s_out) = if a > S::ZERO {
         let disc = b * b - a * c;
-        if !(disc > S::ZERO) {
+        if disc <= S::ZERO || !disc.is_finite() {
             return false;
         }
         let root = disc.sqrt();
@@ -245,7 +302,9 @@ impl<S: Scalar, const NX: usize, const NU: usize, const NO: usize> TrackingCost<
             return Err(ConfigError::NonFinite { field: "u_ref" });
         }
         if !self.agent_radius.is_finite() || self.agent_radius < S::ZERO {
-            return Err(ConfigError::Negative { field: "agent_radius" });
+            return Err(ConfigError::Negative {
+                field: "agent_radius",
+            });
         }
         self.obstacles.iter().try_for_each(Obstacle::validate)
     }
@@ -302,6 +361,32 @@ mod tests {
     }
 
     #[test]
+    fn division_free_test_agrees_with_the_distance() {
+        // A grid of segments around a disc: both tests must agree everywhere.
+        let c = [0.3f64, -0.2];
+        let reach = 0.5;
+        let mut cases = 0;
+        for i in 0..12 {
+            for j in 0..12 {
+                for k in 0..6 {
+                    let p0 = [-1.5 + 0.27 * i as f64, -1.4 + 0.25 * j as f64];
+                    let angle = k as f64;
+                    let len = 0.1 + 0.4 * (k % 3) as f64;
+                    let p1 = [p0[0] + len * angle.cos(), p0[1] + len * angle.sin()];
+                    let by_distance = closest_approach_sq(&p0, &p1, &c) < reach * reach;
+                    assert_eq!(
+                        segment_enters_ball(&p0, &p1, &c, reach),
+                        by_distance,
+                        "{p0:?} {p1:?}"
+                    );
+                    cases += by_distance as u32;
+                }
+            }
+        }
+        assert!(cases > 50, "the grid must exercise hits too ({cases})");
+    }
+
+    #[test]
     fn a_jump_through_a_circle_is_a_hit() {
         let o = Obstacle::Circle {
             center: [0.0f64, 0.0],
@@ -344,7 +429,11 @@ mod tests {
         };
         assert!(c.add_obstacle(o).is_ok());
         assert!(c.add_obstacle(o).is_ok());
-        assert_eq!(c.add_obstacle(o), Err(o), "a full list hands the obstacle back");
+        assert_eq!(
+            c.add_obstacle(o),
+            Err(o),
+            "a full list hands the obstacle back"
+        );
         assert_eq!(c.obstacle_hits(&[-1.0, 0.0, 0.0], &[1.0, 0.0, 0.0]), 2);
         assert!(c.validate().is_ok());
         c.r[1] = -1.0;
@@ -364,6 +453,9 @@ mod tests {
             lower: [1.0f32, 0.0],
             upper: [0.0, 1.0],
         };
-        assert_eq!(bad.validate(), Err(ConfigError::EmptyRange { field: "bounds" }));
+        assert_eq!(
+            bad.validate(),
+            Err(ConfigError::EmptyRange { field: "bounds" })
+        );
     }
 }

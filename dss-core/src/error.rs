@@ -87,7 +87,10 @@ impl fmt::Display for SolveError {
             SolveError::TooManyBlocks {
                 requested,
                 capacity,
-            } => write!(f, "{requested} control blocks requested, workspace holds {capacity}"),
+            } => write!(
+                f,
+                "{requested} control blocks requested, workspace holds {capacity}"
+            ),
         }
     }
 }

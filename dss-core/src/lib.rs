@@ -1,6 +1,8 @@
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
+// Numeric kernels index several arrays with one counter; iterator chains would hide that.
+#![allow(clippy::needless_range_loop)]
 //! # dss-core
 //!
 //! The agent core of *distributed stochastic search* (DSS) for multi-agent model predictive

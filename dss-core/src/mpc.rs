@@ -20,7 +20,8 @@ pub struct SingleAgent<'a, S, D, const NX: usize, const NU: usize, const NO: usi
     pub x0: [S; NX],
 }
 
-impl<S, D, const NX: usize, const NU: usize, const NO: usize> Rollout<S, NU, 1> for SingleAgent<'_, S, D, NX, NU, NO>
+impl<S, D, const NX: usize, const NU: usize, const NO: usize> Rollout<S, NU, 1>
+    for SingleAgent<'_, S, D, NX, NU, NO>
 where
     S: Scalar,
     D: Dynamics<S, NX, NU>,
@@ -74,20 +75,34 @@ pub struct Solution<S, const NU: usize> {
 
 /// Receding-horizon controller for one agent (`NO` obstacles, horizon `H`, `M` samples).
 #[derive(Clone, Debug)]
-pub struct Mpc<S, D, const NX: usize, const NU: usize, const NO: usize, const H: usize, const M: usize> {
+pub struct Mpc<
+    S,
+    D,
+    const NX: usize,
+    const NU: usize,
+    const NO: usize,
+    const H: usize,
+    const M: usize,
+> {
     dynamics: D,
     cost: TrackingCost<S, NX, NU, NO>,
     dt: S,
     solver: Solver<S, NU, 1, H, M>,
 }
 
-impl<S, D, const NX: usize, const NU: usize, const NO: usize, const H: usize, const M: usize> Mpc<S, D, NX, NU, NO, H, M>
+impl<S, D, const NX: usize, const NU: usize, const NO: usize, const H: usize, const M: usize>
+    Mpc<S, D, NX, NU, NO, H, M>
 where
     S: Scalar,
     D: Dynamics<S, NX, NU>,
 {
     /// Validates everything and starts from the robot's rest control.
-    pub fn new(dynamics: D, cost: TrackingCost<S, NX, NU, NO>, dt: S, config: SsConfig<S, NU>) -> Result<Self, ConfigError> {
+    pub fn new(
+        dynamics: D,
+        cost: TrackingCost<S, NX, NU, NO>,
+        dt: S,
+        config: SsConfig<S, NU>,
+    ) -> Result<Self, ConfigError> {
         if !dt.is_finite() || dt <= S::ZERO {
             return Err(ConfigError::NotPositive { field: "dt" });
         }

@@ -192,7 +192,10 @@ mod tests {
             NoiseKey { agent: 3, ..key },
             NoiseKey { tick: 4, ..key },
             NoiseKey { round: 5, ..key },
-            NoiseKey { iteration: 6, ..key },
+            NoiseKey {
+                iteration: 6,
+                ..key
+            },
         ] {
             let c: [i32; 8] = core::array::from_fn({
                 let mut s = other.stream(9);

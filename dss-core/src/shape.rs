@@ -121,7 +121,9 @@ impl<S: Scalar> Shape<S> {
     pub fn elite(&self) -> Option<S> {
         match *self {
             Shape::Mppi { .. } => None,
-            Shape::Tsallis { elite, .. } | Shape::CemHard { elite } | Shape::CemSoft { elite, .. } => Some(elite),
+            Shape::Tsallis { elite, .. }
+            | Shape::CemHard { elite }
+            | Shape::CemSoft { elite, .. } => Some(elite),
         }
     }
 
@@ -186,7 +188,10 @@ mod tests {
                 .map(|i| i as f64 * 0.05)
                 .map(|dj| (tsallis.weight(dj, gamma) - mppi.weight(dj, 0.0)).abs())
                 .fold(0.0, f64::max);
-            assert!(error < previous_error, "q = {q}: {error} >= {previous_error}");
+            assert!(
+                error < previous_error,
+                "q = {q}: {error} >= {previous_error}"
+            );
             previous_error = error;
         }
         assert!(previous_error < 1e-4, "{previous_error}");
@@ -197,7 +202,10 @@ mod tests {
         let shapes = [
             Shape::Mppi { eta: 1e-3f32 },
             Shape::Tsallis { q: 0.5, elite: 0.1 },
-            Shape::Tsallis { q: -3.0, elite: 0.1 },
+            Shape::Tsallis {
+                q: -3.0,
+                elite: 0.1,
+            },
             Shape::CemHard { elite: 0.1 },
             Shape::CemSoft {
                 elite: 0.1,
@@ -208,9 +216,15 @@ mod tests {
             for &gamma in &[0.0f32, 1e-6, 1.0, 1e12] {
                 for &dj in &[0.0f32, 1e-6, 0.5, 1.0, 1e6, 1e12, f32::MAX] {
                     let w = shape.weight(dj, gamma);
-                    assert!(w.is_finite() && (0.0..=1.0).contains(&w), "{shape:?} {dj} {gamma}: {w}");
+                    assert!(
+                        w.is_finite() && (0.0..=1.0).contains(&w),
+                        "{shape:?} {dj} {gamma}: {w}"
+                    );
                 }
-                assert!(shape.weight(0.0, gamma) > 0.0, "{shape:?}: best sample weight");
+                assert!(
+                    shape.weight(0.0, gamma) > 0.0,
+                    "{shape:?}: best sample weight"
+                );
             }
         }
     }
@@ -218,7 +232,11 @@ mod tests {
     #[test]
     fn validation_names_the_field() {
         assert_eq!(
-            Shape::Tsallis { q: 1.0f32, elite: 0.1 }.validate(),
+            Shape::Tsallis {
+                q: 1.0f32,
+                elite: 0.1
+            }
+            .validate(),
             Err(ConfigError::OutOfRange {
                 field: "tsallis.q",
                 valid: "(-inf, 1)"

@@ -106,7 +106,9 @@ impl<S: Scalar, const NU: usize> SsConfig<S, NU> {
         check_count("samples", self.samples, M)?;
         check_count("horizon", self.horizon, H)?;
         if self.iterations == 0 {
-            return Err(ConfigError::NotPositive { field: "iterations" });
+            return Err(ConfigError::NotPositive {
+                field: "iterations",
+            });
         }
         if !self.sigma.iter().all(|s| s.is_finite() && *s > S::ZERO) {
             return Err(ConfigError::NotPositive { field: "sigma" });
@@ -179,11 +181,16 @@ pub struct Solver<S, const NU: usize, const B: usize, const H: usize, const M: u
     ws: Workspace<S, NU, B, H, M>,
 }
 
-impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize> Solver<S, NU, B, H, M> {
+impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
+    Solver<S, NU, B, H, M>
+{
     /// A solver with a zero plan, or the field that is wrong.
     pub fn new(config: SsConfig<S, NU>) -> Result<Self, ConfigError> {
         const {
-            assert!(NU > 0 && B > 0 && H > 0 && M > 0, "capacities must be positive");
+            assert!(
+                NU > 0 && B > 0 && H > 0 && M > 0,
+                "capacities must be positive"
+            );
             assert!(M <= u32::MAX as usize, "sample indices are u32");
         }
         config.validate::<H, M>()?;
@@ -271,7 +278,11 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
 
     /// Runs [`SsConfig::iterations`] iterations on `problem`, drawing noise from `key` (its
     /// `iteration` field is set per iteration).
-    pub fn solve<R: Rollout<S, NU, B>>(&mut self, problem: &R, key: NoiseKey) -> Result<SsStatus<S>, SolveError> {
+    pub fn solve<R: Rollout<S, NU, B>>(
+        &mut self,
+        problem: &R,
+        key: NoiseKey,
+    ) -> Result<SsStatus<S>, SolveError> {
         problem.check_input()?;
         let blocks = problem.blocks();
         if blocks > B {
@@ -289,7 +300,13 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         Ok(status)
     }
 
-    fn iterate<R: Rollout<S, NU, B>>(&mut self, problem: &R, blocks: usize, digest: u64, status: &mut SsStatus<S>) {
+    fn iterate<R: Rollout<S, NU, B>>(
+        &mut self,
+        problem: &R,
+        blocks: usize,
+        digest: u64,
+        status: &mut SsStatus<S>,
+    ) {
         let samples = self.config.samples;
         let horizon = self.config.horizon;
 
@@ -316,7 +333,10 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         // Best valid sample, lexicographic in (collisions, cost).
         let mut best: Option<(u16, S)> = None;
         let mut valid = 0u32;
-        for (&c, &n) in self.ws.costs[..samples].iter().zip(self.ws.collisions[..samples].iter()) {
+        for (&c, &n) in self.ws.costs[..samples]
+            .iter()
+            .zip(self.ws.collisions[..samples].iter())
+        {
             if !c.is_finite() {
                 continue;
             }
@@ -340,11 +360,19 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             None => S::ZERO,
             Some(elite) => {
                 for m in 0..samples {
-                    self.ws.shifted[m] = shifted_cost(self.ws.costs[m], self.ws.collisions[m], best_c, best_n, penalty);
+                    self.ws.shifted[m] = shifted_cost(
+                        self.ws.costs[m],
+                        self.ws.collisions[m],
+                        best_c,
+                        best_n,
+                        penalty,
+                    );
                 }
                 let rank = elite_rank(elite, valid);
                 let shifted = &mut self.ws.shifted[..samples];
-                let (_, gamma, _) = shifted.select_nth_unstable_by(rank, |a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+                let (_, gamma, _) = shifted.select_nth_unstable_by(rank, |a, b| {
+                    a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal)
+                });
                 *gamma
             }
         };
@@ -356,12 +384,18 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         let mut weight_sum = S::ZERO;
         let mut weighted = 0u32;
         for m in 0..samples {
-            let dj = shifted_cost(self.ws.costs[m], self.ws.collisions[m], best_c, best_n, penalty);
+            let dj = shifted_cost(
+                self.ws.costs[m],
+                self.ws.collisions[m],
+                best_c,
+                best_n,
+                penalty,
+            );
             if dj == S::MAX {
                 continue;
             }
             let w = self.config.shape.weight(dj, gamma);
-            if !(w > S::ZERO) {
+            if w <= S::ZERO || !w.is_finite() {
                 continue;
             }
             weight_sum += w;
@@ -407,7 +441,13 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
 
     /// Controls of step `t` for every block in use: `clamp(zeta + sigma * z)`.
     #[inline(always)]
-    fn sample_controls(&self, noise: &mut Option<NoiseStream>, blocks: usize, t: usize, u: &mut [[S; NU]; B]) {
+    fn sample_controls(
+        &self,
+        noise: &mut Option<NoiseStream>,
+        blocks: usize,
+        t: usize,
+        u: &mut [[S; NU]; B],
+    ) {
         for b in 0..blocks {
             let mean = &self.ws.plan[b][t];
             let ub = &mut u[b];
@@ -428,7 +468,13 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
 
 /// `dj` of a sample (see the module docs); `S::MAX` for an excluded (non-finite) sample.
 #[inline]
-fn shifted_cost<S: Scalar>(cost: S, collisions: u16, best_cost: S, best_collisions: u16, penalty: S) -> S {
+fn shifted_cost<S: Scalar>(
+    cost: S,
+    collisions: u16,
+    best_cost: S,
+    best_collisions: u16,
+    penalty: S,
+) -> S {
     if !cost.is_finite() {
         return S::MAX;
     }

@@ -51,6 +51,9 @@ mod tests {
         let r = (x[0] * x[0] + (x[1] - 1.0) * (x[1] - 1.0)).sqrt();
         assert!((r - 1.0).abs() < 1e-4, "radius {r}");
         // A quarter turn ends near (1, 1).
-        assert!((x[0] - 1.0).abs() < 1e-3 && (x[1] - 1.0).abs() < 1e-3, "{x:?}");
+        assert!(
+            (x[0] - 1.0).abs() < 1e-3 && (x[1] - 1.0).abs() < 1e-3,
+            "{x:?}"
+        );
     }
 }

@@ -1,0 +1,411 @@
+//! Mathematical properties of the stochastic search, on small synthetic problems.
+
+use dss_core::{
+    ConfigError, Mpc, NoiseKey, Rollout, Shape, SolveError, Solver, SsConfig, StageCost,
+    TrackingCost, Unicycle,
+};
+
+/// Cost `scale * sum_t |u_t - target|^2` (+ `collisions_per_step` per step), state = nothing.
+struct Bowl {
+    target: [f64; 2],
+    scale: f64,
+    collisions_per_step: u32,
+    /// Samples whose first control exceeds this get a NaN cost.
+    nan_above: f64,
+}
+
+impl Bowl {
+    fn new(target: [f64; 2]) -> Self {
+        Self {
+            target,
+            scale: 1.0,
+            collisions_per_step: 0,
+            nan_above: f64::INFINITY,
+        }
+    }
+}
+
+impl Rollout<f64, 2, 1> for Bowl {
+    type State = ();
+    fn check_input(&self) -> Result<(), SolveError> {
+        Ok(())
+    }
+    fn initial(&self) {}
+    fn step(&self, _t: usize, _state: &mut (), u: &[[f64; 2]; 1]) -> StageCost<f64> {
+        let d0 = u[0][0] - self.target[0];
+        let d1 = u[0][1] - self.target[1];
+        let cost = if u[0][0] > self.nan_above {
+            f64::NAN
+        } else {
+            self.scale * (d0 * d0 + d1 * d1)
+        };
+        StageCost {
+            cost,
+            collisions: self.collisions_per_step,
+        }
+    }
+    fn terminal(&self, _state: &()) -> StageCost<f64> {
+        StageCost::default()
+    }
+}
+
+const H: usize = 5;
+const M: usize = 512;
+
+fn solver(shape: Shape<f64>, iterations: usize) -> Solver<f64, 2, 1, H, M> {
+    let mut config = SsConfig::new(M, H, iterations, [0.5, 0.5]);
+    config.shape = shape;
+    Solver::new(config).expect("valid")
+}
+
+fn plan_error(s: &Solver<f64, 2, 1, H, M>, target: [f64; 2]) -> f64 {
+    s.plan(0)
+        .iter()
+        .map(|u| ((u[0] - target[0]).powi(2) + (u[1] - target[1]).powi(2)).sqrt())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn converges_to_the_bowl_minimiser_with_every_shape() {
+    // With a fixed sampling std each update is the minimiser plus noise of about
+    // sigma / sqrt(effective samples); a step size alpha < 1 averages successive updates, so the
+    // plan settles close to the minimiser.
+    let target = [1.3, -0.7];
+    let bowl = Bowl::new(target);
+    for shape in [
+        Shape::Mppi { eta: 1.0 },
+        Shape::tsallis_default(),
+        Shape::cem_default(),
+        Shape::CemSoft {
+            elite: 0.1,
+            steepness: 10.0,
+        },
+    ] {
+        let mut config = SsConfig::new(M, H, 150, [0.5, 0.5]);
+        config.shape = shape;
+        config.alpha = 0.2;
+        let mut s = Solver::<f64, 2, 1, H, M>::new(config).expect("valid");
+        let before = plan_error(&s, target);
+        s.solve(&bowl, NoiseKey::new(3)).expect("finite");
+        let after = plan_error(&s, target);
+        assert!(before > 1.0, "starts away from the minimiser");
+        assert!(after < 0.06, "{shape:?}: max control error {after}");
+    }
+}
+
+#[test]
+fn cem_hard_weights_exactly_the_elite_set() {
+    // Continuous costs are distinct almost surely, so the elite set has ceil(0.1 * 512) = 52.
+    let bowl = Bowl::new([1.0, 1.0]);
+    let mut s = solver(Shape::CemHard { elite: 0.1 }, 1);
+    let status = s.solve(&bowl, NoiseKey::new(5)).expect("finite");
+    assert_eq!(status.weighted_samples, 52);
+    let mut s = solver(Shape::CemHard { elite: 1.0 }, 1);
+    assert_eq!(
+        s.solve(&bowl, NoiseKey::new(5)).unwrap().weighted_samples,
+        M as u32
+    );
+    // Tsallis gives positive weight to the samples strictly below the threshold: one fewer.
+    let mut s = solver(Shape::Tsallis { q: 0.5, elite: 0.1 }, 1);
+    assert_eq!(
+        s.solve(&bowl, NoiseKey::new(5)).unwrap().weighted_samples,
+        51
+    );
+}
+
+#[test]
+fn weights_stay_finite_for_huge_costs_and_all_in_collision() {
+    for scale in [1.0, 1e6, 1e12] {
+        for collisions in [0, 3] {
+            for shape in [
+                Shape::Mppi { eta: 1.0 },
+                Shape::tsallis_default(),
+                Shape::cem_default(),
+                Shape::CemSoft {
+                    elite: 0.1,
+                    steepness: 10.0,
+                },
+            ] {
+                let bowl = Bowl {
+                    scale,
+                    collisions_per_step: collisions,
+                    ..Bowl::new([1.0, 0.0])
+                };
+                let mut s = solver(shape, 3);
+                let status = s.solve(&bowl, NoiseKey::new(9)).expect("finite");
+                assert!(status.weighted_samples >= 1);
+                assert_eq!(status.skipped_iterations, 0);
+                assert_eq!(status.best_collisions, collisions * H as u32);
+                for u in s.plan(0) {
+                    assert!(
+                        u[0].is_finite() && u[1].is_finite(),
+                        "{shape:?} scale {scale}: {u:?}"
+                    );
+                }
+                // Every sample collides equally, so the search still optimises the cost.
+                assert!(
+                    plan_error(&s, [1.0, 0.0]) < 1.0,
+                    "{shape:?} {scale} {collisions}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn collision_free_samples_win_over_cheaper_colliding_ones() {
+    // A rollout that counts a collision whenever the control is positive: the optimum of the
+    // bowl (at +1) is "in collision", so the plan must stay at or below zero.
+    struct Wall;
+    impl Rollout<f32, 1, 1> for Wall {
+        type State = ();
+        fn check_input(&self) -> Result<(), SolveError> {
+            Ok(())
+        }
+        fn initial(&self) {}
+        fn step(&self, _t: usize, _s: &mut (), u: &[[f32; 1]; 1]) -> StageCost<f32> {
+            StageCost {
+                cost: (u[0][0] - 1.0) * (u[0][0] - 1.0),
+                collisions: (u[0][0] > 0.0) as u32,
+            }
+        }
+        fn terminal(&self, _s: &()) -> StageCost<f32> {
+            StageCost::default()
+        }
+    }
+    let mut config = SsConfig::new(256, 4, 30, [0.3]);
+    config.shape = Shape::Mppi { eta: 0.05 };
+    let mut s = Solver::<f32, 1, 1, 4, 256>::new(config).unwrap();
+    s.reset([-1.0]);
+    let status = s.solve(&Wall, NoiseKey::new(1)).unwrap();
+    assert_eq!(status.best_collisions, 0);
+    for u in s.plan(0) {
+        assert!(u[0] < 0.05 && u[0] > -0.5, "{u:?}");
+    }
+}
+
+#[test]
+fn non_finite_costs_are_excluded_and_never_reach_the_plan() {
+    // Samples with a first control above 0.2 score NaN: about a third of them.
+    let bowl = Bowl {
+        nan_above: 0.2,
+        ..Bowl::new([1.0, 0.0])
+    };
+    let mut s = solver(Shape::tsallis_default(), 5);
+    let status = s.solve(&bowl, NoiseKey::new(2)).expect("finite input");
+    assert!(status.rejected_samples > 0);
+    assert_eq!(status.skipped_iterations, 0);
+    assert!(s
+        .plan(0)
+        .iter()
+        .all(|u| u[0].is_finite() && u[1].is_finite()));
+
+    // Every sample NaN: every iteration is skipped and the plan is untouched.
+    let all_nan = Bowl {
+        nan_above: f64::NEG_INFINITY,
+        ..Bowl::new([1.0, 0.0])
+    };
+    let mut s = solver(Shape::Mppi { eta: 1.0 }, 4);
+    s.reset([0.25, -0.5]);
+    let status = s.solve(&all_nan, NoiseKey::new(2)).expect("finite input");
+    assert_eq!(status.skipped_iterations, 4);
+    assert_eq!(status.rejected_samples, 4 * M as u32);
+    assert!(s.plan(0).iter().all(|u| *u == [0.25, -0.5]));
+}
+
+#[test]
+fn non_finite_state_is_a_typed_error_or_excluded() {
+    let cost = TrackingCost::<f32, 3, 2, 0>::new([1.0; 3], [1.0; 3], [0.1; 2], [1.0, 0.0, 0.0]);
+    let mut mpc = Mpc::<_, _, 3, 2, 0, 10, 32>::new(
+        Unicycle,
+        cost,
+        0.1,
+        SsConfig::new(32, 10, 1, [0.5, 0.5]),
+    )
+    .unwrap();
+    assert_eq!(
+        mpc.tick(&[f32::NAN, 0.0, 0.0], NoiseKey::new(1))
+            .unwrap_err(),
+        SolveError::NonFiniteInput
+    );
+    // A huge but finite state overflows to infinite costs: all excluded, the plan stays finite.
+    let sol = mpc.tick(&[3e38, 0.0, 0.0], NoiseKey::new(1)).unwrap();
+    assert_eq!(sol.status.skipped_iterations, 1);
+    assert!(sol.control.iter().all(|v| v.is_finite()));
+    assert!(mpc.plan().iter().flatten().all(|v| v.is_finite()));
+}
+
+#[test]
+fn same_key_same_plan_other_key_other_plan() {
+    let bowl = Bowl::new([0.5, 0.5]);
+    let run = |seed| {
+        let mut s = solver(Shape::tsallis_default(), 2);
+        s.solve(&bowl, NoiseKey::new(seed)).unwrap();
+        s.plan(0).to_vec()
+    };
+    assert_eq!(run(11), run(11));
+    assert_ne!(run(11), run(12));
+}
+
+#[test]
+fn workspace_fits_16_kib_and_grows_only_with_m_plus_h() {
+    use core::mem::size_of;
+    type Paper = Solver<f32, 2, 1, 30, 1024>;
+    assert!(
+        size_of::<Paper>() < 16 * 1024,
+        "{} bytes",
+        size_of::<Paper>()
+    );
+    // Per sample: a cost (4), a collision count (2) and a selection slot (4) -- nothing per step.
+    let per_sample = size_of::<Solver<f32, 2, 1, 30, 2048>>() - size_of::<Paper>();
+    assert_eq!(per_sample, 1024 * 10);
+    // Per horizon step: plan and accumulator, NU values each -- nothing per sample.
+    let per_step = size_of::<Solver<f32, 2, 1, 60, 1024>>() - size_of::<Paper>();
+    assert_eq!(per_step, 30 * 2 * 2 * 4);
+}
+
+#[test]
+fn invalid_configuration_names_the_field() {
+    type S = Solver<f32, 2, 1, 30, 64>;
+    let good = SsConfig::<f32, 2>::new(64, 30, 2, [0.8, 0.8]);
+    assert!(S::new(good).is_ok());
+    let check = |c: SsConfig<f32, 2>, e: ConfigError| assert_eq!(S::new(c).unwrap_err(), e);
+    check(
+        SsConfig { samples: 0, ..good },
+        ConfigError::NotPositive { field: "samples" },
+    );
+    check(
+        SsConfig {
+            samples: 65,
+            ..good
+        },
+        ConfigError::ExceedsCapacity {
+            field: "samples",
+            value: 65,
+            capacity: 64,
+        },
+    );
+    check(
+        SsConfig { horizon: 0, ..good },
+        ConfigError::NotPositive { field: "horizon" },
+    );
+    check(
+        SsConfig {
+            iterations: 0,
+            ..good
+        },
+        ConfigError::NotPositive {
+            field: "iterations",
+        },
+    );
+    check(
+        SsConfig {
+            sigma: [0.8, 0.0],
+            ..good
+        },
+        ConfigError::NotPositive { field: "sigma" },
+    );
+    check(
+        SsConfig {
+            sigma: [0.8, -1.0],
+            ..good
+        },
+        ConfigError::NotPositive { field: "sigma" },
+    );
+    check(
+        SsConfig {
+            sigma: [f32::NAN, 1.0],
+            ..good
+        },
+        ConfigError::NotPositive { field: "sigma" },
+    );
+    check(
+        SsConfig { alpha: 1.5, ..good },
+        ConfigError::OutOfRange {
+            field: "alpha",
+            valid: "(0, 1]",
+        },
+    );
+    check(
+        SsConfig {
+            collision_penalty: f32::INFINITY,
+            ..good
+        },
+        ConfigError::Negative {
+            field: "collision_penalty",
+        },
+    );
+    check(
+        SsConfig {
+            shape: Shape::Tsallis { q: 1.0, elite: 0.1 },
+            ..good
+        },
+        ConfigError::OutOfRange {
+            field: "tsallis.q",
+            valid: "(-inf, 1)",
+        },
+    );
+    check(
+        SsConfig {
+            shape: Shape::CemHard { elite: 0.0 },
+            ..good
+        },
+        ConfigError::OutOfRange {
+            field: "cem.elite",
+            valid: "(0, 1]",
+        },
+    );
+    check(
+        SsConfig {
+            shape: Shape::Mppi { eta: 0.0 },
+            ..good
+        },
+        ConfigError::NotPositive { field: "mppi.eta" },
+    );
+    // dt and cost weights are checked by the MPC constructor.
+    let cost = TrackingCost::<f32, 3, 2, 0>::new([1.0; 3], [1.0; 3], [0.1; 2], [0.0; 3]);
+    let mpc = |dt: f32, cost: TrackingCost<f32, 3, 2, 0>| {
+        Mpc::<_, _, 3, 2, 0, 30, 64>::new(Unicycle, cost, dt, good).err()
+    };
+    assert_eq!(
+        mpc(0.0, cost.clone()),
+        Some(ConfigError::NotPositive { field: "dt" })
+    );
+    assert_eq!(
+        mpc(f32::NAN, cost.clone()),
+        Some(ConfigError::NotPositive { field: "dt" })
+    );
+    let mut bad = cost.clone();
+    bad.q[0] = f32::NAN;
+    assert_eq!(mpc(0.02, bad), Some(ConfigError::Negative { field: "q" }));
+    assert_eq!(mpc(0.02, cost), None);
+    // Messages say which field and why.
+    let text = format!(
+        "{}",
+        ConfigError::ExceedsCapacity {
+            field: "samples",
+            value: 65,
+            capacity: 64
+        }
+    );
+    assert_eq!(text, "`samples` = 65 exceeds the capacity 64");
+}
+
+#[test]
+fn shift_drops_the_first_step_and_repeats_the_last() {
+    let mut s = solver(Shape::cem_default(), 1);
+    for (t, u) in s.plan_mut(0).iter_mut().enumerate() {
+        *u = [t as f64, -(t as f64)];
+    }
+    s.shift();
+    let plan = s.plan(0);
+    assert_eq!(plan[0], [1.0, -1.0]);
+    assert_eq!(plan[H - 2], [(H - 1) as f64, -((H - 1) as f64)]);
+    assert_eq!(plan[H - 1], plan[H - 2]);
+    assert_eq!(s.first_control(0), [1.0, -1.0]);
+    assert_eq!(
+        s.first_control(7),
+        [0.0, 0.0],
+        "a block beyond capacity reads as zeros"
+    );
+}
