@@ -71,8 +71,8 @@ impl fmt::Display for ConfigError {
 pub enum SolveError {
     /// The initial state (or another input of the problem) holds NaN or infinity.
     NonFiniteInput,
-    /// The problem asks for more control blocks than the workspace holds.
-    TooManyBlocks {
+    /// The problem uses no control block, or more than the workspace holds.
+    BlockCount {
         /// Blocks requested.
         requested: usize,
         /// Workspace capacity.
@@ -84,12 +84,12 @@ impl fmt::Display for SolveError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SolveError::NonFiniteInput => write!(f, "the problem's input is not finite"),
-            SolveError::TooManyBlocks {
+            SolveError::BlockCount {
                 requested,
                 capacity,
             } => write!(
                 f,
-                "{requested} control blocks requested, workspace holds {capacity}"
+                "{requested} control blocks requested, workspace holds 1 to {capacity}"
             ),
         }
     }

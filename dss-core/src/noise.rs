@@ -8,7 +8,7 @@
 //!
 //! Normals are made from one 32-bit draw each, in integers only: the top bit is the sign, the
 //! next 8 bits pick an interval of the half-normal quantile function (a 257-knot table in Q8.24)
-//! and the low 23 bits interpolate linearly inside it. The result is the same on every target and
+//! and the next 16 bits interpolate linearly inside it, in 32-bit integer arithmetic. The result is the same on every target and
 //! for every number type (fixed point included), costs one table lookup, and matches N(0, 1) to
 //! within 0.1 % in variance (the tail interval keeps the true conditional mean; the largest value
 //! is 3.47). Tests check the moments and the tail mass.
@@ -111,22 +111,75 @@ impl NoiseStream {
     }
 }
 
+/// `LANES` consecutive samples' streams side by side (structure of arrays), so that one call
+/// advances all of them and the compiler can vectorise across samples. Lane `l` produces exactly
+/// the numbers of `NoiseStream::from_digest(digest, first + l)` (the same PCG32, XSH-RR 64/32, as
+/// `rand_pcg::Pcg32`; a test holds the two together).
+#[derive(Clone, Debug)]
+pub struct LaneStreams<const LANES: usize> {
+    state: [u64; LANES],
+    increment: [u64; LANES],
+}
+
+const PCG_MULTIPLIER: u64 = 6_364_136_223_846_793_005;
+
+impl<const LANES: usize> LaneStreams<LANES> {
+    /// The streams of samples `first .. first + LANES` under a key digest.
+    #[inline]
+    pub fn new(digest: u64, first: u32) -> Self {
+        let mut state = [0u64; LANES];
+        let mut increment = [0u64; LANES];
+        for l in 0..LANES {
+            let sample = first.wrapping_add(l as u32) as u64;
+            let seed = mix64(digest.wrapping_add(sample.wrapping_mul(0xD1B5_4A32_D192_ED03)));
+            // As rand_pcg's `Pcg32::new(seed, stream)`: odd increment, one step away from seed.
+            let inc = ((digest ^ sample) << 1) | 1;
+            increment[l] = inc;
+            state[l] = seed
+                .wrapping_add(inc)
+                .wrapping_mul(PCG_MULTIPLIER)
+                .wrapping_add(inc);
+        }
+        Self { state, increment }
+    }
+
+    /// Next raw 32-bit draw of every lane.
+    #[inline(always)]
+    pub fn next_u32(&mut self) -> [u32; LANES] {
+        let mut out = [0u32; LANES];
+        for l in 0..LANES {
+            let old = self.state[l];
+            self.state[l] = old
+                .wrapping_mul(PCG_MULTIPLIER)
+                .wrapping_add(self.increment[l]);
+            let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+            out[l] = xorshifted.rotate_right((old >> 59) as u32);
+        }
+        out
+    }
+
+    /// Next standard normal of every lane, in Q8.24.
+    #[inline(always)]
+    pub fn next_q24(&mut self) -> [i32; LANES] {
+        self.next_u32().map(standard_normal_q24)
+    }
+}
+
 /// Maps 32 uniform bits to a standard normal in Q8.24 (see the module docs).
 #[inline]
 pub fn standard_normal_q24(bits: u32) -> i32 {
+    // index <= 255, so index + 1 <= 256 is inside the 257-knot table: no bounds failure.
     let index = ((bits >> 23) & 0xFF) as usize;
-    let frac = (bits & 0x7F_FFFF) as u64;
-    // `index + 1 <= 256` always holds, so both knots exist; `get` keeps this panic-free anyway.
-    let (lo, hi) = match (HALF_NORMAL_Q24.get(index), HALF_NORMAL_Q24.get(index + 1)) {
-        (Some(&lo), Some(&hi)) => (lo, hi),
-        _ => (0, 0),
-    };
-    let magnitude = lo + (((hi - lo) as u64 * frac) >> 23) as u32;
-    if bits >> 31 == 0 {
-        magnitude as i32
-    } else {
-        -(magnitude as i32)
-    }
+    let lo = HALF_NORMAL_Q24[index];
+    let hi = HALF_NORMAL_Q24[index + 1];
+    // 16 bits of interpolation in 32-bit arithmetic (a 64-bit multiply is slow across vector
+    // lanes and on small cores): the knot gap is below 2^24, so (gap >> 8) * frac < 2^32, and the
+    // truncation costs at most 2^-16 of a unit.
+    let frac = (bits >> 7) & 0xFFFF;
+    let magnitude = (lo + ((((hi - lo) >> 8) * frac) >> 8)) as i32;
+    // Branch-free sign: all ones when the top bit is set, then two's-complement negation.
+    let sign = (bits as i32) >> 31;
+    (magnitude ^ sign) - sign
 }
 
 #[cfg(test)]
@@ -206,6 +259,20 @@ mod tests {
         let mut s = key.stream(10);
         let d: [i32; 8] = core::array::from_fn(|_| s.next_q24());
         assert_ne!(a, d);
+    }
+
+    #[test]
+    fn lane_streams_match_the_scalar_streams() {
+        let digest = NoiseKey::new(42).with_iteration(3).digest();
+        let mut lanes = LaneStreams::<8>::new(digest, 16);
+        let mut scalar: [NoiseStream; 8] =
+            core::array::from_fn(|l| NoiseStream::from_digest(digest, 16 + l as u32));
+        for _ in 0..100 {
+            let batch = lanes.next_q24();
+            for l in 0..8 {
+                assert_eq!(batch[l], scalar[l].next_q24());
+            }
+        }
     }
 
     #[test]

@@ -196,16 +196,18 @@ fn sin_cos_f32(x: f32) -> (f32, f32) {
     const PIO2_HI: f32 = 1.570_312_5;
     const PIO2_MID: f32 = 4.837_513e-4;
     const PIO2_LO: f32 = 7.549_79e-8;
-    let half = if x < 0.0 { -0.5 } else { 0.5 };
-    let k = (x * core::f32::consts::FRAC_2_PI + half) as i32;
-    let kf = k as f32;
+    // Round x * 2/pi to the nearest integer with the 1.5 * 2^23 trick: the sum lands in
+    // [2^23, 2^24), where the spacing of f32 is 1, so the integer sits in the mantissa.
+    const ROUNDER: f32 = 12_582_912.0;
+    let shifted = x * core::f32::consts::FRAC_2_PI + ROUNDER;
+    let kf = shifted - ROUNDER;
+    let k = shifted.to_bits().wrapping_sub(ROUNDER.to_bits());
     let r = ((x - kf * PIO2_HI) - kf * PIO2_MID) - kf * PIO2_LO;
     let z = r * r;
     let s = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
     let c = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
     // Quadrant k mod 4 maps (s, c) to (s, c), (c, -s), (-s, -c), (-c, s). Done with bit masks,
     // not a branch: headings near zero flip between quadrants 0 and 3 at random.
-    let k = k as u32;
     let swap = (k & 1).wrapping_neg();
     let (sb, cb) = (s.to_bits(), c.to_bits());
     let sin_bits = ((sb & !swap) | (cb & swap)) ^ ((k & 2) << 30);

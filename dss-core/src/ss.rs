@@ -26,9 +26,13 @@
 
 use crate::cost::ControlBounds;
 use crate::error::{ConfigError, SolveError};
-use crate::noise::{NoiseKey, NoiseStream};
+use crate::noise::{LaneStreams, NoiseKey, NORMAL_FRAC_BITS};
 use crate::scalar::Scalar;
 use crate::shape::Shape;
+
+/// Samples whose noise is drawn side by side. Any value gives the same results (each sample has
+/// its own stream); 8 fills an AVX2 register with `f32` lanes.
+pub const LANES: usize = 8;
 
 /// What one rollout step or the terminal state adds to a sample's score.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -285,8 +289,8 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
     ) -> Result<SsStatus<S>, SolveError> {
         problem.check_input()?;
         let blocks = problem.blocks();
-        if blocks > B {
-            return Err(SolveError::TooManyBlocks {
+        if blocks == 0 || blocks > B {
+            return Err(SolveError::BlockCount {
                 requested: blocks,
                 capacity: B,
             });
@@ -309,25 +313,32 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
     ) {
         let samples = self.config.samples;
         let horizon = self.config.horizon;
+        // A constant for single-agent solvers, so that the block loops vanish.
+        let blocks = if B == 1 { 1 } else { blocks };
 
-        // Pass 1: roll out, keep only the scores.
-        for m in 0..samples {
-            let mut noise = self.sample_noise(digest, m);
-            let mut state = problem.initial();
-            let mut cost = S::ZERO;
-            let mut collisions = 0u32;
-            let mut u = [[S::ZERO; NU]; B];
+        // Pass 1: roll out, keep only the scores. Samples go in chunks of LANES whose noise is
+        // drawn side by side (vectorised); each sample's numbers are those of its own stream.
+        for first in (0..samples).step_by(LANES) {
+            let count = (samples - first).min(LANES);
+            let mut streams = LaneStreams::<LANES>::new(digest, first as u32);
+            let mut states = [problem.initial(); LANES];
+            let mut costs = [S::ZERO; LANES];
+            let mut collisions = [0u32; LANES];
             for t in 0..horizon {
-                self.sample_controls(&mut noise, blocks, t, &mut u);
-                let stage = problem.step(t, &mut state, &u);
-                cost += stage.cost;
-                collisions = collisions.saturating_add(stage.collisions);
+                let eps = self.draw_noise(&mut streams, blocks, first);
+                for lane in 0..count {
+                    let u = self.sample_controls(&eps, blocks, t, lane);
+                    let stage = problem.step(t, &mut states[lane], &u);
+                    costs[lane] += stage.cost;
+                    collisions[lane] = collisions[lane].saturating_add(stage.collisions);
+                }
             }
-            let end = problem.terminal(&state);
-            cost += end.cost;
-            collisions = collisions.saturating_add(end.collisions);
-            self.ws.costs[m] = cost;
-            self.ws.collisions[m] = collisions.min(u16::MAX as u32) as u16;
+            for lane in 0..count {
+                let end = problem.terminal(&states[lane]);
+                self.ws.costs[first + lane] = costs[lane] + end.cost;
+                let n = collisions[lane].saturating_add(end.collisions);
+                self.ws.collisions[first + lane] = n.min(u16::MAX as u32) as u16;
+            }
         }
 
         // Best valid sample, lexicographic in (collisions, cost).
@@ -377,10 +388,7 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             }
         };
 
-        // Pass 2: regenerate the weighted samples' noise and accumulate.
-        for block in self.ws.step_sum[..blocks].iter_mut() {
-            *block = [[S::ZERO; NU]; H];
-        }
+        // Weights, into the selection buffer (its order is no longer needed).
         let mut weight_sum = S::ZERO;
         let mut weighted = 0u32;
         for m in 0..samples {
@@ -391,30 +399,51 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
                 best_n,
                 penalty,
             );
-            if dj == S::MAX {
+            let w = if dj == S::MAX {
+                S::ZERO
+            } else {
+                self.config.shape.weight(dj, gamma)
+            };
+            let w = if w > S::ZERO && w.is_finite() {
+                weight_sum += w;
+                weighted += 1;
+                w
+            } else {
+                S::ZERO
+            };
+            self.ws.shifted[m] = w;
+        }
+        status.weighted_samples = weighted;
+
+        // Pass 2: regenerate the weighted samples' noise and accumulate sum w (u - zeta).
+        for block in self.ws.step_sum[..blocks].iter_mut() {
+            *block = [[S::ZERO; NU]; H];
+        }
+        for first in (0..samples).step_by(LANES) {
+            let count = (samples - first).min(LANES);
+            let weights = &self.ws.shifted[first..first + count];
+            if weights.iter().all(|w| *w <= S::ZERO) {
                 continue;
             }
-            let w = self.config.shape.weight(dj, gamma);
-            if w <= S::ZERO || !w.is_finite() {
-                continue;
-            }
-            weight_sum += w;
-            weighted += 1;
-            let mut noise = self.sample_noise(digest, m);
-            if noise.is_none() {
-                continue; // the noise-free mean contributes weight but no step
-            }
-            let mut u = [[S::ZERO; NU]; B];
+            let mut w = [S::ZERO; LANES];
+            w[..count].copy_from_slice(weights);
+            let mut streams = LaneStreams::<LANES>::new(digest, first as u32);
             for t in 0..horizon {
-                self.sample_controls(&mut noise, blocks, t, &mut u);
-                for b in 0..blocks {
-                    for j in 0..NU {
-                        self.ws.step_sum[b][t][j] += w * (u[b][j] - self.ws.plan[b][t][j]);
+                let eps = self.draw_noise(&mut streams, blocks, first);
+                for lane in 0..count {
+                    if w[lane] <= S::ZERO {
+                        continue;
+                    }
+                    let u = self.sample_controls(&eps, blocks, t, lane);
+                    for b in 0..blocks {
+                        for j in 0..NU {
+                            self.ws.step_sum[b][t][j] +=
+                                w[lane] * (u[b][j] - self.ws.plan[b][t][j]);
+                        }
                     }
                 }
             }
         }
-        status.weighted_samples = weighted;
 
         // The best sample's weight is positive (see `shape`), so weight_sum > 0 here.
         if weight_sum > S::ZERO {
@@ -429,40 +458,55 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         }
     }
 
-    /// The noise stream of sample `m`, or `None` for the noise-free mean sample.
-    #[inline]
-    fn sample_noise(&self, digest: u64, m: usize) -> Option<NoiseStream> {
-        if m == 0 && self.config.include_mean {
-            None
-        } else {
-            Some(NoiseStream::from_digest(digest, m as u32))
+    /// One step's noise `sigma * z` for every block in use and every lane of a chunk starting at
+    /// sample `first`; the noise-free mean sample (sample 0, if configured) gets zeros.
+    #[inline(always)]
+    fn draw_noise(
+        &self,
+        streams: &mut LaneStreams<LANES>,
+        blocks: usize,
+        first: usize,
+    ) -> [[[S; LANES]; NU]; B] {
+        let mut eps = [[[S::ZERO; LANES]; NU]; B];
+        for b in 0..blocks {
+            for j in 0..NU {
+                let z = streams.next_q24();
+                let sigma = self.config.sigma[j];
+                for l in 0..LANES {
+                    eps[b][j][l] = sigma * S::from_fixed(z[l], NORMAL_FRAC_BITS);
+                }
+            }
         }
+        if first == 0 && self.config.include_mean {
+            for b in 0..blocks {
+                for j in 0..NU {
+                    eps[b][j][0] = S::ZERO;
+                }
+            }
+        }
+        eps
     }
 
-    /// Controls of step `t` for every block in use: `clamp(zeta + sigma * z)`.
+    /// Controls of step `t` of one lane for every block in use: `clamp(zeta + eps)`.
     #[inline(always)]
     fn sample_controls(
         &self,
-        noise: &mut Option<NoiseStream>,
+        eps: &[[[S; LANES]; NU]; B],
         blocks: usize,
         t: usize,
-        u: &mut [[S; NU]; B],
-    ) {
+        lane: usize,
+    ) -> [[S; NU]; B] {
+        let mut u = [[S::ZERO; NU]; B];
         for b in 0..blocks {
             let mean = &self.ws.plan[b][t];
-            let ub = &mut u[b];
-            match noise {
-                Some(stream) => {
-                    for j in 0..NU {
-                        ub[j] = mean[j] + self.config.sigma[j] * stream.next_normal::<S>();
-                    }
-                }
-                None => *ub = *mean,
+            for j in 0..NU {
+                u[b][j] = mean[j] + eps[b][j][lane];
             }
             if let Some(bounds) = &self.config.bounds {
-                bounds.clamp(ub);
+                bounds.clamp(&mut u[b]);
             }
         }
+        u
     }
 }
 

@@ -1,7 +1,9 @@
 //! `dss`: command-line front end of dss-host.
 
 use clap::{Parser, Subcommand, ValueEnum};
-use dss_host::single::{run_single, ShapeKind, SingleSettings, System, GOAL_TOLERANCE, MAX_SAMPLES};
+use dss_host::single::{
+    run_single, ShapeKind, SingleSettings, System, GOAL_TOLERANCE, MAX_SAMPLES,
+};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -119,9 +121,19 @@ fn run(kind: ShapeKind, settings: &SingleSettings, out: &PathBuf) -> std::io::Re
         let outcome = run_single::<f32>(system, kind, settings);
         let seconds = start.elapsed().as_secs_f64();
         for (tick, p) in outcome.positions.iter().enumerate() {
-            writeln!(csv, "{},{},{tick},{},{},{}", system.name(), kind.name(), p[0], p[1], p[2])?;
+            writeln!(
+                csv,
+                "{},{},{tick},{},{},{}",
+                system.name(),
+                kind.name(),
+                p[0],
+                p[1],
+                p[2]
+            )?;
         }
-        let arrived = outcome.arrived_at.map_or("no".to_string(), |t| t.to_string());
+        let arrived = outcome
+            .arrived_at
+            .map_or("no".to_string(), |t| t.to_string());
         println!(
             "| {} | {arrived} | {:.3} | {} | {seconds:.2} |",
             system.name(),
