@@ -146,18 +146,16 @@ pub fn segment_enters_ball<S: Scalar, const D: usize>(
         vv += v * v;
     }
     let outside = dd - reach * reach;
-    if outside < S::ZERO {
-        return true; // starts inside
-    }
-    if dv >= S::ZERO {
-        return false; // moving away: the start is the closest point
-    }
-    if -dv >= vv {
-        // The closest point is the end: |d + v|^2 < reach^2.
-        return outside + dv + dv + vv < S::ZERO;
-    }
-    // Interior minimum |d|^2 - dv^2 / vv, compared after multiplying through by vv > 0.
-    outside * vv < dv * dv
+    // Evaluated without branches (`&`, `|` on booleans), so that it vectorises across lanes:
+    // inside at the start; or moving closer (dv < 0) and either the closest point is the end
+    // (-dv >= vv: |d + v|^2 < reach^2) or it is interior (|d|^2 - dv^2 / vv < reach^2,
+    // multiplied through by vv > 0).
+    let starts_inside = outside < S::ZERO;
+    let approaching = dv < S::ZERO;
+    let end_closest = -dv >= vv;
+    let end_inside = outside + dv + dv + vv < S::ZERO;
+    let interior_inside = outside * vv < dv * dv;
+    starts_inside | (approaching & ((end_closest & end_inside) | (!end_closest & interior_inside)))
 }
 
 /// Whether the segment `p0 -> p1` passes inside the vertical cylinder of radius `reach` about
@@ -312,13 +310,50 @@ impl<S: Scalar, const NX: usize, const NU: usize, const NO: usize> TrackingCost<
     /// Running cost of reaching `x_next` with control `u`.
     #[inline]
     pub fn stage(&self, x_next: &[S; NX], u: &[S; NU]) -> S {
-        weighted_sq(&self.q, x_next, &self.x_ref) + weighted_sq(&self.r, u, &self.u_ref)
+        let [c] = self.stage_lanes(&x_next.map(|v| [v]), &u.map(|v| [v]));
+        c
     }
 
     /// Terminal cost of the last state.
     #[inline]
     pub fn terminal(&self, x: &[S; NX]) -> S {
-        weighted_sq(&self.qf, x, &self.x_ref)
+        let [c] = self.terminal_lanes(&x.map(|v| [v]));
+        c
+    }
+
+    /// [`TrackingCost::stage`] for `L` robots side by side.
+    #[inline(always)]
+    pub fn stage_lanes<const L: usize>(&self, x_next: &[[S; L]; NX], u: &[[S; L]; NU]) -> [S; L] {
+        let mut cost = weighted_sq_lanes(&self.q, x_next, &self.x_ref);
+        let control = weighted_sq_lanes(&self.r, u, &self.u_ref);
+        for l in 0..L {
+            cost[l] += control[l];
+        }
+        cost
+    }
+
+    /// [`TrackingCost::terminal`] for `L` robots side by side.
+    #[inline(always)]
+    pub fn terminal_lanes<const L: usize>(&self, x: &[[S; L]; NX]) -> [S; L] {
+        weighted_sq_lanes(&self.qf, x, &self.x_ref)
+    }
+
+    /// [`TrackingCost::obstacle_hits`] for `L` robots side by side, added to `hits`.
+    #[inline(always)]
+    pub fn add_obstacle_hits_lanes<const L: usize>(
+        &self,
+        p0: &[[S; L]; 3],
+        p1: &[[S; L]; 3],
+        hits: &mut [u32; L],
+    ) {
+        for obstacle in self.obstacles.iter() {
+            for l in 0..L {
+                let a = [p0[0][l], p0[1][l], p0[2][l]];
+                let b = [p1[0][l], p1[1][l], p1[2][l]];
+                hits[l] =
+                    hits[l].saturating_add(obstacle.swept_hit(&a, &b, self.agent_radius) as u32);
+            }
+        }
     }
 
     /// Number of obstacles touched by the motion from `p0` to `p1`.
@@ -331,14 +366,20 @@ impl<S: Scalar, const NX: usize, const NU: usize, const NO: usize> TrackingCost<
     }
 }
 
-/// `sum_k w_k (a_k - b_k)^2`. Every component enters the sum (a zero weight still multiplies),
-/// so a non-finite state always shows up as a non-finite cost.
-#[inline]
-fn weighted_sq<S: Scalar, const N: usize>(w: &[S; N], a: &[S; N], b: &[S; N]) -> S {
-    let mut sum = S::ZERO;
+/// `sum_k w_k (a_k - b_k)^2` per lane. Every component enters the sum (a zero weight still
+/// multiplies), so a non-finite state always shows up as a non-finite cost.
+#[inline(always)]
+fn weighted_sq_lanes<S: Scalar, const N: usize, const L: usize>(
+    w: &[S; N],
+    a: &[[S; L]; N],
+    b: &[S; N],
+) -> [S; L] {
+    let mut sum = [S::ZERO; L];
     for k in 0..N {
-        let d = a[k] - b[k];
-        sum += w[k] * d * d;
+        for l in 0..L {
+            let d = a[k][l] - b[k];
+            sum[l] += w[k] * d * d;
+        }
     }
     sum
 }

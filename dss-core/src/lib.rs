@@ -1,8 +1,6 @@
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
-// Numeric kernels index several arrays with one counter; iterator chains would hide that.
-#![allow(clippy::needless_range_loop)]
 //! # dss-core
 //!
 //! The agent core of *distributed stochastic search* (DSS) for multi-agent model predictive
@@ -56,4 +54,4 @@ pub use mpc::{Mpc, SingleAgent, Solution};
 pub use noise::{NoiseKey, NoiseStream};
 pub use scalar::Scalar;
 pub use shape::Shape;
-pub use ss::{Rollout, Solver, SsConfig, SsStatus, StageCost, Workspace};
+pub use ss::{LaneScores, Rollout, Solver, SsConfig, SsStatus, Workspace, LANES};

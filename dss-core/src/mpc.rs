@@ -5,7 +5,7 @@ use crate::dynamics::Dynamics;
 use crate::error::{ConfigError, SolveError};
 use crate::noise::NoiseKey;
 use crate::scalar::Scalar;
-use crate::ss::{Rollout, Solver, SsConfig, SsStatus, StageCost};
+use crate::ss::{LaneScores, Rollout, Solver, SsConfig, SsStatus, LANES};
 
 /// One agent's rollout: dynamics, cost and time step from a given initial state.
 #[derive(Clone, Copy, Debug)]
@@ -26,7 +26,7 @@ where
     S: Scalar,
     D: Dynamics<S, NX, NU>,
 {
-    type State = [S; NX];
+    type State = [[S; LANES]; NX];
 
     fn check_input(&self) -> Result<(), SolveError> {
         if self.x0.iter().all(|v| v.is_finite()) {
@@ -37,30 +37,31 @@ where
     }
 
     #[inline]
-    fn initial(&self) -> [S; NX] {
-        self.x0
+    fn initial(&self) -> Self::State {
+        self.x0.map(|v| [v; LANES])
     }
 
     #[inline(always)]
-    fn step(&self, _t: usize, x: &mut [S; NX], u: &[[S; NU]; 1]) -> StageCost<S> {
-        let next = self.dynamics.step(x, &u[0], self.dt);
-        let cost = self.cost.stage(&next, &u[0]);
-        let collisions = if self.cost.obstacles().is_empty() {
-            0
-        } else {
+    fn step(
+        &self,
+        _t: usize,
+        x: &mut Self::State,
+        u: &[[[S; LANES]; NU]; 1],
+        scores: &mut LaneScores<S>,
+    ) {
+        let before = self.dynamics.position_lanes(x);
+        self.dynamics.step_lanes(x, &u[0], self.dt);
+        scores.add_costs(&self.cost.stage_lanes(x, &u[0]));
+        if !self.cost.obstacles().is_empty() {
+            let after = self.dynamics.position_lanes(x);
             self.cost
-                .obstacle_hits(&self.dynamics.position(x), &self.dynamics.position(&next))
-        };
-        *x = next;
-        StageCost { cost, collisions }
+                .add_obstacle_hits_lanes(&before, &after, &mut scores.collisions);
+        }
     }
 
     #[inline]
-    fn terminal(&self, x: &[S; NX]) -> StageCost<S> {
-        StageCost {
-            cost: self.cost.terminal(x),
-            collisions: 0,
-        }
+    fn terminal(&self, x: &Self::State, scores: &mut LaneScores<S>) {
+        scores.add_costs(&self.cost.terminal_lanes(x));
     }
 }
 

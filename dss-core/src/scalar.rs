@@ -64,6 +64,12 @@ pub trait Scalar:
     fn sin_cos(self) -> (Self, Self) {
         (self.sin(), self.cos())
     }
+    /// [`Scalar::sin_cos`] of `L` values side by side (a type may vectorise it); lane `l` must
+    /// equal `x[l].sin_cos()` bit for bit.
+    #[inline(always)]
+    fn sin_cos_lanes<const L: usize>(x: &[Self; L]) -> ([Self; L], [Self; L]) {
+        sin_cos_lanes_by_element(x)
+    }
     /// Absolute value.
     #[inline]
     fn abs(self) -> Self {
@@ -99,7 +105,7 @@ pub trait Scalar:
 }
 
 macro_rules! float_scalar {
-    ($t:ty, $sqrt:path, $sin:path, $cos:path, $sin_cos:path, $exp:path, $ln:path) => {
+    ($t:ty, $sqrt:path, $sin:path, $cos:path, $sin_cos:path, $sin_cos_lanes:path, $exp:path, $ln:path) => {
         impl Scalar for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -142,6 +148,10 @@ macro_rules! float_scalar {
             fn sin_cos(self) -> (Self, Self) {
                 $sin_cos(self)
             }
+            #[inline(always)]
+            fn sin_cos_lanes<const L: usize>(x: &[Self; L]) -> ([Self; L], [Self; L]) {
+                $sin_cos_lanes(x)
+            }
             #[inline]
             fn exp(self) -> Self {
                 $exp(self)
@@ -160,6 +170,7 @@ float_scalar!(
     sin_f32,
     cos_f32,
     sin_cos_f32,
+    sin_cos_lanes_f32,
     libm::expf,
     libm::logf
 );
@@ -169,6 +180,7 @@ float_scalar!(
     libm::sin,
     libm::cos,
     libm::sincos,
+    sin_cos_lanes_by_element,
     libm::exp,
     libm::log
 );
@@ -181,17 +193,30 @@ fn cos_f32(x: f32) -> f32 {
     sin_cos_f32(x).1
 }
 
-/// Sine and cosine in `f32` with one shared range reduction (Cody-Waite by pi/2, then the
-/// Cephes minimax polynomials on [-pi/4, pi/4]); absolute error below 2e-7 for |x| < 8192,
-/// where `libm` takes over. Plain multiplies and adds only (no fused multiply-add), so every
-/// target computes the same bits. It is the hot path of every rollout (unicycle, Dubins car
-/// and quadcopter all turn a heading into a direction), about three times faster than
-/// `libm::sinf` and `libm::cosf` called apart.
-#[inline]
-fn sin_cos_f32(x: f32) -> (f32, f32) {
-    if x.is_nan() || x.abs() >= 8192.0 {
-        return (libm::sinf(x), libm::cosf(x)); // also NaN and infinities
+#[inline(always)]
+fn sin_cos_lanes_by_element<S: Scalar, const L: usize>(x: &[S; L]) -> ([S; L], [S; L]) {
+    let mut sin = [S::ZERO; L];
+    let mut cos = [S::ZERO; L];
+    for l in 0..L {
+        (sin[l], cos[l]) = x[l].sin_cos();
     }
+    (sin, cos)
+}
+
+#[inline(always)]
+fn sin_cos_f32(x: f32) -> (f32, f32) {
+    let (s, c) = sin_cos_lanes_f32(&[x]);
+    (s[0], c[0])
+}
+
+/// Sine and cosine in `f32` of `L` values with one shared range reduction (Cody-Waite by pi/2,
+/// then the Cephes minimax polynomials on [-pi/4, pi/4]); absolute error below 2e-7 for
+/// |x| < 8192, where `libm` takes over. Branch-free and lane-wise, so the compiler vectorises
+/// it; plain multiplies and adds only (no fused multiply-add), so every target computes the same
+/// bits, and the scalar [`Scalar::sin_cos`] is this with one lane. It is the hot path of every
+/// rollout (the unicycle, Dubins car and quadcopter all turn angles into directions).
+#[inline(always)]
+fn sin_cos_lanes_f32<const L: usize>(x: &[f32; L]) -> ([f32; L], [f32; L]) {
     // Exactly representable pieces of pi/2: k * PIO2_HI is exact for |k| < 2^13.
     const PIO2_HI: f32 = 1.570_312_5;
     const PIO2_MID: f32 = 4.837_513e-4;
@@ -199,20 +224,39 @@ fn sin_cos_f32(x: f32) -> (f32, f32) {
     // Round x * 2/pi to the nearest integer with the 1.5 * 2^23 trick: the sum lands in
     // [2^23, 2^24), where the spacing of f32 is 1, so the integer sits in the mantissa.
     const ROUNDER: f32 = 12_582_912.0;
-    let shifted = x * core::f32::consts::FRAC_2_PI + ROUNDER;
-    let kf = shifted - ROUNDER;
-    let k = shifted.to_bits().wrapping_sub(ROUNDER.to_bits());
-    let r = ((x - kf * PIO2_HI) - kf * PIO2_MID) - kf * PIO2_LO;
-    let z = r * r;
-    let s = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
-    let c = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
-    // Quadrant k mod 4 maps (s, c) to (s, c), (c, -s), (-s, -c), (-c, s). Done with bit masks,
-    // not a branch: headings near zero flip between quadrants 0 and 3 at random.
-    let swap = (k & 1).wrapping_neg();
-    let (sb, cb) = (s.to_bits(), c.to_bits());
-    let sin_bits = ((sb & !swap) | (cb & swap)) ^ ((k & 2) << 30);
-    let cos_bits = ((cb & !swap) | (sb & swap)) ^ ((k.wrapping_add(1) & 2) << 30);
-    (f32::from_bits(sin_bits), f32::from_bits(cos_bits))
+    const LIMIT: f32 = 8192.0;
+    let mut sin = [0.0f32; L];
+    let mut cos = [0.0f32; L];
+    let mut out_of_range = false;
+    for l in 0..L {
+        // Out-of-range lanes (and NaN) compute on 0 here and are redone below.
+        let in_range = x[l].abs() < LIMIT;
+        out_of_range |= !in_range;
+        let v = if in_range { x[l] } else { 0.0 };
+        let shifted = v * core::f32::consts::FRAC_2_PI + ROUNDER;
+        let kf = shifted - ROUNDER;
+        let k = shifted.to_bits().wrapping_sub(ROUNDER.to_bits());
+        let r = ((v - kf * PIO2_HI) - kf * PIO2_MID) - kf * PIO2_LO;
+        let z = r * r;
+        let s = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+        let c =
+            1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+        // Quadrant k mod 4 maps (s, c) to (s, c), (c, -s), (-s, -c), (-c, s): bit masks, not
+        // branches (headings near zero flip between quadrants 0 and 3 at random).
+        let swap = (k & 1).wrapping_neg();
+        let (sb, cb) = (s.to_bits(), c.to_bits());
+        sin[l] = f32::from_bits(((sb & !swap) | (cb & swap)) ^ ((k & 2) << 30));
+        cos[l] = f32::from_bits(((cb & !swap) | (sb & swap)) ^ ((k.wrapping_add(1) & 2) << 30));
+    }
+    if out_of_range {
+        for l in 0..L {
+            if x[l].is_nan() || x[l].abs() >= LIMIT {
+                sin[l] = libm::sinf(x[l]);
+                cos[l] = libm::cosf(x[l]);
+            }
+        }
+    }
+    (sin, cos)
 }
 
 #[cfg(test)]

@@ -34,35 +34,68 @@ use crate::shape::Shape;
 /// its own stream); 8 fills an AVX2 register with `f32` lanes.
 pub const LANES: usize = 8;
 
-/// What one rollout step or the terminal state adds to a sample's score.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StageCost<S> {
-    /// Cost in cost units.
-    pub cost: S,
-    /// Collisions (each weighs [`SsConfig::collision_penalty`]).
-    pub collisions: u32,
+/// Scores of one chunk of `LANES` samples: cost and collision count per lane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaneScores<S> {
+    /// Cost in cost units, per lane.
+    pub cost: [S; LANES],
+    /// Collisions per lane (each weighs [`SsConfig::collision_penalty`]).
+    pub collisions: [u32; LANES],
 }
 
-/// The problem the search scores samples against: it rolls a control sequence out step by step.
+impl<S: Scalar> LaneScores<S> {
+    /// All zero.
+    pub const fn new() -> Self {
+        Self {
+            cost: [S::ZERO; LANES],
+            collisions: [0; LANES],
+        }
+    }
+
+    /// Adds one cost per lane.
+    #[inline(always)]
+    pub fn add_costs(&mut self, cost: &[S; LANES]) {
+        for l in 0..LANES {
+            self.cost[l] += cost[l];
+        }
+    }
+}
+
+impl<S: Scalar> Default for LaneScores<S> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The problem the search scores samples against: it rolls out `LANES` control sequences side
+/// by side, step by step (structure of arrays, so that the compiler can vectorise across
+/// samples; lane `l` must not depend on any other lane).
 ///
 /// `B` is the number of control blocks the workspace holds; [`Rollout::blocks`] may use fewer.
 pub trait Rollout<S: Scalar, const NU: usize, const B: usize> {
-    /// The rolled-out state (for a single agent its state vector).
+    /// The rolled-out state of `LANES` samples (for a single agent `[[S; LANES]; NX]`).
     type State: Copy;
 
-    /// Number of blocks in use, at most `B`.
+    /// Number of blocks in use, 1 to `B`.
     fn blocks(&self) -> usize {
         B
     }
     /// Checks the problem's input (initial state, references) before a solve.
     fn check_input(&self) -> Result<(), SolveError>;
-    /// The state at the start of every rollout.
+    /// The state at the start of every rollout, in every lane.
     fn initial(&self) -> Self::State;
-    /// Applies the controls of step `t` (one per block; unused blocks hold zeros) and scores
-    /// the step. A rollout must let non-finite states show up as a non-finite cost.
-    fn step(&self, t: usize, state: &mut Self::State, u: &[[S; NU]; B]) -> StageCost<S>;
-    /// Scores the final state.
-    fn terminal(&self, state: &Self::State) -> StageCost<S>;
+    /// Applies the controls of step `t`, `u[block][control][lane]` (unused blocks hold zeros),
+    /// and adds each lane's step cost and collisions to `scores`. A rollout must let non-finite
+    /// states show up as a non-finite cost.
+    fn step(
+        &self,
+        t: usize,
+        state: &mut Self::State,
+        u: &[[[S; LANES]; NU]; B],
+        scores: &mut LaneScores<S>,
+    );
+    /// Adds the terminal cost (and collisions) of each lane's final state.
+    fn terminal(&self, state: &Self::State, scores: &mut LaneScores<S>);
 }
 
 /// Stochastic-search settings. [`SsConfig::new`] fills the documented defaults.
@@ -321,23 +354,18 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         for first in (0..samples).step_by(LANES) {
             let count = (samples - first).min(LANES);
             let mut streams = LaneStreams::<LANES>::new(digest, first as u32);
-            let mut states = [problem.initial(); LANES];
-            let mut costs = [S::ZERO; LANES];
-            let mut collisions = [0u32; LANES];
+            let mut state = problem.initial();
+            let mut scores = LaneScores::new();
             for t in 0..horizon {
                 let eps = self.draw_noise(&mut streams, blocks, first);
-                for lane in 0..count {
-                    let u = self.sample_controls(&eps, blocks, t, lane);
-                    let stage = problem.step(t, &mut states[lane], &u);
-                    costs[lane] += stage.cost;
-                    collisions[lane] = collisions[lane].saturating_add(stage.collisions);
-                }
+                let u = self.sample_controls(&eps, blocks, t);
+                problem.step(t, &mut state, &u, &mut scores);
             }
+            problem.terminal(&state, &mut scores);
             for lane in 0..count {
-                let end = problem.terminal(&states[lane]);
-                self.ws.costs[first + lane] = costs[lane] + end.cost;
-                let n = collisions[lane].saturating_add(end.collisions);
-                self.ws.collisions[first + lane] = n.min(u16::MAX as u32) as u16;
+                self.ws.costs[first + lane] = scores.cost[lane];
+                self.ws.collisions[first + lane] =
+                    scores.collisions[lane].min(u16::MAX as u32) as u16;
             }
         }
 
@@ -430,15 +458,15 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             let mut streams = LaneStreams::<LANES>::new(digest, first as u32);
             for t in 0..horizon {
                 let eps = self.draw_noise(&mut streams, blocks, first);
+                let u = self.sample_controls(&eps, blocks, t);
                 for lane in 0..count {
                     if w[lane] <= S::ZERO {
                         continue;
                     }
-                    let u = self.sample_controls(&eps, blocks, t, lane);
                     for b in 0..blocks {
                         for j in 0..NU {
                             self.ws.step_sum[b][t][j] +=
-                                w[lane] * (u[b][j] - self.ws.plan[b][t][j]);
+                                w[lane] * (u[b][j][lane] - self.ws.plan[b][t][j]);
                         }
                     }
                 }
@@ -487,23 +515,27 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         eps
     }
 
-    /// Controls of step `t` of one lane for every block in use: `clamp(zeta + eps)`.
+    /// Controls of step `t` of every lane and every block in use: `clamp(zeta + eps)`.
     #[inline(always)]
     fn sample_controls(
         &self,
         eps: &[[[S; LANES]; NU]; B],
         blocks: usize,
         t: usize,
-        lane: usize,
-    ) -> [[S; NU]; B] {
-        let mut u = [[S::ZERO; NU]; B];
+    ) -> [[[S; LANES]; NU]; B] {
+        let mut u = [[[S::ZERO; LANES]; NU]; B];
         for b in 0..blocks {
             let mean = &self.ws.plan[b][t];
             for j in 0..NU {
-                u[b][j] = mean[j] + eps[b][j][lane];
-            }
-            if let Some(bounds) = &self.config.bounds {
-                bounds.clamp(&mut u[b]);
+                for l in 0..LANES {
+                    u[b][j][l] = mean[j] + eps[b][j][l];
+                }
+                if let Some(bounds) = &self.config.bounds {
+                    let (lo, hi) = (bounds.lower[j], bounds.upper[j]);
+                    for l in 0..LANES {
+                        u[b][j][l] = u[b][j][l].clamp_to(lo, hi);
+                    }
+                }
             }
         }
         u

@@ -1,8 +1,8 @@
 //! Mathematical properties of the stochastic search, on small synthetic problems.
 
 use dss_core::{
-    ConfigError, Mpc, NoiseKey, Rollout, Shape, SolveError, Solver, SsConfig, StageCost,
-    TrackingCost, Unicycle,
+    ConfigError, LaneScores, Mpc, NoiseKey, Rollout, Shape, SolveError, Solver, SsConfig,
+    TrackingCost, Unicycle, LANES,
 };
 
 /// Cost `scale * sum_t |u_t - target|^2` (+ `collisions_per_step` per step), state = nothing.
@@ -31,22 +31,25 @@ impl Rollout<f64, 2, 1> for Bowl {
         Ok(())
     }
     fn initial(&self) {}
-    fn step(&self, _t: usize, _state: &mut (), u: &[[f64; 2]; 1]) -> StageCost<f64> {
-        let d0 = u[0][0] - self.target[0];
-        let d1 = u[0][1] - self.target[1];
-        let cost = if u[0][0] > self.nan_above {
-            f64::NAN
-        } else {
-            self.scale * (d0 * d0 + d1 * d1)
-        };
-        StageCost {
-            cost,
-            collisions: self.collisions_per_step,
+    fn step(
+        &self,
+        _t: usize,
+        _state: &mut (),
+        u: &[[[f64; LANES]; 2]; 1],
+        scores: &mut LaneScores<f64>,
+    ) {
+        for l in 0..LANES {
+            let d0 = u[0][0][l] - self.target[0];
+            let d1 = u[0][1][l] - self.target[1];
+            scores.cost[l] += if u[0][0][l] > self.nan_above {
+                f64::NAN
+            } else {
+                self.scale * (d0 * d0 + d1 * d1)
+            };
+            scores.collisions[l] += self.collisions_per_step;
         }
     }
-    fn terminal(&self, _state: &()) -> StageCost<f64> {
-        StageCost::default()
-    }
+    fn terminal(&self, _state: &(), _scores: &mut LaneScores<f64>) {}
 }
 
 const H: usize = 5;
@@ -163,15 +166,20 @@ fn collision_free_samples_win_over_cheaper_colliding_ones() {
             Ok(())
         }
         fn initial(&self) {}
-        fn step(&self, _t: usize, _s: &mut (), u: &[[f32; 1]; 1]) -> StageCost<f32> {
-            StageCost {
-                cost: (u[0][0] - 1.0) * (u[0][0] - 1.0),
-                collisions: (u[0][0] > 0.0) as u32,
+        fn step(
+            &self,
+            _t: usize,
+            _s: &mut (),
+            u: &[[[f32; LANES]; 1]; 1],
+            scores: &mut LaneScores<f32>,
+        ) {
+            for l in 0..LANES {
+                let v = u[0][0][l];
+                scores.cost[l] += (v - 1.0) * (v - 1.0);
+                scores.collisions[l] += (v > 0.0) as u32;
             }
         }
-        fn terminal(&self, _s: &()) -> StageCost<f32> {
-            StageCost::default()
-        }
+        fn terminal(&self, _s: &(), _scores: &mut LaneScores<f32>) {}
     }
     let mut config = SsConfig::new(256, 4, 30, [0.3]);
     config.shape = Shape::Mppi { eta: 0.05 };

@@ -8,15 +8,19 @@ use crate::scalar::Scalar;
 pub struct Dubins;
 
 impl<S: Scalar> Dynamics<S, 4, 2> for Dubins {
-    #[inline]
-    fn derivative(&self, x: &[S; 4], u: &[S; 2]) -> [S; 4] {
-        let (sin, cos) = x[2].sin_cos();
-        [x[3] * cos, x[3] * sin, u[0], u[1]]
-    }
+    const POSITION: [Option<usize>; 3] = [Some(0), Some(1), None];
 
-    #[inline]
-    fn position(&self, x: &[S; 4]) -> [S; 3] {
-        [x[0], x[1], S::ZERO]
+    #[inline(always)]
+    fn derivative_lanes<const L: usize>(&self, x: &[[S; L]; 4], u: &[[S; L]; 2]) -> [[S; L]; 4] {
+        let (sin, cos) = S::sin_cos_lanes(&x[2]);
+        let mut d = [[S::ZERO; L]; 4];
+        for l in 0..L {
+            d[0][l] = x[3][l] * cos[l];
+            d[1][l] = x[3][l] * sin[l];
+            d[2][l] = u[0][l];
+            d[3][l] = u[1][l];
+        }
+        d
     }
 }
 

@@ -44,31 +44,30 @@ impl<S: Scalar> Quadcopter<S> {
 }
 
 impl<S: Scalar> Dynamics<S, 12, 4> for Quadcopter<S> {
-    #[inline]
-    fn derivative(&self, x: &[S; 12], u: &[S; 4]) -> [S; 12] {
-        let (sphi, cphi) = x[6].sin_cos();
-        let (sth, cth) = x[7].sin_cos();
-        let (spsi, cpsi) = x[8].sin_cos();
-        let f_m = u[0] / self.mass;
-        [
-            x[3],
-            x[4],
-            x[5],
-            f_m * (cphi * sth * cpsi + sphi * spsi),
-            f_m * (cphi * sth * spsi - sphi * cpsi),
-            f_m * cphi * cth - self.gravity,
-            x[9],
-            x[10],
-            x[11],
-            u[1],
-            u[2],
-            u[3],
-        ]
-    }
+    const POSITION: [Option<usize>; 3] = [Some(0), Some(1), Some(2)];
 
-    #[inline]
-    fn position(&self, x: &[S; 12]) -> [S; 3] {
-        [x[0], x[1], x[2]]
+    #[inline(always)]
+    fn derivative_lanes<const L: usize>(&self, x: &[[S; L]; 12], u: &[[S; L]; 4]) -> [[S; L]; 12] {
+        let (sphi, cphi) = S::sin_cos_lanes(&x[6]);
+        let (sth, cth) = S::sin_cos_lanes(&x[7]);
+        let (spsi, cpsi) = S::sin_cos_lanes(&x[8]);
+        let mut d = [[S::ZERO; L]; 12];
+        for l in 0..L {
+            let f_m = u[0][l] / self.mass;
+            d[0][l] = x[3][l];
+            d[1][l] = x[4][l];
+            d[2][l] = x[5][l];
+            d[3][l] = f_m * (cphi[l] * sth[l] * cpsi[l] + sphi[l] * spsi[l]);
+            d[4][l] = f_m * (cphi[l] * sth[l] * spsi[l] - sphi[l] * cpsi[l]);
+            d[5][l] = f_m * cphi[l] * cth[l] - self.gravity;
+            d[6][l] = x[9][l];
+            d[7][l] = x[10][l];
+            d[8][l] = x[11][l];
+            d[9][l] = u[1][l];
+            d[10][l] = u[2][l];
+            d[11][l] = u[3][l];
+        }
+        d
     }
 
     fn rest_control(&self) -> [S; 4] {

@@ -8,15 +8,18 @@ use crate::scalar::Scalar;
 pub struct Unicycle;
 
 impl<S: Scalar> Dynamics<S, 3, 2> for Unicycle {
-    #[inline]
-    fn derivative(&self, x: &[S; 3], u: &[S; 2]) -> [S; 3] {
-        let (sin, cos) = x[2].sin_cos();
-        [u[0] * cos, u[0] * sin, u[1]]
-    }
+    const POSITION: [Option<usize>; 3] = [Some(0), Some(1), None];
 
-    #[inline]
-    fn position(&self, x: &[S; 3]) -> [S; 3] {
-        [x[0], x[1], S::ZERO]
+    #[inline(always)]
+    fn derivative_lanes<const L: usize>(&self, x: &[[S; L]; 3], u: &[[S; L]; 2]) -> [[S; L]; 3] {
+        let (sin, cos) = S::sin_cos_lanes(&x[2]);
+        let mut d = [[S::ZERO; L]; 3];
+        for l in 0..L {
+            d[0][l] = u[0][l] * cos[l];
+            d[1][l] = u[0][l] * sin[l];
+            d[2][l] = u[1][l];
+        }
+        d
     }
 }
 
