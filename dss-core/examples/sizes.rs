@@ -1,0 +1,22 @@
+//! Prints the memory footprint of solver workspaces (`cargo run -p dss-core --example sizes`).
+use core::mem::size_of;
+use dss_core::{Mpc, Solver, Unicycle};
+
+fn main() {
+    println!(
+        "Solver<f32, NU=2, B=1, H=30, M=1024> (unicycle, paper size): {} bytes",
+        size_of::<Solver<f32, 2, 1, 30, 1024>>()
+    );
+    println!(
+        "Solver<f32, NU=4, B=1, H=30, M=1024> (quadcopter): {} bytes",
+        size_of::<Solver<f32, 4, 1, 30, 1024>>()
+    );
+    println!(
+        "Solver<f32, NU=2, B=1, H=20, M=64>: {} bytes",
+        size_of::<Solver<f32, 2, 1, 20, 64>>()
+    );
+    println!(
+        "Mpc<f32, Unicycle, 8 obstacles, H=30, M=1024>: {} bytes",
+        size_of::<Mpc<f32, Unicycle, 3, 2, 8, 30, 1024>>()
+    );
+}
