@@ -95,6 +95,36 @@ impl fmt::Display for SolveError {
     }
 }
 
+/// Why a received value was refused by an agent (the agent's state is unchanged).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InboxError {
+    /// The sender claims this agent's own id.
+    OwnId,
+    /// The value holds NaN or infinity (or rolls out to it).
+    NonFinite,
+    /// A trajectory of the wrong length.
+    WrongLength {
+        /// Steps expected (the horizon).
+        expected: usize,
+        /// Steps received.
+        got: usize,
+    },
+}
+
+impl fmt::Display for InboxError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            InboxError::OwnId => write!(f, "the sender uses this agent's own id"),
+            InboxError::NonFinite => write!(f, "the received value is not finite"),
+            InboxError::WrongLength { expected, got } => {
+                write!(f, "trajectory of {got} steps, expected {expected}")
+            }
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for InboxError {}
 #[cfg(feature = "std")]
 impl std::error::Error for ConfigError {}
 #[cfg(feature = "std")]

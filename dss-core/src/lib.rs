@@ -37,19 +37,22 @@
 //! assert!((x[0] - 1.0).abs() < 0.2 && x[1].abs() < 0.2);
 //! ```
 
+pub mod admm;
 pub mod cost;
 pub mod dynamics;
 pub mod error;
 pub mod mpc;
+pub mod msg;
 pub mod noise;
 mod noise_table;
 pub mod scalar;
 pub mod shape;
 pub mod ss;
 
+pub use admm::{Agent, AgentConfig, Residual, Trajectory};
 pub use cost::{ControlBounds, Obstacle, TrackingCost};
 pub use dynamics::{Dubins, Dynamics, Quadcopter, Unicycle};
-pub use error::{ConfigError, SolveError};
+pub use error::{ConfigError, InboxError, SolveError};
 pub use mpc::{Mpc, SingleAgent, Solution};
 pub use noise::{NoiseKey, NoiseStream};
 pub use scalar::Scalar;

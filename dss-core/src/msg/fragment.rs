@@ -1,0 +1,418 @@
+//! Layer 3: fragments for radios with a small MTU (32, 127 and 251 bytes are common).
+//!
+//! # Fragment layout
+//!
+//! Every fragment is an 8-byte header followed by a slice of the frame (the
+//! [`encode`](super::encode) output, CRC included):
+//!
+//! ```text
+//! offset  size  field
+//! 0       2     sender      u16 little-endian: the sending agent
+//! 2       2     msg_id      u16 little-endian: the sender's message counter (wraps)
+//! 4       1     index       u8: 0..count
+//! 5       1     count       u8: fragments of this frame, 1..=255
+//! 6       2     frame_len   u16 little-endian: length of the whole frame, 1..=65535
+//! 8       ..    payload     frame[index * chunk .. min((index + 1) * chunk, frame_len)]
+//! ```
+//!
+//! with `chunk = ceil(frame_len / count)`. The sender picks the smallest `count` whose fragments
+//! fit the MTU (`count = ceil(frame_len / (mtu - 8))`) and splits the frame evenly, so the
+//! receiver can place and check every fragment from its header alone, in any order. Fragments
+//! carry no checksum of their own: the frame's CRC-32 catches a corrupted payload once the frame
+//! is reassembled.
+
+use super::FragmentError;
+
+/// Bytes of the fragment header.
+pub const FRAGMENT_HEADER_LEN: usize = 8;
+
+/// At most this many fragments per frame (the count is a `u8`).
+pub const MAX_FRAGMENTS: usize = 255;
+
+/// The parsed fragment header.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct FragHeader {
+    sender: u16,
+    msg_id: u16,
+    index: u8,
+    count: u8,
+    len: u16,
+}
+
+/// The byte range of fragment `index` of `count` in a frame of `len` bytes (`count >= 1`,
+/// `len >= 1`).
+fn range(len: usize, count: usize, index: usize) -> (usize, usize) {
+    let chunk = len.div_ceil(count);
+    let start = (index * chunk).min(len);
+    let end = (start + chunk).min(len);
+    (start, end)
+}
+
+/// Fragments needed for a frame of `len` bytes at `mtu`.
+///
+/// Errors: `mtu <= 8` ([`FragmentError::MtuTooSmall`]), an empty frame, a frame over 65535
+/// bytes, or more than 255 fragments.
+pub fn fragment_count(len: usize, mtu: usize) -> Result<usize, FragmentError> {
+    if mtu <= FRAGMENT_HEADER_LEN {
+        return Err(FragmentError::MtuTooSmall {
+            mtu,
+            min: FRAGMENT_HEADER_LEN + 1,
+        });
+    }
+    if len == 0 {
+        return Err(FragmentError::EmptyFrame);
+    }
+    if len > u16::MAX as usize {
+        return Err(FragmentError::FrameTooLong { len });
+    }
+    let needed = len.div_ceil(mtu - FRAGMENT_HEADER_LEN);
+    if needed > MAX_FRAGMENTS {
+        return Err(FragmentError::TooManyFragments { needed });
+    }
+    Ok(needed)
+}
+
+/// Writes fragment `index` of `frame` (cut for `mtu`) into `out`; returns its length, at most
+/// `mtu`. See the [module documentation](self) for the layout.
+pub fn fragment(
+    frame: &[u8],
+    sender: u16,
+    msg_id: u16,
+    mtu: usize,
+    index: usize,
+    out: &mut [u8],
+) -> Result<usize, FragmentError> {
+    let count = fragment_count(frame.len(), mtu)?;
+    if index >= count {
+        return Err(FragmentError::IndexOutOfRange);
+    }
+    let (start, end) = range(frame.len(), count, index);
+    let n = FRAGMENT_HEADER_LEN + (end - start);
+    let Some(out) = out.get_mut(..n) else {
+        return Err(FragmentError::BufferTooSmall);
+    };
+    out[0..2].copy_from_slice(&sender.to_le_bytes());
+    out[2..4].copy_from_slice(&msg_id.to_le_bytes());
+    out[4] = index as u8;
+    out[5] = count as u8;
+    out[6..8].copy_from_slice(&(frame.len() as u16).to_le_bytes());
+    out[FRAGMENT_HEADER_LEN..].copy_from_slice(&frame[start..end]);
+    Ok(n)
+}
+
+/// Cuts one frame into fragments, one at a time, into caller buffers.
+#[derive(Clone, Debug)]
+pub struct Fragmenter<'a> {
+    frame: &'a [u8],
+    sender: u16,
+    msg_id: u16,
+    mtu: usize,
+    count: usize,
+    next: usize,
+}
+
+impl<'a> Fragmenter<'a> {
+    /// A fragmenter of `frame` for `mtu` (errors as [`fragment_count`]).
+    pub fn new(
+        frame: &'a [u8],
+        sender: u16,
+        msg_id: u16,
+        mtu: usize,
+    ) -> Result<Self, FragmentError> {
+        let count = fragment_count(frame.len(), mtu)?;
+        Ok(Fragmenter {
+            frame,
+            sender,
+            msg_id,
+            mtu,
+            count,
+            next: 0,
+        })
+    }
+
+    /// Number of fragments.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Writes fragment `index` into `out` (see [`fragment`]).
+    pub fn write(&self, index: usize, out: &mut [u8]) -> Result<usize, FragmentError> {
+        fragment(self.frame, self.sender, self.msg_id, self.mtu, index, out)
+    }
+
+    /// Writes the next fragment into `out`; `None` once all are written. On an error the
+    /// fragment is not consumed (retry with a larger buffer).
+    pub fn next_fragment(&mut self, out: &mut [u8]) -> Option<Result<usize, FragmentError>> {
+        if self.next >= self.count {
+            return None;
+        }
+        let r = self.write(self.next, out);
+        if r.is_ok() {
+            self.next += 1;
+        }
+        Some(r)
+    }
+}
+
+fn parse_header(fragment: &[u8]) -> Result<(FragHeader, &[u8]), FragmentError> {
+    if fragment.len() < FRAGMENT_HEADER_LEN {
+        return Err(FragmentError::Malformed);
+    }
+    let (h, payload) = fragment.split_at(FRAGMENT_HEADER_LEN);
+    let header = FragHeader {
+        sender: u16::from_le_bytes([h[0], h[1]]),
+        msg_id: u16::from_le_bytes([h[2], h[3]]),
+        index: h[4],
+        count: h[5],
+        len: u16::from_le_bytes([h[6], h[7]]),
+    };
+    let (count, len, index) = (
+        header.count as usize,
+        header.len as usize,
+        header.index as usize,
+    );
+    if count == 0 || len == 0 || index >= count {
+        return Err(FragmentError::Malformed);
+    }
+    // Every fragment of an even split must hold at least one byte.
+    if (count - 1) * len.div_ceil(count) >= len {
+        return Err(FragmentError::Malformed);
+    }
+    let (start, end) = range(len, count, index);
+    if payload.len() != end - start {
+        return Err(FragmentError::Malformed);
+    }
+    Ok((header, payload))
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SlotState {
+    Free,
+    Partial,
+    /// Complete and handed out; kept so that late duplicates are recognised and ignored.
+    Done,
+}
+
+#[derive(Clone, Debug)]
+struct Slot<const MAX: usize> {
+    state: SlotState,
+    sender: u16,
+    msg_id: u16,
+    count: u8,
+    len: u16,
+    received: u16,
+    have: [u32; 8],
+    stamp: u32,
+    buf: [u8; MAX],
+}
+
+impl<const MAX: usize> Slot<MAX> {
+    const EMPTY: Self = Slot {
+        state: SlotState::Free,
+        sender: 0,
+        msg_id: 0,
+        count: 0,
+        len: 0,
+        received: 0,
+        have: [0; 8],
+        stamp: 0,
+        buf: [0; MAX],
+    };
+
+    fn has(&self, index: u8) -> bool {
+        self.have[(index / 32) as usize] & (1 << (index % 32)) != 0
+    }
+}
+
+/// Reassembles frames from fragments with fixed buffers: up to `SLOTS` frames in flight at once,
+/// each of at most `MAX` bytes (`MAX = max_encoded_len(N)` takes any `Message<N>`).
+///
+/// Fragments of different senders and message ids interleave and arrive in any order. A
+/// duplicate fragment is ignored, also after its frame is complete (a completed frame's slot
+/// remembers its sender and id until the slot is reused). A fragment that disagrees with the
+/// count or frame length of its slot is [`FragmentError::Conflict`]; one that is malformed is
+/// [`FragmentError::Malformed`]; one announcing more than `MAX` bytes is
+/// [`FragmentError::TooLarge`].
+///
+/// **Eviction**: a fragment of a new frame takes a free slot, else the oldest completed one,
+/// else it evicts the oldest *incomplete* frame (the one started longest ago), which is lost;
+/// [`Reassembler::evictions`] counts these. On a lossy radio an incomplete frame may never
+/// complete, so eviction, not refusal, keeps the reassembler live.
+///
+/// Memory is about `SLOTS * (MAX + 48)` bytes.
+#[derive(Clone, Debug)]
+pub struct Reassembler<const SLOTS: usize, const MAX: usize> {
+    slots: [Slot<MAX>; SLOTS],
+    clock: u32,
+    evictions: u32,
+}
+
+impl<const SLOTS: usize, const MAX: usize> Default for Reassembler<SLOTS, MAX> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
+    /// An empty reassembler.
+    pub const fn new() -> Self {
+        Reassembler {
+            slots: [Slot::EMPTY; SLOTS],
+            clock: 0,
+            evictions: 0,
+        }
+    }
+
+    /// Incomplete frames evicted so far to make room for new ones.
+    pub fn evictions(&self) -> u32 {
+        self.evictions
+    }
+
+    /// Incomplete frames currently held.
+    pub fn in_flight(&self) -> usize {
+        self.slots
+            .iter()
+            .filter(|s| s.state == SlotState::Partial)
+            .count()
+    }
+
+    /// Forgets every frame (the eviction count is kept).
+    pub fn clear(&mut self) {
+        for s in self.slots.iter_mut() {
+            s.state = SlotState::Free;
+        }
+    }
+
+    /// Takes one fragment; returns the complete frame when this fragment was the last one
+    /// missing, `Ok(None)` otherwise (also for a duplicate).
+    pub fn push(&mut self, fragment: &[u8]) -> Result<Option<&[u8]>, FragmentError> {
+        if SLOTS == 0 {
+            return Err(FragmentError::NoSlots);
+        }
+        let (h, payload) = parse_header(fragment)?;
+        if h.len as usize > MAX {
+            return Err(FragmentError::TooLarge {
+                len: h.len as usize,
+                capacity: MAX,
+            });
+        }
+        let found = self.slots.iter().position(|s| {
+            s.state != SlotState::Free && s.sender == h.sender && s.msg_id == h.msg_id
+        });
+        let i = match found {
+            Some(i) => {
+                let s = &self.slots[i];
+                let same = s.count == h.count && s.len == h.len;
+                match (s.state, same) {
+                    (SlotState::Partial, false) => return Err(FragmentError::Conflict),
+                    (SlotState::Done, true) => return Ok(None),
+                    (SlotState::Partial, true) => i,
+                    // A new frame reusing the id of a completed one.
+                    _ => self.start(i, &h),
+                }
+            }
+            None => {
+                let i = self.pick_slot();
+                self.start(i, &h)
+            }
+        };
+        let s = &mut self.slots[i];
+        if s.has(h.index) {
+            return Ok(None);
+        }
+        let (start, end) = range(h.len as usize, h.count as usize, h.index as usize);
+        s.buf[start..end].copy_from_slice(payload);
+        s.have[(h.index / 32) as usize] |= 1 << (h.index % 32);
+        s.received += 1;
+        if s.received == s.count as u16 {
+            s.state = SlotState::Done;
+            return Ok(Some(&s.buf[..s.len as usize]));
+        }
+        Ok(None)
+    }
+
+    /// Resets slot `i` for the frame of `h`; returns `i`.
+    fn start(&mut self, i: usize, h: &FragHeader) -> usize {
+        let stamp = self.clock;
+        self.clock = self.clock.wrapping_add(1);
+        let s = &mut self.slots[i];
+        s.state = SlotState::Partial;
+        s.sender = h.sender;
+        s.msg_id = h.msg_id;
+        s.count = h.count;
+        s.len = h.len;
+        s.received = 0;
+        s.have = [0; 8];
+        s.stamp = stamp;
+        i
+    }
+
+    /// A free slot, else the oldest completed one, else the oldest incomplete one (counted as
+    /// an eviction). `SLOTS >= 1`.
+    fn pick_slot(&mut self) -> usize {
+        if let Some(i) = self.slots.iter().position(|s| s.state == SlotState::Free) {
+            return i;
+        }
+        let oldest = |state: SlotState| {
+            let clock = self.clock;
+            self.slots
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.state == state)
+                .max_by_key(|(_, s)| clock.wrapping_sub(s.stamp))
+                .map(|(i, _)| i)
+        };
+        if let Some(i) = oldest(SlotState::Done) {
+            return i;
+        }
+        self.evictions = self.evictions.wrapping_add(1);
+        oldest(SlotState::Partial).unwrap_or(0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn even_split_covers_the_frame() {
+        for len in 1..600usize {
+            for mtu in [9usize, 10, 16, 32, 127, 251] {
+                let Ok(count) = fragment_count(len, mtu) else {
+                    continue;
+                };
+                let mut next = 0;
+                for i in 0..count {
+                    let (s, e) = range(len, count, i);
+                    assert_eq!(s, next);
+                    assert!(e > s, "empty fragment len {len} mtu {mtu}");
+                    assert!(e - s + FRAGMENT_HEADER_LEN <= mtu);
+                    next = e;
+                }
+                assert_eq!(next, len);
+            }
+        }
+    }
+
+    #[test]
+    fn eviction_takes_the_oldest_incomplete() {
+        let frame = [7u8; 40];
+        let mut r = Reassembler::<2, 64>::new();
+        let mut out = [0u8; 32];
+        // Three messages in flight, two slots: the first is evicted.
+        for id in 0..3u16 {
+            let n = fragment(&frame, 1, id, 32, 0, &mut out).unwrap();
+            assert_eq!(r.push(&out[..n]), Ok(None));
+        }
+        assert_eq!(r.evictions(), 1);
+        assert_eq!(r.in_flight(), 2);
+        // Completing id 2 and id 1 works; id 0 restarts (and evicts nothing: a slot is done).
+        for id in [2u16, 1] {
+            let n = fragment(&frame, 1, id, 32, 1, &mut out).unwrap();
+            assert_eq!(r.push(&out[..n]).unwrap(), Some(&frame[..]));
+        }
+        let n = fragment(&frame, 1, 0, 32, 1, &mut out).unwrap();
+        assert_eq!(r.push(&out[..n]), Ok(None));
+        assert_eq!(r.evictions(), 1);
+    }
+}

@@ -1,0 +1,162 @@
+//! Golden bytes: the wire format of protocol version 1 is fixed by these literals. A change here
+//! is a protocol change and must bump `PROTOCOL_VERSION`.
+
+use dss_core::msg::{
+    decode, decode_cobs, encode, encode_cobs, fragment, max_encoded_cobs_len, max_encoded_len,
+    wire_size, Body, Header, Message, Reassembler, Values, PROTOCOL_VERSION,
+};
+
+const N: usize = 8;
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn header() -> Header {
+    Header::new(3, 1000, 2, 77)
+}
+
+fn plain(v: &[f32]) -> Values<N> {
+    Values::plain(v).unwrap()
+}
+
+fn quant(v: &[f32]) -> Values<N> {
+    Values::quantised(v).unwrap()
+}
+
+fn state(q: bool) -> Message<N> {
+    let v = [1.0, -2.5, 0.25];
+    Message {
+        header: header(),
+        body: Body::State {
+            state: if q { quant(&v) } else { plain(&v) },
+        },
+    }
+}
+
+fn copy(q: bool) -> Message<N> {
+    let x0 = [0.5, 0.0, 1.5];
+    let u = [0.1, -0.2, 0.3, -0.4];
+    Message {
+        header: header(),
+        body: Body::Copy {
+            subject: 5,
+            x0: if q { quant(&x0) } else { plain(&x0) },
+            controls: if q { quant(&u) } else { plain(&u) },
+        },
+    }
+}
+
+fn global(q: bool) -> Message<N> {
+    let x = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+    let u = [0.5, -0.5];
+    Message {
+        header: header(),
+        body: Body::Global {
+            states: if q { quant(&x) } else { plain(&x) },
+            controls: if q { quant(&u) } else { plain(&u) },
+        },
+    }
+}
+
+fn encoded(msg: &Message<N>) -> Vec<u8> {
+    let mut buf = [0u8; max_encoded_len(N)];
+    let n = encode(msg, &mut buf).unwrap();
+    assert_eq!(n, wire_size(msg));
+    buf[..n].to_vec()
+}
+
+fn check(msg: Message<N>, golden: &str) {
+    let bytes = encoded(&msg);
+    assert_eq!(hex(&bytes), golden);
+    assert_eq!(decode::<N>(&bytes).unwrap(), msg);
+}
+
+#[test]
+fn golden_state_plain() {
+    check(
+        state(false),
+        "0103e807024d0000030000803f000020c00000803ef7787125",
+    );
+}
+
+#[test]
+fn golden_state_quantised() {
+    check(
+        state(true),
+        "0103e807024d00014001a0380333330180cd0cfc496600",
+    );
+}
+
+#[test]
+fn golden_copy_plain() {
+    check(
+        copy(false),
+        "0103e807024d010500030000003f000000000000c03f0004cdcccc3dcdcc4cbe9a99993ecdccccbe3c797b9f",
+    );
+}
+
+#[test]
+fn golden_copy_quantised() {
+    check(
+        copy(true),
+        "0103e807024d0105018001403803aa2a0000ff7f0167ce4c3704002000c0ff5f0180512b42f2",
+    );
+}
+
+#[test]
+fn golden_global_plain() {
+    check(global(false),
+        "0103e807024d0200060000803f0000004000004040000080400000a0400000c04000020000003f000000bf33c68d14");
+}
+
+#[test]
+fn golden_global_quantised() {
+    check(
+        global(true),
+        "0103e807024d020180014039065515aa2a00405555aa6aff7f010001803702ff7f0180ff5b8ffb",
+    );
+}
+
+#[test]
+fn golden_header_layout() {
+    // version, then varints: sender 3, tick 1000 = e8 07, round 2, seq 77 = 4d.
+    let bytes = encoded(&state(false));
+    assert_eq!(bytes[0], PROTOCOL_VERSION);
+    assert_eq!(&bytes[..6], &[0x01, 0x03, 0xe8, 0x07, 0x02, 0x4d]);
+}
+
+#[test]
+fn golden_cobs_frame() {
+    let msg = state(false);
+    let mut buf = [0u8; max_encoded_cobs_len(N)];
+    let n = encode_cobs(&msg, &mut buf).unwrap();
+    assert_eq!(
+        hex(&buf[..n]),
+        "070103e807024d0102030103803f010320c00107803ef778712500"
+    );
+    assert_eq!(buf[n - 1], 0);
+    assert_eq!(decode_cobs::<N>(&buf[..n]).unwrap(), msg);
+    assert_eq!(decode_cobs::<N>(&buf[..n - 1]).unwrap(), msg);
+}
+
+#[test]
+fn golden_fragment() {
+    let frame = encoded(&global(false));
+    let mut out = [0u8; 16];
+    // sender 0x0102, msg id 0x0304, MTU 16: the second fragment.
+    let n = fragment(&frame, 0x0102, 0x0304, 16, 1, &mut out).unwrap();
+    // Header 02 01 | 04 03 | index 01 | count 06 | frame_len 2f 00, then bytes 8..16.
+    assert_eq!(frame.len(), 47);
+    assert_eq!(hex(&out[..n]), "0201040301062f00060000803f000000");
+    let mut r = Reassembler::<1, { max_encoded_len(N) }>::new();
+    let count = dss_core::msg::fragment_count(frame.len(), 16).unwrap();
+    let mut done = None;
+    for i in (0..count).rev() {
+        let n = fragment(&frame, 0x0102, 0x0304, 16, i, &mut out).unwrap();
+        if let Some(f) = r.push(&out[..n]).unwrap() {
+            done = Some(f.to_vec());
+        }
+    }
+    assert_eq!(done.as_deref(), Some(&frame[..]));
+}
