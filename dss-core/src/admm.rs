@@ -31,8 +31,10 @@
 //! replaced by the last copy received from that holder while it is at most `max_age` ticks old,
 //! then dropped from the mean; a missing global `y_j` is replaced by the last one received, also
 //! aged out after `max_age` ticks, after which the block has no consensus term (the copy follows
-//! only `i`'s own collision avoidance). A neighbour whose state was not heard this tick is not a
-//! neighbour this tick. The agent keeps producing a plan whatever arrives.
+//! only `i`'s own collision avoidance). A neighbour whose state message is lost stays a neighbour
+//! for up to `max_age` ticks at its predicted state (the first step of its global, or of the
+//! copy's plan when no global is fresh), then leaves the neighbourhood. The agent keeps
+//! producing a plan whatever arrives.
 
 use crate::cost::{segment_enters_ball, TrackingCost};
 use crate::dynamics::Dynamics;
@@ -190,8 +192,11 @@ struct Received<T> {
 #[derive(Clone, Copy, Debug)]
 struct Neighbour<S, const NX: usize, const NU: usize, const H: usize> {
     id: u16,
-    /// Its state heard at the start of this tick: the copy's rollouts start there.
+    /// Its state at the start of this tick, heard or (when its state message was lost) predicted:
+    /// the copy's rollouts start there.
     x0: [S; NX],
+    /// Tick in which its state was last heard.
+    heard_tick: u32,
     /// Its latest global, `y_j, z_j`.
     global: Option<Received<Trajectory<S, NX, NU, H>>>,
     /// This agent's duals for the copy of `j`.
@@ -206,6 +211,40 @@ struct Heard<S, const NX: usize> {
     id: u16,
     x0: [S; NX],
     distance_sq: S,
+    /// Tick the state was heard in (older for a neighbour carried over on a prediction).
+    tick: u32,
+}
+
+/// Adds `entry` to the nearest-`B - 1` list: a repeat replaces the earlier entry; when full, the
+/// farthest is replaced if `entry` is nearer (ties: lower id wins, so that the result does not
+/// depend on arrival order).
+fn offer<S: Scalar, const NX: usize, const B: usize>(
+    list: &mut Vec<Heard<S, NX>, B>,
+    entry: Heard<S, NX>,
+) {
+    if let Some(existing) = list.iter_mut().find(|h| h.id == entry.id) {
+        *existing = entry;
+        return;
+    }
+    if B < 2 {
+        return;
+    }
+    if list.len() < B - 1 {
+        let _ = list.push(entry); // below capacity: cannot fail
+        return;
+    }
+    let farthest = list
+        .iter()
+        .enumerate()
+        .fold(None::<(usize, S, u16)>, |acc, (k, h)| match acc {
+            Some((_, d, id)) if (d, id) >= (h.distance_sq, h.id) => acc,
+            _ => Some((k, h.distance_sq, h.id)),
+        });
+    if let Some((k, d, id)) = farthest {
+        if (entry.distance_sq, entry.id) < (d, id) {
+            list[k] = entry;
+        }
+    }
 }
 
 /// The primal residual of a round, over the blocks that have a global: the consensus gap.
@@ -249,6 +288,8 @@ pub struct Agent<
     /// Holders whose copies were dropped because `held` was full.
     dropped_copies: u32,
     round: u16,
+    /// Sequence number of the next outgoing message.
+    seq: u32,
 }
 
 impl<
@@ -291,6 +332,7 @@ where
             held: Vec::new(),
             dropped_copies: 0,
             round: 0,
+            seq: 0,
         })
     }
 
@@ -302,6 +344,28 @@ where
     /// The configuration.
     pub fn config(&self) -> &AgentConfig<S, NU> {
         &self.config
+    }
+
+    /// The current tick (set by [`Agent::begin_tick`]).
+    pub fn tick(&self) -> u32 {
+        self.tick
+    }
+
+    /// The current ADMM round (set by [`Agent::local_update`]).
+    pub fn round(&self) -> u16 {
+        self.round
+    }
+
+    /// The state of this tick (set by [`Agent::begin_tick`]).
+    pub fn state(&self) -> &[S; NX] {
+        &self.x0
+    }
+
+    /// Takes the next outgoing sequence number (per sender, wrapping).
+    pub fn next_seq(&mut self) -> u32 {
+        let seq = self.seq;
+        self.seq = self.seq.wrapping_add(1);
+        seq
     }
 
     /// The robot's tracking cost (goal, weights, obstacles).
@@ -323,6 +387,21 @@ where
         }
         let horizon = self.config.ss.horizon;
         if tick != self.tick {
+            // Each neighbour's predicted state for this tick, in case its state message is lost:
+            // the first step of its global if fresh, else its copy's first step.
+            for k in 0..self.neighbours.len() {
+                let n = self.neighbours[k];
+                let fresh = n
+                    .global
+                    .filter(|g| self.tick.wrapping_sub(g.tick) <= self.config.max_age);
+                self.neighbours[k].x0 = match fresh {
+                    Some(g) => g.value.x[0],
+                    None => {
+                        self.dynamics
+                            .step(&n.x0, &self.solver.first_control(k + 1), self.config.dt)
+                    }
+                };
+            }
             self.solver.shift();
             self.global.shift(horizon);
             for n in self.neighbours.iter_mut() {
@@ -358,6 +437,14 @@ where
         if !state.iter().all(|v| v.is_finite()) {
             return Err(InboxError::NonFinite);
         }
+        if let Some(entry) = self.candidate(sender, state, self.tick) {
+            offer(&mut self.heard, entry);
+        }
+        Ok(())
+    }
+
+    /// A neighbour candidate at `state`, if within the neighbour radius.
+    fn candidate(&self, id: u16, state: &[S; NX], tick: u32) -> Option<Heard<S, NX>> {
         let me = self.dynamics.position(&self.x0);
         let other = self.dynamics.position(state);
         let mut distance_sq = S::ZERO;
@@ -366,42 +453,12 @@ where
             distance_sq += d * d;
         }
         let radius = self.config.neighbour_radius;
-        if distance_sq > radius * radius {
-            return Ok(());
-        }
-        let entry = Heard {
-            id: sender,
+        (distance_sq <= radius * radius).then_some(Heard {
+            id,
             x0: *state,
             distance_sq,
-        };
-        if let Some(existing) = self.heard.iter_mut().find(|h| h.id == sender) {
-            *existing = entry; // a repeat within the tick: the latest wins
-            return Ok(());
-        }
-        let capacity = B - 1;
-        if capacity == 0 {
-            return Ok(());
-        }
-        if self.heard.len() < capacity {
-            let _ = self.heard.push(entry); // below capacity: cannot fail
-            return Ok(());
-        }
-        // Full: replace the farthest if the newcomer is nearer (ties: lower id wins, for
-        // determinism whatever the arrival order).
-        let farthest =
-            self.heard
-                .iter()
-                .enumerate()
-                .fold(None::<(usize, S, u16)>, |acc, (k, h)| match acc {
-                    Some((_, d, id)) if (d, id) >= (h.distance_sq, h.id) => acc,
-                    _ => Some((k, h.distance_sq, h.id)),
-                });
-        if let Some((k, d, id)) = farthest {
-            if (distance_sq, sender) < (d, id) {
-                self.heard[k] = entry;
-            }
-        }
-        Ok(())
+            tick,
+        })
     }
 
     /// Fixes this tick's neighbourhood from the states heard (call after discovery, before the
@@ -409,6 +466,17 @@ where
     /// which states arrived.
     pub fn select_neighbours(&mut self) {
         let mut heard = self.heard.clone();
+        // Neighbours whose state message was lost this tick stay, at their predicted state,
+        // while their last state is at most `max_age` ticks old.
+        for n in self.neighbours.iter() {
+            let heard_now = heard.iter().any(|h| h.id == n.id);
+            if heard_now || self.tick.wrapping_sub(n.heard_tick) > self.config.max_age {
+                continue;
+            }
+            if let Some(entry) = self.candidate(n.id, &n.x0, n.heard_tick) {
+                offer(&mut heard, entry);
+            }
+        }
         heard.sort_unstable_by_key(|h| h.id);
         let mut next: Vec<Neighbour<S, NX, NU, H>, B> = Vec::new();
         let mut plans = [[[S::ZERO; NU]; H]; B];
@@ -420,6 +488,7 @@ where
                 Some(p) => {
                     let mut n = self.neighbours[p];
                     n.x0 = h.x0;
+                    n.heard_tick = h.tick;
                     plans[k + 1][..horizon].copy_from_slice(self.solver.plan(p + 1));
                     n
                 }
@@ -431,6 +500,7 @@ where
                     Neighbour {
                         id: h.id,
                         x0: h.x0,
+                        heard_tick: h.tick,
                         global: None,
                         dual: Trajectory::zero(),
                         seeded: false,

@@ -102,7 +102,17 @@ pub enum InboxError {
     OwnId,
     /// The value holds NaN or infinity (or rolls out to it).
     NonFinite,
-    /// A trajectory of the wrong length.
+    /// A message from another tick (late, or from an agent whose clock is off).
+    Stale {
+        /// The message's tick.
+        tick: u32,
+    },
+    /// A copy meant for another agent.
+    NotForMe {
+        /// The agent the copy is of.
+        subject: u16,
+    },
+    /// A trajectory or state of the wrong length.
     WrongLength {
         /// Steps expected (the horizon).
         expected: usize,
@@ -116,6 +126,10 @@ impl fmt::Display for InboxError {
         match self {
             InboxError::OwnId => write!(f, "the sender uses this agent's own id"),
             InboxError::NonFinite => write!(f, "the received value is not finite"),
+            InboxError::Stale { tick } => write!(f, "message from tick {tick}, not this tick"),
+            InboxError::NotForMe { subject } => {
+                write!(f, "a copy of agent {subject}, not of this agent")
+            }
             InboxError::WrongLength { expected, got } => {
                 write!(f, "trajectory of {got} steps, expected {expected}")
             }

@@ -48,6 +48,7 @@ mod noise_table;
 pub mod scalar;
 pub mod shape;
 pub mod ss;
+pub mod wire;
 
 pub use admm::{Agent, AgentConfig, Residual, Trajectory};
 pub use cost::{ControlBounds, Obstacle, TrackingCost};
@@ -58,3 +59,4 @@ pub use noise::{NoiseKey, NoiseStream};
 pub use scalar::Scalar;
 pub use shape::Shape;
 pub use ss::{LaneScores, Rollout, Solver, SsConfig, SsStatus, Workspace, LANES};
+pub use wire::{Encoding, OutboxError};

@@ -1,9 +1,14 @@
-//! ADMM consensus on small unicycle swarms with perfect message delivery.
+//! ADMM consensus on small unicycle swarms: direct delivery, over a seeded radio (encoded,
+//! fragmented, reassembled), quantised, lossy; and the agent's inbox checks.
 
 use dss_core::cost::segment_enters_ball;
+use dss_core::msg::{
+    decode, encode, fragment, fragment_count, max_encoded_len, Message, Reassembler,
+};
+use dss_core::noise::mix64;
 use dss_core::{
-    Agent, AgentConfig, ControlBounds, Dynamics, Mpc, NoiseKey, Shape, SsConfig, TrackingCost,
-    Trajectory, Unicycle,
+    Agent, AgentConfig, ControlBounds, Dynamics, Encoding, InboxError, Mpc, NoiseKey, Shape,
+    SsConfig, TrackingCost, Unicycle,
 };
 
 const H: usize = 30;
@@ -38,6 +43,8 @@ fn cost(goal: [f32; 2]) -> TrackingCost<f32, 3, 2, 0> {
 }
 
 struct Outcome {
+    /// Executed positions of every agent, tick by tick.
+    positions: Vec<Vec<[f32; 3]>>,
     collisions: u32,
     final_errors: Vec<f32>,
     /// State part of the primal residual (summed over agents), every round of the first tick
@@ -58,74 +65,181 @@ fn pair_collisions(before: &[[f32; 3]], after: &[[f32; 3]]) -> u32 {
     hits
 }
 
+/// How messages travel between the agents.
+#[derive(Clone, Copy)]
+enum Delivery {
+    /// Straight into the inboxes, no bytes.
+    Direct,
+    /// Encoded, CRC'd, fragmented to `mtu`, each fragment lost with probability `loss`
+    /// (seeded), reassembled and decoded by every other agent.
+    Radio {
+        mtu: usize,
+        encoding: Encoding,
+        loss: f64,
+    },
+}
+
+/// Message capacity: the largest block is H x NX = 90 values.
+const N: usize = 96;
+const FRAME: usize = max_encoded_len(N);
+
+/// The seeded radio of these tests: every frame goes to every other agent.
+struct Air {
+    mtu: usize,
+    loss: f64,
+    draws: u64,
+    seed: u64,
+    rx: Vec<Reassembler<8, FRAME>>,
+    delivered: u32,
+    lost: u32,
+}
+
+impl Air {
+    fn new(agents: usize, mtu: usize, loss: f64, seed: u64) -> Self {
+        Self {
+            mtu,
+            loss,
+            draws: 0,
+            seed,
+            rx: (0..agents).map(|_| Reassembler::new()).collect(),
+            delivered: 0,
+            lost: 0,
+        }
+    }
+
+    fn lose(&mut self) -> bool {
+        self.draws += 1;
+        let u = (mix64(self.seed ^ self.draws.wrapping_mul(0x9E37_79B9_7F4A_7C15)) >> 11) as f64
+            / (1u64 << 53) as f64;
+        u < self.loss
+    }
+
+    /// Sends `msg` from `from` to every other agent; returns what each one decoded.
+    fn broadcast(&mut self, from: usize, msg: &Message<N>) -> Vec<(usize, Message<N>)> {
+        let mut frame = [0u8; FRAME];
+        let len = encode(msg, &mut frame).expect("fits");
+        let count = fragment_count(len, self.mtu).expect("mtu");
+        let mut out = Vec::new();
+        let mut air = [0u8; 256];
+        for to in 0..self.rx.len() {
+            if to == from {
+                continue;
+            }
+            for index in 0..count {
+                let n = fragment(
+                    &frame[..len],
+                    from as u16,
+                    msg.header.seq as u16,
+                    self.mtu,
+                    index,
+                    &mut air,
+                )
+                .expect("fragment");
+                if self.lose() {
+                    self.lost += 1;
+                    continue;
+                }
+                if let Some(done) = self.rx[to].push(&air[..n]).expect("well-formed fragment") {
+                    out.push((to, decode::<N>(done).expect("intact frame")));
+                    self.delivered += 1;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Feeds a decoded message to its receiver; copies for someone else and other ticks are normal
+/// on a shared channel.
+fn deliver(agents: &mut [UnicycleAgent], to: usize, msg: &Message<N>) {
+    match agents[to].receive(msg) {
+        Ok(()) | Err(InboxError::NotForMe { .. }) => {}
+        Err(e) => panic!("agent {to} refused a message: {e}"),
+    }
+}
+
 fn run_dss(starts: &[[f32; 3]], goals: &[[f32; 2]], rounds: usize, seed: u64) -> Outcome {
-    let mut agents: Vec<UnicycleAgent> = starts
+    run_dss_with(starts, goals, rounds, seed, Delivery::Direct)
+}
+
+fn run_dss_with(
+    starts: &[[f32; 3]],
+    goals: &[[f32; 2]],
+    rounds: usize,
+    seed: u64,
+    delivery: Delivery,
+) -> Outcome {
+    let mut agents: Vec<UnicycleAgent> = goals
         .iter()
-        .zip(goals)
         .enumerate()
-        .map(|(i, (_, goal))| {
+        .map(|(i, goal)| {
             let mut config = AgentConfig::new(i as u16, ss_config(), DT);
             config.rounds = rounds;
             config.agent_radius = RADIUS;
             Agent::new(Unicycle, cost(*goal), config).expect("valid agent")
         })
         .collect();
+    let mut air = match delivery {
+        Delivery::Direct => None,
+        Delivery::Radio { mtu, loss, .. } => Some(Air::new(agents.len(), mtu, loss, seed)),
+    };
+    let encoding = match delivery {
+        Delivery::Direct => Encoding::Plain,
+        Delivery::Radio { encoding, .. } => encoding,
+    };
     let mut x: Vec<[f32; 3]> = starts.to_vec();
+    let mut positions = vec![x.clone()];
     let mut collisions = 0;
     let mut residuals = Vec::new();
     for tick in 0..TICKS {
-        let states: Vec<[f32; 3]> = agents
-            .iter_mut()
-            .zip(&x)
-            .map(|(a, s)| a.begin_tick(tick, s).expect("finite"))
-            .collect();
+        // Discovery.
+        let mut outbox = Vec::new();
+        for (a, s) in agents.iter_mut().zip(&x) {
+            a.begin_tick(tick, s).expect("finite");
+            outbox.push(a.state_message::<N>(encoding).expect("fits"));
+        }
+        exchange(&mut agents, &mut air, outbox);
         for a in agents.iter_mut() {
-            for (j, s) in states.iter().enumerate() {
-                if j as u16 != a.id() {
-                    a.hear_state(j as u16, s).expect("valid state");
-                }
-            }
             a.select_neighbours();
         }
         let mut tick_residuals = Vec::new();
         for round in 0..rounds as u16 {
+            let mut outbox = Vec::new();
             for a in agents.iter_mut() {
                 a.local_update(round, seed).expect("finite");
-            }
-            let mut copies = Vec::new();
-            for a in agents.iter() {
                 for j in a.neighbours().collect::<Vec<_>>() {
-                    let (x0, u) = a.copy(j).expect("neighbour");
-                    copies.push((a.id(), j, x0, u.to_vec()));
+                    outbox.push(
+                        a.copy_message::<N>(j, encoding)
+                            .expect("fits")
+                            .expect("neighbour"),
+                    );
                 }
             }
-            for (sender, subject, x0, u) in copies {
-                agents[subject as usize]
-                    .hear_copy(sender, &x0, &u)
-                    .expect("valid copy");
-            }
-            let globals: Vec<Trajectory<f32, 3, 2, H>> =
-                agents.iter_mut().map(|a| *a.global_update().0).collect();
+            exchange(&mut agents, &mut air, outbox);
+            let mut outbox = Vec::new();
             for a in agents.iter_mut() {
-                for (j, g) in globals.iter().enumerate() {
-                    if j as u16 != a.id() {
-                        a.hear_global(j as u16, g).expect("valid global");
-                    }
-                }
+                a.global_update();
+                outbox.push(a.global_message::<N>(encoding).expect("fits"));
             }
+            exchange(&mut agents, &mut air, outbox);
             let residual: f32 = agents.iter_mut().map(|a| a.dual_update().states).sum();
             tick_residuals.push(residual);
         }
         if residuals.is_empty() && agents.iter().any(|a| a.neighbours().count() > 0) && tick > 0 {
-            residuals = tick_residuals.clone();
+            residuals = tick_residuals;
         }
         let next: Vec<[f32; 3]> = agents
             .iter()
             .zip(&x)
-            .map(|(a, s)| Unicycle.step(s, &a.control(), DT))
+            .map(|(a, s)| {
+                let u = a.control();
+                assert!(u.iter().all(|v| v.is_finite()));
+                Unicycle.step(s, &u, DT)
+            })
             .collect();
         collisions += pair_collisions(&x, &next);
         x = next;
+        positions.push(x.clone());
     }
     let final_errors = x
         .iter()
@@ -133,9 +247,31 @@ fn run_dss(starts: &[[f32; 3]], goals: &[[f32; 2]], rounds: usize, seed: u64) ->
         .map(|(p, g)| ((p[0] - g[0]).powi(2) + (p[1] - g[1]).powi(2)).sqrt())
         .collect();
     Outcome {
+        positions,
         collisions,
         final_errors,
         residuals,
+    }
+}
+
+/// Delivers one phase's messages: straight to every other agent, or over the air.
+fn exchange(agents: &mut [UnicycleAgent], air: &mut Option<Air>, outbox: Vec<Message<N>>) {
+    for msg in &outbox {
+        let from = msg.header.sender as usize;
+        match air {
+            None => {
+                for to in 0..agents.len() {
+                    if to != from {
+                        deliver(agents, to, msg);
+                    }
+                }
+            }
+            Some(air) => {
+                for (to, decoded) in air.broadcast(from, msg) {
+                    deliver(agents, to, &decoded);
+                }
+            }
+        }
     }
 }
 
@@ -172,6 +308,7 @@ fn run_alone(starts: &[[f32; 3]], goals: &[[f32; 2]], seed: u64) -> Outcome {
         .map(|(p, g)| ((p[0] - g[0]).powi(2) + (p[1] - g[1]).powi(2)).sqrt())
         .collect();
     Outcome {
+        positions: Vec::new(),
         collisions,
         final_errors,
         residuals: Vec::new(),
@@ -241,4 +378,146 @@ fn primal_residual_falls_over_the_rounds_of_a_tick() {
     eprintln!("state residual (m) over the rounds of the first shared tick: {r:?}");
     assert!(r[0] > 0.0);
     assert!(r[r.len() - 1] < 0.5 * r[0], "residuals {r:?}");
+}
+
+#[test]
+fn over_the_air_plain_is_bit_identical_to_direct_delivery() {
+    let (starts, goals) = head_on();
+    let direct = run_dss(&starts, &goals, ROUNDS, 1);
+    let radio = run_dss_with(
+        &starts,
+        &goals,
+        ROUNDS,
+        1,
+        Delivery::Radio {
+            mtu: 127,
+            encoding: Encoding::Plain,
+            loss: 0.0,
+        },
+    );
+    assert_eq!(direct.positions, radio.positions);
+}
+
+#[test]
+fn quantised_messages_over_a_32_byte_radio_still_swap_safely() {
+    let (starts, goals) = head_on();
+    let out = run_dss_with(
+        &starts,
+        &goals,
+        ROUNDS,
+        1,
+        Delivery::Radio {
+            mtu: 32,
+            encoding: Encoding::Quantised,
+            loss: 0.0,
+        },
+    );
+    assert_eq!(out.collisions, 0);
+    for e in &out.final_errors {
+        assert!(*e < TOLERANCE, "final errors {:?}", out.final_errors);
+    }
+}
+
+#[test]
+fn lost_fragments_degrade_but_never_stall_the_swarm() {
+    // 20 % of fragments lost: most multi-fragment messages never complete. Every agent keeps
+    // planning (finite controls every tick, asserted inside the run) and the run ends.
+    let (starts, goals) = head_on();
+    let out = run_dss_with(
+        &starts,
+        &goals,
+        ROUNDS,
+        4,
+        Delivery::Radio {
+            mtu: 127,
+            encoding: Encoding::Plain,
+            loss: 0.2,
+        },
+    );
+    assert_eq!(out.positions.len(), TICKS as usize + 1);
+    eprintln!(
+        "20 % fragment loss: collisions {}, final errors {:?}",
+        out.collisions, out.final_errors
+    );
+    for e in &out.final_errors {
+        assert!(e.is_finite());
+    }
+    // Neighbours whose state is lost stay in the neighbourhood at their predicted state, so the
+    // swap stays collision-free.
+    assert_eq!(out.collisions, 0);
+}
+
+#[test]
+fn copies_age_out_after_max_age_ticks() {
+    let mut a = {
+        let mut config = AgentConfig::new(0, ss_config(), DT);
+        config.max_age = 2;
+        UnicycleAgent::new(Unicycle, cost([3.0, 0.0]), config).unwrap()
+    };
+    let mut b = UnicycleAgent::new(
+        Unicycle,
+        cost([0.0, 0.0]),
+        AgentConfig::new(1, ss_config(), DT),
+    )
+    .unwrap();
+    let (xa, xb) = ([0.0f32, 0.0, 0.0], [1.0f32, 0.0, core::f32::consts::PI]);
+    // Tick 0: b holds a copy of a and sends it.
+    a.begin_tick(0, &xa).unwrap();
+    b.begin_tick(0, &xb).unwrap();
+    b.hear_state(0, &xa).unwrap();
+    b.select_neighbours();
+    b.local_update(0, 1).unwrap();
+    let (x0, u) = b.copy(0).expect("a is b's neighbour");
+    a.hear_copy(1, &x0, u).unwrap();
+    assert_eq!(a.global_update().1, 1, "the fresh copy enters the mean");
+    // Ticks 1 and 2: nothing arrives, the last copy stands in; from tick 3 on it is dropped.
+    for (tick, expected) in [(1, 1), (2, 1), (3, 0), (4, 0)] {
+        a.begin_tick(tick, &xa).unwrap();
+        a.select_neighbours();
+        a.local_update(0, 1).unwrap();
+        assert_eq!(a.global_update().1, expected, "tick {tick}");
+        assert!(a.control().iter().all(|v| v.is_finite()));
+    }
+}
+
+#[test]
+fn bad_messages_are_refused_without_changing_the_agent() {
+    let mut a = UnicycleAgent::new(
+        Unicycle,
+        cost([3.0, 0.0]),
+        AgentConfig::new(0, ss_config(), DT),
+    )
+    .unwrap();
+    a.begin_tick(5, &[0.0, 0.0, 0.0]).unwrap();
+    let mut b = UnicycleAgent::new(
+        Unicycle,
+        cost([0.0, 0.0]),
+        AgentConfig::new(1, ss_config(), DT),
+    )
+    .unwrap();
+    b.begin_tick(4, &[1.0, 0.0, 0.0]).unwrap();
+    let stale = b.state_message::<N>(Encoding::Plain).unwrap();
+    assert_eq!(a.receive(&stale), Err(InboxError::Stale { tick: 4 }));
+    b.begin_tick(5, &[1.0, 0.0, 0.0]).unwrap();
+    let mut own = b.state_message::<N>(Encoding::Plain).unwrap();
+    own.header.sender = 0;
+    assert_eq!(a.receive(&own), Err(InboxError::OwnId));
+    let mut short = b.state_message::<N>(Encoding::Plain).unwrap();
+    if let dss_core::msg::Body::State { state } = &mut short.body {
+        *state = dss_core::msg::Values::plain(&[1.0, 0.0]).unwrap();
+    }
+    assert_eq!(
+        a.receive(&short),
+        Err(InboxError::WrongLength {
+            expected: 3,
+            got: 2
+        })
+    );
+    assert_eq!(a.neighbours().count(), 0);
+    let good = b.state_message::<N>(Encoding::Plain).unwrap();
+    assert_eq!(a.receive(&good), Ok(()));
+    a.select_neighbours();
+    assert_eq!(a.neighbours().collect::<Vec<_>>(), vec![1]);
+    // The sequence numbers count every message b built.
+    assert_eq!(good.header.seq, 3);
 }

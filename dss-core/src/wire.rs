@@ -1,0 +1,250 @@
+//! The agent on the wire: builds the [`msg::Message`]s an [`Agent`] sends in each phase and
+//! feeds received ones into its inboxes.
+//!
+//! | phase | sent by [`Agent`] | to | carries |
+//! |---|---|---|---|
+//! | discovery | [`Agent::state_message`] | everyone in range | the state at the start of the tick |
+//! | local update | [`Agent::copy_message`] | each neighbour `j` | the copy of `j`: `x0` and controls (states are re-rolled by `j`) |
+//! | global update | [`Agent::global_message`] | everyone holding a copy of it | the global `y, z`: states and controls |
+//!
+//! Values travel as `f32` ([`Encoding::Plain`], exact for an `f32` agent) or as `i16` with a
+//! per-block scale ([`Encoding::Quantised`], half the bytes, error at most half a step of the
+//! scale). Every outgoing message carries the agent's next sequence number.
+//! [`Agent::receive`] refuses, with an [`InboxError`] and no change of state, a message from
+//! another tick, one that claims this agent's id, one whose lengths do not fit the agent's
+//! dimensions and horizon, and a copy meant for another agent.
+
+use crate::admm::{Agent, Trajectory};
+use crate::dynamics::Dynamics;
+use crate::error::InboxError;
+use crate::msg::{Body, CapacityError, Header, Message, QuantiseError, Values};
+use crate::scalar::Scalar;
+use core::fmt;
+use heapless::Vec;
+
+/// How trajectories and states are written on the wire.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Encoding {
+    /// 4-byte `f32` values.
+    Plain,
+    /// 2-byte `i16` values with one `f32` scale per block.
+    Quantised,
+}
+
+/// Why an outgoing message could not be built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutboxError {
+    /// A block has more values than the message capacity `N`.
+    Capacity {
+        /// Values needed.
+        needed: usize,
+        /// The capacity `N`.
+        capacity: usize,
+    },
+    /// A value to send is NaN or infinite (the agent's own numbers are always finite, so this
+    /// points at a bug).
+    NonFinite,
+}
+
+impl fmt::Display for OutboxError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            OutboxError::Capacity { needed, capacity } => {
+                write!(
+                    f,
+                    "{needed} values do not fit a message block of {capacity}"
+                )
+            }
+            OutboxError::NonFinite => write!(f, "a value to send is not finite"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for OutboxError {}
+
+impl From<CapacityError> for OutboxError {
+    fn from(e: CapacityError) -> Self {
+        OutboxError::Capacity {
+            needed: e.needed,
+            capacity: e.capacity,
+        }
+    }
+}
+
+impl From<QuantiseError> for OutboxError {
+    fn from(e: QuantiseError) -> Self {
+        match e {
+            QuantiseError::Capacity(c) => c.into(),
+            QuantiseError::NonFinite { .. } => OutboxError::NonFinite,
+        }
+    }
+}
+
+/// Writes `values` as one block.
+fn block<S: Scalar, const N: usize>(
+    values: impl Iterator<Item = S> + Clone,
+    encoding: Encoding,
+) -> Result<Values<N>, OutboxError> {
+    let mut buf: Vec<f32, N> = Vec::new();
+    let needed = values.clone().count();
+    for v in values {
+        buf.push(v.to_f64() as f32)
+            .map_err(|_| OutboxError::Capacity {
+                needed,
+                capacity: N,
+            })?;
+    }
+    Ok(match encoding {
+        Encoding::Plain => Values::plain(&buf)?,
+        Encoding::Quantised => Values::quantised(&buf)?,
+    })
+}
+
+/// Reads a block of exactly `out.len()` values.
+fn read_block<S: Scalar, const N: usize>(
+    values: &Values<N>,
+    out: &mut [S],
+) -> Result<(), InboxError> {
+    let wrong = InboxError::WrongLength {
+        expected: out.len(),
+        got: values.len(),
+    };
+    if values.len() != out.len() {
+        return Err(wrong);
+    }
+    for (k, o) in out.iter_mut().enumerate() {
+        let v = values.get(k).ok_or(wrong)?;
+        if !v.is_finite() {
+            return Err(InboxError::NonFinite);
+        }
+        *o = S::from_f64(v as f64);
+    }
+    Ok(())
+}
+
+impl<
+        S,
+        D,
+        const NX: usize,
+        const NU: usize,
+        const NO: usize,
+        const B: usize,
+        const H: usize,
+        const M: usize,
+    > Agent<S, D, NX, NU, NO, B, H, M>
+where
+    S: Scalar,
+    D: Dynamics<S, NX, NU>,
+{
+    fn header(&mut self) -> Header {
+        Header::new(self.id(), self.tick(), self.round(), self.next_seq())
+    }
+
+    /// Discovery: this tick's state (call after [`Agent::begin_tick`]).
+    pub fn state_message<const N: usize>(
+        &mut self,
+        encoding: Encoding,
+    ) -> Result<Message<N>, OutboxError> {
+        let state = block(self.state().iter().copied(), encoding)?;
+        Ok(Message {
+            header: self.header(),
+            body: Body::State { state },
+        })
+    }
+
+    /// Phase 1 output: the copy this agent holds of `subject`, to send to `subject`; `None` if
+    /// `subject` is not a neighbour this tick.
+    pub fn copy_message<const N: usize>(
+        &mut self,
+        subject: u16,
+        encoding: Encoding,
+    ) -> Result<Option<Message<N>>, OutboxError> {
+        let Some((x0, controls)) = self.copy(subject) else {
+            return Ok(None);
+        };
+        let x0 = block(x0.iter().copied(), encoding)?;
+        let controls = block(controls.iter().flatten().copied(), encoding)?;
+        Ok(Some(Message {
+            header: self.header(),
+            body: Body::Copy {
+                subject,
+                x0,
+                controls,
+            },
+        }))
+    }
+
+    /// Phase 2 output: this agent's global (call after [`Agent::global_update`]).
+    pub fn global_message<const N: usize>(
+        &mut self,
+        encoding: Encoding,
+    ) -> Result<Message<N>, OutboxError> {
+        let horizon = self.config().ss.horizon;
+        let global = self.global();
+        let states = block(global.x[..horizon].iter().flatten().copied(), encoding)?;
+        let controls = block(global.u[..horizon].iter().flatten().copied(), encoding)?;
+        Ok(Message {
+            header: self.header(),
+            body: Body::Global { states, controls },
+        })
+    }
+
+    /// Feeds a received message into the inbox of its phase.
+    pub fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
+        let sender = msg.header.sender;
+        if sender == self.id() {
+            return Err(InboxError::OwnId);
+        }
+        if msg.header.tick != self.tick() {
+            return Err(InboxError::Stale {
+                tick: msg.header.tick,
+            });
+        }
+        let horizon = self.config().ss.horizon;
+        match &msg.body {
+            Body::State { state } => {
+                let mut x = [S::ZERO; NX];
+                read_block(state, &mut x)?;
+                self.hear_state(sender, &x)
+            }
+            Body::Copy {
+                subject,
+                x0,
+                controls,
+            } => {
+                if *subject != self.id() {
+                    return Err(InboxError::NotForMe { subject: *subject });
+                }
+                let mut x = [S::ZERO; NX];
+                read_block(x0, &mut x)?;
+                let mut u = [[S::ZERO; NU]; H];
+                if controls.len() != horizon * NU {
+                    return Err(InboxError::WrongLength {
+                        expected: horizon * NU,
+                        got: controls.len(),
+                    });
+                }
+                read_block(controls, u[..horizon].as_flattened_mut())?;
+                self.hear_copy(sender, &x, &u[..horizon])
+            }
+            Body::Global { states, controls } => {
+                let mut traj = Trajectory::<S, NX, NU, H>::zero();
+                if states.len() != horizon * NX || controls.len() != horizon * NU {
+                    return Err(InboxError::WrongLength {
+                        expected: horizon * (NX + NU),
+                        got: states.len() + controls.len(),
+                    });
+                }
+                read_block(states, traj.x[..horizon].as_flattened_mut())?;
+                read_block(controls, traj.u[..horizon].as_flattened_mut())?;
+                // Steps beyond the horizon repeat the last one (never used, kept finite).
+                for t in horizon..H {
+                    traj.x[t] = traj.x[horizon - 1];
+                    traj.u[t] = traj.u[horizon - 1];
+                }
+                self.hear_global(sender, &traj)
+            }
+        }
+    }
+}
