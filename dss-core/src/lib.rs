@@ -17,6 +17,10 @@
 //! - [`ss`]: the stochastic search itself, streaming in two passes so that memory does not grow
 //!   with `M x H`.
 //! - [`mpc`]: single-agent receding-horizon control on top of it.
+//! - [`admm`]: the ADMM agent core ([`Agent`]): neighbour copies, globals, duals, the three
+//!   phases of a round as a step API driven by the caller, and the fallbacks for lost messages.
+//! - [`msg`]: the wire messages (serde + postcard into caller buffers, CRC-32, COBS, MTU
+//!   fragmentation and reassembly, `i16` quantisation), and [`wire`]: the agent's messages.
 //!
 //! The core never allocates, never panics on the data or configuration it is given (it returns
 //! [`ConfigError`] or [`SolveError`]), and never calls out: time, seeds and measurements are

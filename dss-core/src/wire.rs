@@ -1,4 +1,4 @@
-//! The agent on the wire: builds the [`msg::Message`]s an [`Agent`] sends in each phase and
+//! The agent on the wire: builds the [`Message`]s an [`Agent`] sends in each phase and
 //! feeds received ones into its inboxes.
 //!
 //! | phase | sent by [`Agent`] | to | carries |

@@ -49,3 +49,46 @@ pub fn reference_config() -> SsConfig<f32, 2> {
     config.shape = Shape::tsallis_default();
     config
 }
+
+/// Message capacity of the reference agent: its largest block is H x NX = 60 values.
+pub const AGENT_MSG_CAPACITY: usize = 64;
+
+/// The firmware agent: a unicycle with one obstacle slot, at most 4 neighbours, H = 20, M = 64.
+pub type ReferenceAgent = dss_core::Agent<f32, Unicycle, 3, 2, 1, 5, 20, 64>;
+
+/// A reference agent at the origin heading for (3, 0), 4 ADMM rounds of 1 SS iteration.
+pub fn reference_agent() -> Result<ReferenceAgent, dss_core::ConfigError> {
+    let cost = TrackingCost::<f32, 3, 2, 1>::new(
+        [0.8, 0.8, 0.0],
+        [10.0, 10.0, 0.0],
+        [0.1, 0.05],
+        [3.0, 0.0, 0.0],
+    );
+    let mut ss = SsConfig::new(64, 20, 1, [0.8, 0.8]);
+    ss.shape = Shape::tsallis_default();
+    let mut config = dss_core::AgentConfig::new(1, ss, 0.02);
+    config.rounds = 4;
+    dss_core::Agent::new(Unicycle, cost, config)
+}
+
+/// One distributed tick of the agent alone (no neighbour heard): discovery, the ADMM rounds,
+/// and its global message encoded (postcard + CRC) into `frame`. Returns the frame length.
+pub fn agent_tick(
+    agent: &mut ReferenceAgent,
+    tick: u32,
+    frame: &mut [u8],
+) -> Result<usize, &'static str> {
+    agent
+        .begin_tick(tick, &[0.0, 0.0, 0.0])
+        .map_err(|_| "state")?;
+    agent.select_neighbours();
+    for round in 0..agent.config().rounds as u16 {
+        agent.local_update(round, 7).map_err(|_| "solve")?;
+        agent.global_update();
+        agent.dual_update();
+    }
+    let msg = agent
+        .global_message::<AGENT_MSG_CAPACITY>(dss_core::Encoding::Plain)
+        .map_err(|_| "outbox")?;
+    dss_core::msg::encode(&msg, frame).map_err(|_| "encode")
+}

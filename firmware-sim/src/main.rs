@@ -6,7 +6,10 @@
 #[cfg(target_os = "none")]
 mod bare {
     use core::panic::PanicInfo;
-    use firmware_sim::{reference_config, solve_reference, ReferenceSolver};
+    use firmware_sim::{
+        agent_tick, reference_agent, reference_config, solve_reference, ReferenceSolver,
+        AGENT_MSG_CAPACITY,
+    };
 
     #[panic_handler]
     fn panic(_info: &PanicInfo) -> ! {
@@ -19,6 +22,10 @@ mod bare {
         if let Ok(mut solver) = ReferenceSolver::new(reference_config()) {
             let _ = solve_reference(&mut solver);
             core::hint::black_box(solver.plan(0));
+        }
+        if let Ok(mut agent) = reference_agent() {
+            let mut frame = [0u8; dss_core::msg::max_encoded_len(AGENT_MSG_CAPACITY)];
+            let _ = core::hint::black_box(agent_tick(&mut agent, 0, &mut frame));
         }
         loop {}
     }
