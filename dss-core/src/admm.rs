@@ -60,6 +60,9 @@ pub struct AgentConfig<S, const NU: usize> {
     /// Neighbourhood radius `delta` in metres. It should cover the closing distance over the
     /// horizon, about `2 v_max H dt`.
     pub neighbour_radius: S,
+    /// Most neighbours to keep (the nearest), at most `B - 1` (default: `B - 1`, written as
+    /// `usize::MAX`).
+    pub max_neighbours: usize,
     /// Radius of every agent in metres: two agents collide when their centres come closer than
     /// twice this, checked continuously over each step.
     pub agent_radius: S,
@@ -84,6 +87,7 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             rho: S::from_f64(0.2),
             mu: S::from_f64(0.2),
             neighbour_radius: S::from_f64(2.0),
+            max_neighbours: usize::MAX,
             agent_radius: S::from_f64(0.1),
             safety_margin: S::from_f64(0.05),
             max_age: 2,
@@ -215,21 +219,23 @@ struct Heard<S, const NX: usize> {
     tick: u32,
 }
 
-/// Adds `entry` to the nearest-`B - 1` list: a repeat replaces the earlier entry; when full, the
+/// Adds `entry` to the list of the `cap` (at most `B - 1`) nearest: a repeat replaces the earlier entry; when full, the
 /// farthest is replaced if `entry` is nearer (ties: lower id wins, so that the result does not
 /// depend on arrival order).
 fn offer<S: Scalar, const NX: usize, const B: usize>(
     list: &mut Vec<Heard<S, NX>, B>,
     entry: Heard<S, NX>,
+    cap: usize,
 ) {
     if let Some(existing) = list.iter_mut().find(|h| h.id == entry.id) {
         *existing = entry;
         return;
     }
-    if B < 2 {
+    let cap = cap.min(B - 1);
+    if cap == 0 {
         return;
     }
-    if list.len() < B - 1 {
+    if list.len() < cap {
         let _ = list.push(entry); // below capacity: cannot fail
         return;
     }
@@ -438,7 +444,7 @@ where
             return Err(InboxError::NonFinite);
         }
         if let Some(entry) = self.candidate(sender, state, self.tick) {
-            offer(&mut self.heard, entry);
+            offer(&mut self.heard, entry, self.config.max_neighbours);
         }
         Ok(())
     }
@@ -474,7 +480,7 @@ where
                 continue;
             }
             if let Some(entry) = self.candidate(n.id, &n.x0, n.heard_tick) {
-                offer(&mut heard, entry);
+                offer(&mut heard, entry, self.config.max_neighbours);
             }
         }
         heard.sort_unstable_by_key(|h| h.id);

@@ -1,6 +1,12 @@
 //! # dss-host
 //!
-//! Host-side runs of the dss agent core. For now: the single-agent MPC tasks ([`single`]);
-//! the swarm simulator with its radio model comes on top of the ADMM agent core.
+//! Host runs of the dss agent core: the swarm simulator ([`swarm`]), whose agents are joined
+//! only by a seeded radio model ([`radio`]); scenario files ([`scenario`]); metrics and outputs
+//! ([`metrics`], [`plot`]); and the single-agent MPC tasks ([`single`]).
 
+pub mod metrics;
+pub mod plot;
+pub mod radio;
+pub mod scenario;
 pub mod single;
+pub mod swarm;

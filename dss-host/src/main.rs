@@ -1,15 +1,16 @@
 //! `dss`: command-line front end of dss-host.
 
 use clap::{Parser, Subcommand, ValueEnum};
-use dss_host::single::{
-    run_single, ShapeKind, SingleSettings, System, GOAL_TOLERANCE, MAX_SAMPLES,
-};
+use dss_host::scenario::{Mode, Optimizer, Scenario};
+use dss_host::single::{run_single, ShapeKind, SingleSettings, System, GOAL_TOLERANCE, MAX_SAMPLES};
+use dss_host::swarm::{run, RunOptions};
+use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-/// Distributed stochastic search for multi-agent MPC: host runs.
+/// Distributed stochastic search for multi-agent MPC: swarm runs on the host.
 #[derive(Parser)]
 #[command(name = "dss", version, about)]
 struct Cli {
@@ -19,13 +20,69 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Runs the built-in single-agent tasks: a unicycle, a Dubins car and a quadcopter each drive
-    /// to a goal past an obstacle that blocks the straight line (MPC with stochastic search).
+    /// Runs a swarm scenario (default: the built-in quick swap of 4 unicycles) and writes
+    /// results.json, trajectories.csv and trajectories.svg/.png into --out.
     Run {
+        /// Scenario file (TOML); omitted: the built-in quick default.
+        scenario: Option<PathBuf>,
+        /// Shape function (default: the scenario's).
+        #[arg(long, value_enum)]
+        optimizer: Option<Optimizer>,
+        /// Distributed (ADMM between neighbours) or centralized (one search over all agents).
+        #[arg(long, value_enum, default_value_t = Mode::Distributed)]
+        mode: Mode,
+        /// Radio frame loss probability (overrides the scenario's radio loss).
+        #[arg(long)]
+        loss: Option<f64>,
+        /// Seed of the noise and of the radio.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (results do not depend on it).
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Output directory.
+        #[arg(long, default_value = "out/run")]
+        out: PathBuf,
+    },
+    /// Runs scenarios x optimizers x modes and prints a markdown table in the layout of the
+    /// paper's Table I.
+    Table {
+        /// Scenario files.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Optimizers to run.
+        #[arg(long, value_enum, num_args = 1.., default_values_t = [Optimizer::Mppi, Optimizer::Cem, Optimizer::Tsallis])]
+        optimizers: Vec<Optimizer>,
+        /// Modes to run.
+        #[arg(long, value_enum, num_args = 1.., default_values_t = [Mode::Centralized, Mode::Distributed])]
+        modes: Vec<Mode>,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Where each run's outputs go (one subdirectory per run).
+        #[arg(long, default_value = "out/table")]
+        out: PathBuf,
+    },
+    /// Scaling benchmark: per-tick wall time, sample-steps/s and the 1- vs 2-thread speed-up of
+    /// the distributed swarm for N = 8, 16, 32, 64 agents.
+    Bench {
+        /// Agent counts.
+        #[arg(long, num_args = 1.., default_values_t = [8, 16, 32, 64])]
+        agents: Vec<usize>,
+        /// Ticks per measurement.
+        #[arg(long, default_value_t = 3)]
+        ticks: u32,
+    },
+    /// The single-agent tasks: a unicycle, a Dubins car and a quadcopter each drive to a goal
+    /// past an obstacle that blocks the straight line (MPC with stochastic search).
+    Single {
         /// Shape function of the search.
-        #[arg(long, value_enum, default_value_t = Optimizer::Tsallis)]
-        optimizer: Optimizer,
-        /// Noise seed (runs are replayable: same seed, same trajectories).
+        #[arg(long, value_enum, default_value_t = SingleOptimizer::Tsallis)]
+        optimizer: SingleOptimizer,
+        /// Noise seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Samples per SS iteration (1 to 1024).
@@ -38,34 +95,146 @@ enum Command {
         #[arg(long, default_value_t = 300)]
         steps: usize,
         /// Output directory for trajectories.csv.
-        #[arg(long, default_value = "out/run")]
+        #[arg(long, default_value = "out/single")]
         out: PathBuf,
     },
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum Optimizer {
+enum SingleOptimizer {
     Mppi,
     Tsallis,
     Cem,
     CemSoft,
 }
 
-impl From<Optimizer> for ShapeKind {
-    fn from(o: Optimizer) -> Self {
+impl From<SingleOptimizer> for ShapeKind {
+    fn from(o: SingleOptimizer) -> Self {
         match o {
-            Optimizer::Mppi => ShapeKind::Mppi,
-            Optimizer::Tsallis => ShapeKind::Tsallis,
-            Optimizer::Cem => ShapeKind::CemHard,
-            Optimizer::CemSoft => ShapeKind::CemSoft,
+            SingleOptimizer::Mppi => ShapeKind::Mppi,
+            SingleOptimizer::Tsallis => ShapeKind::Tsallis,
+            SingleOptimizer::Cem => ShapeKind::CemHard,
+            SingleOptimizer::CemSoft => ShapeKind::CemSoft,
         }
     }
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match cli.command {
+    match Cli::parse().command {
         Command::Run {
+            scenario,
+            optimizer,
+            mode,
+            loss,
+            seed,
+            threads,
+            out,
+        } => {
+            let mut scn = match load(scenario.as_deref()) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            if let Some(loss) = loss {
+                if !(0.0..=1.0).contains(&loss) {
+                    eprintln!("error: --loss must be in [0, 1], got {loss}");
+                    return ExitCode::from(2);
+                }
+                scn.radio.loss = loss;
+                scn.radio.burst = None;
+            }
+            let options = RunOptions {
+                mode,
+                optimizer: optimizer.unwrap_or(scn.optimizer),
+                seed,
+                threads: threads.max(1),
+            };
+            if let Some(code) = check_centralized(&scn, mode) {
+                return code;
+            }
+            println!(
+                "{}: {} {} agents, {} {}, {} ticks, seed {seed}",
+                scn.name,
+                scn.agents.len(),
+                format!("{:?}", scn.system).to_lowercase(),
+                mode.name(),
+                options.optimizer.name(),
+                scn.ticks
+            );
+            let result = run_with_bar(&scn, &options);
+            print_summary(&result);
+            match result.write(&scn, &out) {
+                Ok(()) => {
+                    println!(
+                        "outputs: {}/results.json, trajectories.csv, trajectories.svg, trajectories.png",
+                        out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: writing to {}: {e}", out.display());
+                    ExitCode::from(2)
+                }
+            }
+        }
+        Command::Table {
+            scenarios,
+            optimizers,
+            modes,
+            seed,
+            threads,
+            out,
+        } => {
+            let mut rows = Vec::new();
+            for path in &scenarios {
+                let scn = match load(Some(path)) {
+                    Ok(s) => s,
+                    Err(code) => return code,
+                };
+                for &mode in &modes {
+                    if check_centralized(&scn, mode).is_some() {
+                        continue;
+                    }
+                    for &optimizer in &optimizers {
+                        let options = RunOptions {
+                            mode,
+                            optimizer,
+                            seed,
+                            threads: threads.max(1),
+                        };
+                        eprintln!("{} {} {}", scn.name, mode.name(), optimizer.name());
+                        let result = run_with_bar(&scn, &options);
+                        let dir = out.join(format!("{}-{}-{}", scn.name, mode.name(), optimizer.name()));
+                        if let Err(e) = result.write(&scn, &dir) {
+                            eprintln!("error: writing to {}: {e}", dir.display());
+                            return ExitCode::from(2);
+                        }
+                        rows.push(result);
+                    }
+                }
+            }
+            println!("| task | mode | optimizer | completion (%) | inter-agent collisions | obstacle collisions | trajectory cost | wall time (s) |");
+            println!("|---|---|---|---|---|---|---|---|");
+            for r in &rows {
+                println!(
+                    "| {} ({} agents) | {} | {} | {:.1} | {} | {} | {:.2} | {:.1} |",
+                    r.scenario,
+                    r.agents,
+                    r.mode,
+                    r.optimizer,
+                    r.completion_percent,
+                    r.inter_agent_collisions,
+                    r.obstacle_collisions,
+                    r.trajectory_cost,
+                    r.wall_time_s
+                );
+            }
+            ExitCode::SUCCESS
+        }
+        Command::Bench { agents, ticks } => {
+            bench(&agents, ticks);
+            ExitCode::SUCCESS
+        }
+        Command::Single {
             optimizer,
             seed,
             samples,
@@ -87,7 +256,7 @@ fn main() -> ExitCode {
                 steps,
                 seed,
             };
-            match run(optimizer.into(), &settings, &out) {
+            match single(optimizer.into(), &settings, &out) {
                 Ok(true) => ExitCode::SUCCESS,
                 Ok(false) => ExitCode::from(1),
                 Err(e) => {
@@ -99,8 +268,107 @@ fn main() -> ExitCode {
     }
 }
 
-/// Runs every system; `Ok(true)` when all arrive without a collision.
-fn run(kind: ShapeKind, settings: &SingleSettings, out: &PathBuf) -> std::io::Result<bool> {
+fn load(path: Option<&Path>) -> Result<Scenario, ExitCode> {
+    match path {
+        None => Ok(Scenario::quick_default()),
+        Some(p) => Scenario::load(p).map_err(|e| {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }),
+    }
+}
+
+fn check_centralized(scn: &Scenario, mode: Mode) -> Option<ExitCode> {
+    let cap = dss_host::scenario::MAX_AGENTS_CENTRALIZED;
+    (mode == Mode::Centralized && scn.agents.len() > cap).then(|| {
+        eprintln!("error: the centralized mode holds at most {cap} agents, {} has {}", scn.name, scn.agents.len());
+        ExitCode::from(2)
+    })
+}
+
+fn run_with_bar(scn: &Scenario, options: &RunOptions) -> dss_host::metrics::RunResult {
+    let bar = ProgressBar::new(scn.ticks as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} ticks, {elapsed} elapsed, ETA {eta}")
+            .expect("a valid template"),
+    );
+    let result = run(scn, options, &|done, _| bar.set_position(done as u64));
+    bar.finish_and_clear();
+    result
+}
+
+fn print_summary(r: &dss_host::metrics::RunResult) {
+    println!(
+        "completion {:.1} %, inter-agent collisions {}, obstacle collisions {}, trajectory cost {:.2}, wall time {:.1} s",
+        r.completion_percent, r.inter_agent_collisions, r.obstacle_collisions, r.trajectory_cost, r.wall_time_s
+    );
+    let c = &r.radio;
+    println!(
+        "radio: {} messages, {} frames ({} bytes) sent, {} delivered, {} lost, {} duplicated, {} corrupted, {} rejected",
+        c.messages_sent,
+        c.frames_sent,
+        c.bytes_sent,
+        c.delivered,
+        c.lost,
+        c.duplicated,
+        c.corrupted,
+        c.rejected_fragments + r.rejected_messages
+    );
+}
+
+/// Agents on a ring swapping to the antipodes, sized to `n`, for the scaling benchmark.
+fn ring_scenario(n: usize, ticks: u32) -> Scenario {
+    let mut scn = Scenario::quick_default();
+    scn.name = format!("bench-ring-{n}");
+    scn.ticks = ticks;
+    scn.obstacles.clear();
+    let radius = 0.25 * n as f64 / std::f64::consts::PI + 1.0;
+    scn.agents = (0..n)
+        .map(|i| {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            let (x, y) = (radius * a.cos(), radius * a.sin());
+            let th = (-y).atan2(-x);
+            dss_host::scenario::AgentSpec {
+                start: vec![x, y, th],
+                goal: vec![-x, -y, th],
+            }
+        })
+        .collect();
+    scn
+}
+
+fn bench(counts: &[usize], ticks: u32) {
+    println!("| agents | threads | wall time per tick (ms) | sample-steps/s | speed-up 2 vs 1 thread |");
+    println!("|---|---|---|---|---|");
+    for &n in counts {
+        let scn = ring_scenario(n, ticks);
+        let mut per_tick = [0.0f64; 2];
+        for (k, threads) in [1usize, 2].into_iter().enumerate() {
+            let options = RunOptions {
+                mode: Mode::Distributed,
+                optimizer: scn.optimizer,
+                seed: 1,
+                threads,
+            };
+            let start = Instant::now();
+            let _ = run(&scn, &options, &|_, _| {});
+            per_tick[k] = start.elapsed().as_secs_f64() / ticks as f64;
+        }
+        // Sample-steps of the own block per tick (copies add more blocks per sample-step).
+        let steps = (n * scn.admm_rounds * scn.ss_iterations * scn.samples * scn.horizon) as f64;
+        for (k, threads) in [1usize, 2].into_iter().enumerate() {
+            let speedup = if k == 1 { format!("{:.2}", per_tick[0] / per_tick[1]) } else { String::new() };
+            println!(
+                "| {n} | {threads} | {:.1} | {:.3e} | {speedup} |",
+                per_tick[k] * 1e3,
+                steps / per_tick[k]
+            );
+        }
+    }
+}
+
+/// Runs every single-agent system; `Ok(true)` when all arrive without a collision.
+fn single(kind: ShapeKind, settings: &SingleSettings, out: &Path) -> std::io::Result<bool> {
     std::fs::create_dir_all(out)?;
     let csv_path = out.join("trajectories.csv");
     let mut csv = std::io::BufWriter::new(std::fs::File::create(&csv_path)?);
@@ -121,19 +389,9 @@ fn run(kind: ShapeKind, settings: &SingleSettings, out: &PathBuf) -> std::io::Re
         let outcome = run_single::<f32>(system, kind, settings);
         let seconds = start.elapsed().as_secs_f64();
         for (tick, p) in outcome.positions.iter().enumerate() {
-            writeln!(
-                csv,
-                "{},{},{tick},{},{},{}",
-                system.name(),
-                kind.name(),
-                p[0],
-                p[1],
-                p[2]
-            )?;
+            writeln!(csv, "{},{},{tick},{},{},{}", system.name(), kind.name(), p[0], p[1], p[2])?;
         }
-        let arrived = outcome
-            .arrived_at
-            .map_or("no".to_string(), |t| t.to_string());
+        let arrived = outcome.arrived_at.map_or("no".to_string(), |t| t.to_string());
         println!(
             "| {} | {arrived} | {:.3} | {} | {seconds:.2} |",
             system.name(),

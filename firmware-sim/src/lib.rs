@@ -2,12 +2,27 @@
 #![deny(unsafe_code)]
 //! The agent core as microcontroller firmware.
 //!
-//! For now this crate holds the firmware's reference problem, a fixed and seeded single-agent
-//! MPC solve, and a binary that runs it on the host (printing the plan) or links it for a bare
-//! microcontroller target (no `std`, no allocator: linking there proves that dss-core needs
-//! neither). The QEMU runs, the UART link and the footprint checks build on this.
+//! This crate holds what the firmware does, independent of the board: the reference problem (a
+//! fixed, seeded single-agent MPC solve whose plan must be bit-identical on every target and on
+//! the host), and the distributed agent's control loop ([`run`]): read the state, one ADMM tick
+//! (discovery, neighbour selection, rounds of local/global/dual updates), every message
+//! COBS-framed onto the UART, every UART byte fed through a [`CobsAccumulator`] into
+//! [`Agent::receive`](dss_core::Agent), the control applied with the dynamics, one line printed
+//! per tick. The board (console, UART, instruction counter, stack paint) is the [`Board`]
+//! trait; the drivers live in the binary (`src/main.rs`), one per QEMU machine.
+//!
+//! Two builds: the default one runs the reference solve and [`reference_agent`] (M = 64,
+//! H = 20, up to K = 4 neighbours); feature `paper-size` runs [`paper_agent`] (M = 1024,
+//! H = 30, K = 8) for the footprint and cost figures. Both end with a tick against K phantom
+//! neighbours, whose messages enter through the same receive path as UART bytes, so that the
+//! measured tick optimises B = K + 1 blocks.
 
-use dss_core::{NoiseKey, Obstacle, Shape, SingleAgent, Solver, SsConfig, TrackingCost, Unicycle};
+use core::fmt::{self, Write};
+use dss_core::msg::{self, Body, CobsAccumulator, CobsFeed, Header, Message, Values};
+use dss_core::{
+    ControlBounds, Dynamics, Encoding, NoiseKey, Obstacle, Shape, SingleAgent, Solver, SsConfig, TrackingCost,
+    Unicycle,
+};
 
 /// Horizon of the reference problem (the paper's T_MPC).
 pub const HORIZON: usize = 30;
@@ -50,45 +65,591 @@ pub fn reference_config() -> SsConfig<f32, 2> {
     config
 }
 
+/// Appends the plan's bytes (little-endian f32, lower-case hex) to `out`: the line the host
+/// binary prints and the firmware prints after `plan `.
+pub fn write_plan_hex<W: Write>(out: &mut W, plan: &[[f32; 2]]) -> fmt::Result {
+    for u in plan {
+        for v in u {
+            for b in v.to_le_bytes() {
+                write!(out, "{b:02x}")?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Message capacity of the reference agent: its largest block is H x NX = 60 values.
 pub const AGENT_MSG_CAPACITY: usize = 64;
+/// Message capacity of the paper-size agent: H x NX = 90 values.
+pub const PAPER_MSG_CAPACITY: usize = 96;
 
 /// The firmware agent: a unicycle with one obstacle slot, at most 4 neighbours, H = 20, M = 64.
 pub type ReferenceAgent = dss_core::Agent<f32, Unicycle, 3, 2, 1, 5, 20, 64>;
+/// The paper-size agent: a unicycle with one obstacle slot, at most 8 neighbours, H = 30,
+/// M = 1024.
+pub type PaperAgent = dss_core::Agent<f32, Unicycle, 3, 2, 1, 9, 30, 1024>;
 
-/// A reference agent at the origin heading for (3, 0), 4 ADMM rounds of 1 SS iteration.
-pub fn reference_agent() -> Result<ReferenceAgent, dss_core::ConfigError> {
+/// ADMM rounds per tick of the firmware agents.
+pub const ROUNDS: usize = 1;
+/// SS iterations per ADMM round of the firmware agents.
+pub const SS_ITERATIONS: usize = 2;
+/// Control period in seconds.
+pub const DT: f32 = 0.02;
+/// Seed of the agents' noise streams.
+pub const AGENT_SEED: u64 = 7;
+
+fn unicycle_agent<const B: usize, const H: usize, const M: usize>(
+) -> Result<dss_core::Agent<f32, Unicycle, 3, 2, 1, B, H, M>, dss_core::ConfigError> {
     let cost = TrackingCost::<f32, 3, 2, 1>::new(
         [0.8, 0.8, 0.0],
         [10.0, 10.0, 0.0],
         [0.1, 0.05],
         [3.0, 0.0, 0.0],
     );
-    let mut ss = SsConfig::new(64, 20, 1, [0.8, 0.8]);
+    let mut ss = SsConfig::new(M, H, SS_ITERATIONS, [0.8, 0.8]);
     ss.shape = Shape::tsallis_default();
-    let mut config = dss_core::AgentConfig::new(1, ss, 0.02);
-    config.rounds = 4;
+    ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
+    let mut config = dss_core::AgentConfig::new(1, ss, DT);
+    config.rounds = ROUNDS;
     dss_core::Agent::new(Unicycle, cost, config)
 }
 
-/// One distributed tick of the agent alone (no neighbour heard): discovery, the ADMM rounds,
-/// and its global message encoded (postcard + CRC) into `frame`. Returns the frame length.
-pub fn agent_tick(
-    agent: &mut ReferenceAgent,
-    tick: u32,
-    frame: &mut [u8],
-) -> Result<usize, &'static str> {
-    agent
-        .begin_tick(tick, &[0.0, 0.0, 0.0])
-        .map_err(|_| "state")?;
-    agent.select_neighbours();
-    for round in 0..agent.config().rounds as u16 {
-        agent.local_update(round, 7).map_err(|_| "solve")?;
-        agent.global_update();
-        agent.dual_update();
+/// A reference agent (id 1) at the origin heading for (3, 0): [`ROUNDS`] ADMM round of
+/// [`SS_ITERATIONS`] SS iterations per tick, Tsallis, the paper's unicycle weights, v in
+/// [-1.5, 1.5] m/s and omega in [-3, 3] rad/s.
+pub fn reference_agent() -> Result<ReferenceAgent, dss_core::ConfigError> {
+    unicycle_agent()
+}
+
+/// The paper-size agent, configured like [`reference_agent`].
+pub fn paper_agent() -> Result<PaperAgent, dss_core::ConfigError> {
+    unicycle_agent()
+}
+
+/// The agent of this build: [`ReferenceAgent`], or [`PaperAgent`] with feature `paper-size`.
+#[cfg(not(feature = "paper-size"))]
+pub mod variant {
+    /// Name printed in the banner.
+    pub const NAME: &str = "reference";
+    /// Samples.
+    pub const M: usize = 64;
+    /// Horizon.
+    pub const H: usize = 20;
+    /// Blocks: the agent and its K = B - 1 neighbours at most.
+    pub const B: usize = 5;
+    /// Message capacity (values per block).
+    pub const MSG_N: usize = super::AGENT_MSG_CAPACITY;
+    /// Ticks run alone before the tick with phantom neighbours.
+    pub const LONE_TICKS: u32 = 5;
+    /// The agent of this build.
+    pub type FirmwareAgent = super::ReferenceAgent;
+    /// Builds it.
+    pub fn agent() -> Result<FirmwareAgent, dss_core::ConfigError> {
+        super::reference_agent()
     }
-    let msg = agent
-        .global_message::<AGENT_MSG_CAPACITY>(dss_core::Encoding::Plain)
-        .map_err(|_| "outbox")?;
-    dss_core::msg::encode(&msg, frame).map_err(|_| "encode")
+}
+
+/// The agent of this build: [`ReferenceAgent`], or [`PaperAgent`] with feature `paper-size`.
+#[cfg(feature = "paper-size")]
+pub mod variant {
+    /// Name printed in the banner.
+    pub const NAME: &str = "paper-size";
+    /// Samples.
+    pub const M: usize = 1024;
+    /// Horizon.
+    pub const H: usize = 30;
+    /// Blocks: the agent and its K = B - 1 neighbours at most.
+    pub const B: usize = 9;
+    /// Message capacity (values per block).
+    pub const MSG_N: usize = super::PAPER_MSG_CAPACITY;
+    /// Ticks run alone before the tick with phantom neighbours.
+    pub const LONE_TICKS: u32 = 2;
+    /// The agent of this build.
+    pub type FirmwareAgent = super::PaperAgent;
+    /// Builds it.
+    pub fn agent() -> Result<FirmwareAgent, dss_core::ConfigError> {
+        super::paper_agent()
+    }
+}
+
+use variant::{FirmwareAgent, MSG_N};
+
+/// Neighbours of the measured tick: K = B - 1 phantom agents.
+pub const PHANTOMS: usize = variant::B - 1;
+/// Bytes of the largest COBS frame of this build (delimiter included).
+pub const FRAME_CAP: usize = msg::max_encoded_cobs_len(MSG_N);
+
+/// What the firmware needs from its board.
+pub trait Board {
+    /// Writes text to the console (semihosting on the targets, stdout on the host).
+    fn print(&mut self, text: &str);
+    /// Writes bytes to the radio link's UART (blocking).
+    fn uart_write(&mut self, bytes: &[u8]);
+    /// Reads the bytes the UART has received, without waiting; returns how many.
+    fn uart_read(&mut self, buf: &mut [u8]) -> usize;
+    /// Instructions executed so far (under QEMU `-icount shift=0`, virtual time in ns is the
+    /// instruction count), or `None` without a counter.
+    fn instructions(&mut self) -> Option<u64>;
+    /// Deepest stack use so far in bytes (stack painted at reset, scanned now), if known.
+    fn stack_high_water(&mut self) -> Option<usize>;
+}
+
+/// Formats into a small buffer and hands it to [`Board::print`] in chunks.
+struct Console<'a, B: Board> {
+    board: &'a mut B,
+    buf: [u8; 96],
+    len: usize,
+}
+
+impl<'a, B: Board> Console<'a, B> {
+    fn new(board: &'a mut B) -> Self {
+        Console {
+            board,
+            buf: [0; 96],
+            len: 0,
+        }
+    }
+
+    fn flush(&mut self) {
+        // Only whole UTF-8 strings are ever copied in, and only ASCII is printed.
+        if let Ok(s) = core::str::from_utf8(&self.buf[..self.len]) {
+            self.board.print(s);
+        }
+        self.len = 0;
+    }
+}
+
+impl<B: Board> Write for Console<'_, B> {
+    fn write_str(&mut self, s: &str) -> fmt::Result {
+        for chunk in s.as_bytes().chunks(self.buf.len()) {
+            if self.len + chunk.len() > self.buf.len() {
+                self.flush();
+            }
+            self.buf[self.len..self.len + chunk.len()].copy_from_slice(chunk);
+            self.len += chunk.len();
+        }
+        Ok(())
+    }
+}
+
+fn say<B: Board>(board: &mut B, args: fmt::Arguments) {
+    let mut console = Console::new(board);
+    let _ = console.write_fmt(args);
+    console.flush();
+}
+
+/// An f32 printed with 4 fixed decimals (rounded half away from zero on the value times 1e4),
+/// without `core`'s float formatting: the same text on every target, and small.
+pub struct Fixed(pub f32);
+
+impl fmt::Display for Fixed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        if !v.is_finite() {
+            return f.write_str("nan");
+        }
+        let scaled = v * 10000.0;
+        let r = if scaled >= 0.0 {
+            (scaled + 0.5) as i64
+        } else {
+            (scaled - 0.5) as i64
+        };
+        let sign = if r < 0 { "-" } else { "" };
+        let a = r.unsigned_abs();
+        write!(f, "{sign}{}.{:04}", a / 10000, a % 10000)
+    }
+}
+
+/// Counts instructions over the parts of a tick that the agent does (not the phantoms).
+#[derive(Default)]
+struct Meter {
+    total: u64,
+    since: Option<u64>,
+}
+
+impl Meter {
+    fn start<B: Board>(&mut self, board: &mut B) {
+        self.since = board.instructions();
+    }
+
+    fn stop<B: Board>(&mut self, board: &mut B) {
+        if let (Some(a), Some(b)) = (self.since.take(), board.instructions()) {
+            self.total += b.wrapping_sub(a);
+        }
+    }
+}
+
+/// The agent's side of the byte link: COBS frames out, a [`CobsAccumulator`] in.
+pub struct Link {
+    acc: CobsAccumulator<FRAME_CAP>,
+    tx: [u8; FRAME_CAP],
+    /// Bytes written to the UART.
+    pub tx_bytes: u32,
+    /// Frames written to the UART.
+    pub tx_frames: u32,
+    /// Frames received and accepted by the agent.
+    pub rx_frames: u32,
+    /// Frames received and refused (bad COBS, CRC, decoding, or the agent's inbox checks).
+    pub rx_rejected: u32,
+}
+
+impl Default for Link {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Link {
+    /// An idle link.
+    pub const fn new() -> Self {
+        Link {
+            acc: CobsAccumulator::new(),
+            tx: [0; FRAME_CAP],
+            tx_bytes: 0,
+            tx_frames: 0,
+            rx_frames: 0,
+            rx_rejected: 0,
+        }
+    }
+
+    /// Encodes `msg` (postcard, CRC, COBS, delimiter) and writes it to the UART.
+    pub fn send<B: Board>(&mut self, board: &mut B, msg: &Message<MSG_N>) -> Result<(), Failure> {
+        let n = msg::encode_cobs(msg, &mut self.tx).map_err(|_| Failure("encode"))?;
+        board.uart_write(&self.tx[..n]);
+        self.tx_bytes += n as u32;
+        self.tx_frames += 1;
+        Ok(())
+    }
+
+    /// Drains the UART into the accumulator and the agent.
+    pub fn poll<B: Board>(&mut self, board: &mut B, agent: &mut FirmwareAgent) {
+        let mut buf = [0u8; 32];
+        loop {
+            let n = board.uart_read(&mut buf);
+            if n == 0 {
+                break;
+            }
+            self.feed(agent, &buf[..n]);
+        }
+    }
+
+    /// Feeds received bytes: each complete frame is decoded and handed to the agent.
+    pub fn feed(&mut self, agent: &mut FirmwareAgent, mut bytes: &[u8]) {
+        loop {
+            match self.acc.feed(bytes) {
+                CobsFeed::Consumed => return,
+                CobsFeed::Frame { frame, remaining } => {
+                    match msg::decode::<MSG_N>(frame) {
+                        Ok(m) if agent.receive(&m).is_ok() => self.rx_frames += 1,
+                        _ => self.rx_rejected += 1,
+                    }
+                    bytes = remaining;
+                }
+                CobsFeed::Error { remaining, .. } => {
+                    self.rx_rejected += 1;
+                    bytes = remaining;
+                }
+            }
+        }
+    }
+}
+
+/// Why the firmware stopped early.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Failure(pub &'static str);
+
+/// Phantom neighbour `k` (id `k + 2`): where it stands relative to the agent. All within the
+/// 2 m neighbour radius, so the measured tick has K = B - 1 neighbours.
+const PHANTOM_OFFSETS: [[f32; 2]; 8] = [
+    [1.0, 0.5],
+    [1.0, -0.5],
+    [-0.8, 0.6],
+    [-0.8, -0.6],
+    [0.3, 1.2],
+    [0.3, -1.2],
+    [1.6, 0.0],
+    [-1.5, 0.0],
+];
+
+/// The messages the phantom neighbours send, built and COBS-encoded outside the measured
+/// part of the tick, then fed to the agent through [`Link::feed`] like UART bytes.
+struct Phantoms {
+    states: [[f32; 3]; PHANTOMS],
+    frame: [u8; FRAME_CAP],
+    seq: u32,
+}
+
+impl Phantoms {
+    fn around(x: &[f32; 3]) -> Self {
+        let mut states = [[0.0; 3]; PHANTOMS];
+        for (s, o) in states.iter_mut().zip(PHANTOM_OFFSETS.iter()) {
+            *s = [x[0] + o[0], x[1] + o[1], 0.0];
+        }
+        Phantoms {
+            states,
+            frame: [0; FRAME_CAP],
+            seq: 0,
+        }
+    }
+
+    fn id(k: usize) -> u16 {
+        k as u16 + 2
+    }
+
+    /// Encodes phantom `k`'s message into `self.frame`; returns its length.
+    fn encode(&mut self, k: usize, tick: u32, round: u16, body: Body<MSG_N>) -> usize {
+        self.seq += 1;
+        let m = Message {
+            header: Header::new(Self::id(k), tick, round, self.seq),
+            body,
+        };
+        msg::encode_cobs(&m, &mut self.frame).unwrap_or(0)
+    }
+
+    fn state(&mut self, k: usize, tick: u32) -> usize {
+        let state = Values::plain(&self.states[k]).unwrap_or(Values::Plain(Default::default()));
+        self.encode(k, tick, 0, Body::State { state })
+    }
+
+    /// Phantom `k`'s copy of the agent: it agrees with the agent's current plan.
+    fn copy(&mut self, k: usize, agent: &FirmwareAgent, round: u16) -> usize {
+        let x0 = Values::plain(agent.state()).unwrap_or(Values::Plain(Default::default()));
+        let controls = Values::plain(agent.plan().as_flattened())
+            .unwrap_or(Values::Plain(Default::default()));
+        let body = Body::Copy {
+            subject: agent.id(),
+            x0,
+            controls,
+        };
+        self.encode(k, agent.tick(), round, body)
+    }
+
+    /// Phantom `k`'s global: it stays where it is.
+    fn global(&mut self, k: usize, agent: &FirmwareAgent, round: u16) -> usize {
+        let mut states = heapless_plain();
+        let mut controls = heapless_plain();
+        let horizon = agent.config().ss.horizon;
+        if let (Values::Plain(s), Values::Plain(c)) = (&mut states, &mut controls) {
+            for _ in 0..horizon {
+                let _ = s.extend_from_slice(&self.states[k]);
+                let _ = c.extend_from_slice(&[0.0, 0.0]);
+            }
+        }
+        self.encode(k, agent.tick(), round, Body::Global { states, controls })
+    }
+}
+
+fn heapless_plain() -> Values<MSG_N> {
+    Values::Plain(Default::default())
+}
+
+/// What one tick did.
+struct TickReport {
+    control: [f32; 2],
+    neighbours: usize,
+    /// Instructions of the whole tick (the agent's part), of its rounds, and of the SS
+    /// (local updates) inside them.
+    tick: u64,
+    rounds: u64,
+    local: u64,
+}
+
+/// One distributed control tick from state `x`: discovery, [`ROUNDS`] ADMM rounds, every
+/// message onto the UART and every received byte into the agent. With `phantoms`, their
+/// messages arrive at each phase.
+fn control_tick<B: Board>(
+    board: &mut B,
+    agent: &mut FirmwareAgent,
+    link: &mut Link,
+    tick: u32,
+    x: &[f32; 3],
+    mut phantoms: Option<&mut Phantoms>,
+) -> Result<TickReport, Failure> {
+    let (mut whole, mut rounds, mut local) = (Meter::default(), Meter::default(), Meter::default());
+    whole.start(board);
+    agent
+        .begin_tick(tick, x)
+        .map_err(|_| Failure("begin_tick"))?;
+    let m = agent
+        .state_message(Encoding::Plain)
+        .map_err(|_| Failure("state_message"))?;
+    link.send(board, &m)?;
+    link.poll(board, agent);
+    if let Some(p) = phantoms.as_deref_mut() {
+        for k in 0..PHANTOMS {
+            whole.stop(board);
+            let n = p.state(k, tick);
+            whole.start(board);
+            link.feed(agent, &p.frame[..n]);
+        }
+    }
+    agent.select_neighbours();
+    let mut ids = [0u16; variant::B];
+    let mut count = 0;
+    for (slot, id) in ids.iter_mut().zip(agent.neighbours()) {
+        *slot = id;
+        count += 1;
+    }
+    for round in 0..agent.config().rounds as u16 {
+        rounds.start(board);
+        local.start(board);
+        agent
+            .local_update(round, AGENT_SEED)
+            .map_err(|_| Failure("local_update"))?;
+        local.stop(board);
+        for &j in &ids[..count] {
+            let m = agent
+                .copy_message(j, Encoding::Plain)
+                .map_err(|_| Failure("copy_message"))?;
+            if let Some(m) = m {
+                link.send(board, &m)?;
+            }
+        }
+        link.poll(board, agent);
+        if let Some(p) = phantoms.as_deref_mut() {
+            for k in 0..PHANTOMS {
+                whole.stop(board);
+                rounds.stop(board);
+                let n = p.copy(k, agent, round);
+                whole.start(board);
+                rounds.start(board);
+                link.feed(agent, &p.frame[..n]);
+            }
+        }
+        agent.global_update();
+        let m = agent
+            .global_message(Encoding::Plain)
+            .map_err(|_| Failure("global_message"))?;
+        link.send(board, &m)?;
+        link.poll(board, agent);
+        if let Some(p) = phantoms.as_deref_mut() {
+            for k in 0..PHANTOMS {
+                whole.stop(board);
+                rounds.stop(board);
+                let n = p.global(k, agent, round);
+                whole.start(board);
+                rounds.start(board);
+                link.feed(agent, &p.frame[..n]);
+            }
+        }
+        agent.dual_update();
+        rounds.stop(board);
+    }
+    let control = agent.control();
+    whole.stop(board);
+    Ok(TickReport {
+        control,
+        neighbours: count,
+        tick: whole.total,
+        rounds: rounds.total,
+        local: local.total,
+    })
+}
+
+/// The reference solve: prints `plan <hex>`.
+#[cfg(not(feature = "paper-size"))]
+#[inline(never)]
+fn reference_solve<B: Board>(board: &mut B) -> Result<(), Failure> {
+    let mut solver = ReferenceSolver::new(reference_config()).map_err(|_| Failure("config"))?;
+    let mut meter = Meter::default();
+    meter.start(board);
+    solve_reference(&mut solver).map_err(|_| Failure("solve"))?;
+    meter.stop(board);
+    let mut console = Console::new(board);
+    let _ = console.write_str("plan ");
+    let _ = write_plan_hex(&mut console, solver.plan(0));
+    let _ = console.write_str("\n");
+    console.flush();
+    if board.instructions().is_some() {
+        say(
+            board,
+            format_args!(
+                "measure reference-solve instructions {} (M={SAMPLES} H={HORIZON}, 2 SS iterations)\n",
+                meter.total
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// The control loop: [`variant::LONE_TICKS`] ticks alone, then one with [`PHANTOMS`] phantom
+/// neighbours.
+#[inline(never)]
+fn control_loop<B: Board>(board: &mut B) -> Result<(), Failure> {
+    let mut agent = variant::agent().map_err(|_| Failure("agent config"))?;
+    let mut link = Link::new();
+    let mut x = [0.0f32; 3];
+    let counted = board.instructions().is_some();
+    for tick in 0..=variant::LONE_TICKS {
+        let mut phantoms = (tick == variant::LONE_TICKS).then(|| Phantoms::around(&x));
+        let r = control_tick(board, &mut agent, &mut link, tick, &x, phantoms.as_mut())?;
+        x = Unicycle.step(&x, &r.control, DT);
+        say(
+            board,
+            format_args!(
+                "tick {tick} neighbours={} v={} omega={} x={} y={} theta={}\n",
+                r.neighbours,
+                Fixed(r.control[0]),
+                Fixed(r.control[1]),
+                Fixed(x[0]),
+                Fixed(x[1]),
+                Fixed(x[2]),
+            ),
+        );
+        if counted {
+            say(
+                board,
+                format_args!(
+                    "measure tick {tick} neighbours {} instructions {} rounds {} ss {} (per round {}, per SS iteration {})\n",
+                    r.neighbours,
+                    r.tick,
+                    r.rounds,
+                    r.local,
+                    r.rounds / ROUNDS as u64,
+                    r.local / (ROUNDS * SS_ITERATIONS) as u64,
+                ),
+            );
+        }
+    }
+    say(
+        board,
+        format_args!(
+            "uart tx-frames={} tx-bytes={} rx-frames={} rx-rejected={}\n",
+            link.tx_frames, link.tx_bytes, link.rx_frames, link.rx_rejected
+        ),
+    );
+    Ok(())
+}
+
+/// The whole firmware program; returns the exit code (0: every step succeeded).
+///
+/// Output, one line each: a banner; `plan <hex>` (default build); `tick N ...` per control tick
+/// (fixed decimals); the UART counters; `done`. Lines starting `measure ` are measurements
+/// (instructions, stack) that depend on the compiler and QEMU, not on the algorithm; they are
+/// printed only when the board has a counter.
+pub fn run<B: Board>(board: &mut B, target: &str, machine: &str) -> i32 {
+    say(
+        board,
+        format_args!(
+            "dss firmware {target} on {machine}: {} agent M={} H={} B={}, {ROUNDS} round x {SS_ITERATIONS} SS iterations per tick\n",
+            variant::NAME,
+            variant::M,
+            variant::H,
+            variant::B,
+        ),
+    );
+    #[cfg(not(feature = "paper-size"))]
+    if let Err(Failure(what)) = reference_solve(board) {
+        say(board, format_args!("error {what}\n"));
+        return 1;
+    }
+    if let Err(Failure(what)) = control_loop(board) {
+        say(board, format_args!("error {what}\n"));
+        return 1;
+    }
+    if let Some(bytes) = board.stack_high_water() {
+        say(board, format_args!("measure stack-high-water {bytes}\n"));
+    }
+    say(board, format_args!("done\n"));
+    0
 }

@@ -1,0 +1,213 @@
+//! Run metrics, as in the paper's Table I, and the run's outputs.
+//!
+//! - **Task completion rate**: the share of agents whose position is within `goal_tolerance` of
+//!   its goal at the end of the run.
+//! - **Inter-agent collisions**: events. Two agents are in contact during a step when the
+//!   segments they sweep come closer than twice the agent radius at any instant of the step
+//!   (relative motion is linear over a step, so the closest approach is exact); an event is
+//!   counted when a pair comes into contact after a step without contact. Agents that pass
+//!   through each other between two instants are caught.
+//! - **Obstacle collisions**: the same for an agent (radius included) against each obstacle.
+//! - **Trajectory cost**: the paper's quadratic cost over the executed trajectory, summed over
+//!   agents: `sum_t (x_t - x_ref)' Q (x_t - x_ref) + u_t' R u_t` (with `u_ref`) plus the terminal
+//!   `Qf` term of the final state.
+//! - **Computation time**: wall time of the whole run.
+
+use crate::radio::RadioCounters;
+use crate::scenario::Scenario;
+use crate::swarm::RunOptions;
+use dss_core::cost::segment_enters_ball;
+use dss_core::Obstacle;
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+
+/// One agent at the end of a run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AgentOutcome {
+    /// Distance from the goal at the end (m).
+    pub final_error: f64,
+    /// Within the goal tolerance at the end.
+    pub arrived: bool,
+}
+
+/// What `results.json` holds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// Robot model.
+    pub system: String,
+    /// distributed or centralized.
+    pub mode: String,
+    /// Shape function.
+    pub optimizer: String,
+    /// Seed.
+    pub seed: u64,
+    /// Agents.
+    pub agents: usize,
+    /// Ticks run.
+    pub ticks: u32,
+    /// Share of agents at their goal at the end, in percent.
+    pub completion_percent: f64,
+    /// Inter-agent collision events.
+    pub inter_agent_collisions: u32,
+    /// Obstacle collision events.
+    pub obstacle_collisions: u32,
+    /// Executed trajectory cost, summed over agents.
+    pub trajectory_cost: f64,
+    /// Wall time of the run (s). Not deterministic.
+    pub wall_time_s: f64,
+    /// Worker threads. Not part of the outcome.
+    pub threads: usize,
+    /// Radio counters.
+    pub radio: RadioCounters,
+    /// Received messages refused by decoding or by an agent's inbox.
+    pub rejected_messages: u64,
+    /// Per agent.
+    pub per_agent: Vec<AgentOutcome>,
+    /// Executed positions `[x, y, z]`, per tick (the start first), per agent.
+    #[serde(skip)]
+    pub trajectories: Vec<Vec<[f64; 3]>>,
+}
+
+/// Accumulates metrics while a run goes.
+pub struct Metrics {
+    trajectories: Vec<Vec<[f64; 3]>>,
+    pair_contact: Vec<bool>,
+    obstacle_contact: Vec<bool>,
+    inter_agent: u32,
+    obstacle: u32,
+    cost: f64,
+    obstacles: Vec<Obstacle<f64>>,
+}
+
+impl Metrics {
+    /// Starts from the agents' start positions.
+    pub fn new(scenario: &Scenario, start: &[[f64; 3]]) -> Self {
+        let n = start.len();
+        let obstacles = scenario
+            .obstacles
+            .iter()
+            .map(|o| match o.z {
+                None => Obstacle::Circle {
+                    center: o.center,
+                    radius: o.radius,
+                },
+                Some([z_min, z_max]) => Obstacle::Cylinder {
+                    center: o.center,
+                    radius: o.radius,
+                    z_min,
+                    z_max,
+                },
+            })
+            .collect::<Vec<_>>();
+        Self {
+            trajectories: start.iter().map(|p| vec![*p]).collect(),
+            pair_contact: vec![false; n * n],
+            obstacle_contact: vec![false; n * obstacles.len()],
+            inter_agent: 0,
+            obstacle: 0,
+            cost: 0.0,
+            obstacles,
+        }
+    }
+
+    /// Records one step of every agent: positions before and after, and each agent's stage cost.
+    pub fn record(&mut self, scenario: &Scenario, before: &[[f64; 3]], after: &[[f64; 3]], stage_cost: &[f64]) {
+        let n = before.len();
+        let reach = 2.0 * scenario.agent_radius;
+        for a in 0..n {
+            for b in a + 1..n {
+                let rel0 = [before[a][0] - before[b][0], before[a][1] - before[b][1], before[a][2] - before[b][2]];
+                let rel1 = [after[a][0] - after[b][0], after[a][1] - after[b][1], after[a][2] - after[b][2]];
+                let contact = segment_enters_ball(&rel0, &rel1, &[0.0; 3], reach);
+                let was = &mut self.pair_contact[a * n + b];
+                if contact && !*was {
+                    self.inter_agent += 1;
+                }
+                *was = contact;
+            }
+            for (k, o) in self.obstacles.iter().enumerate() {
+                let contact = o.swept_hit(&before[a], &after[a], scenario.agent_radius);
+                let was = &mut self.obstacle_contact[a * self.obstacles.len() + k];
+                if contact && !*was {
+                    self.obstacle += 1;
+                }
+                *was = contact;
+            }
+            self.trajectories[a].push(after[a]);
+        }
+        self.cost += stage_cost.iter().sum::<f64>();
+    }
+
+    /// The result of the run.
+    pub fn finish(
+        mut self,
+        scenario: &Scenario,
+        options: &RunOptions,
+        wall_time_s: f64,
+        radio: RadioCounters,
+        rejected_messages: u64,
+        terminal_cost: f64,
+    ) -> RunResult {
+        let mut per_agent = Vec::new();
+        for (traj, spec) in self.trajectories.iter().zip(&scenario.agents) {
+            let end = traj.last().copied().unwrap_or_default();
+            let goal = goal_position(scenario, &spec.goal);
+            let error = ((end[0] - goal[0]).powi(2) + (end[1] - goal[1]).powi(2) + (end[2] - goal[2]).powi(2)).sqrt();
+            per_agent.push(AgentOutcome {
+                final_error: error,
+                arrived: error < scenario.goal_tolerance,
+            });
+        }
+        self.cost += terminal_cost;
+        let arrived = per_agent.iter().filter(|a| a.arrived).count();
+        RunResult {
+            scenario: scenario.name.clone(),
+            system: format!("{:?}", scenario.system).to_lowercase(),
+            mode: options.mode.name().to_string(),
+            optimizer: options.optimizer.name().to_string(),
+            seed: options.seed,
+            agents: per_agent.len(),
+            ticks: scenario.ticks,
+            completion_percent: 100.0 * arrived as f64 / per_agent.len().max(1) as f64,
+            inter_agent_collisions: self.inter_agent,
+            obstacle_collisions: self.obstacle,
+            trajectory_cost: self.cost,
+            wall_time_s,
+            threads: options.threads,
+            radio,
+            rejected_messages,
+            per_agent,
+            trajectories: self.trajectories,
+        }
+    }
+}
+
+/// The goal's position (the state's position components for each system).
+pub fn goal_position(scenario: &Scenario, goal: &[f64]) -> [f64; 3] {
+    use crate::scenario::System;
+    match scenario.system {
+        System::Unicycle | System::Dubins => [goal[0], goal[1], 0.0],
+        System::Quadcopter => [goal[0], goal[1], goal[2]],
+    }
+}
+
+impl RunResult {
+    /// `results.json`, `trajectories.csv`, `trajectories.svg` and `trajectories.png` in `dir`.
+    pub fn write(&self, scenario: &Scenario, dir: &Path) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        let json = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
+        std::fs::write(dir.join("results.json"), json + "\n")?;
+        let mut csv = std::io::BufWriter::new(std::fs::File::create(dir.join("trajectories.csv"))?);
+        writeln!(csv, "agent,tick,x,y,z")?;
+        for (a, traj) in self.trajectories.iter().enumerate() {
+            for (t, p) in traj.iter().enumerate() {
+                writeln!(csv, "{a},{t},{},{},{}", p[0], p[1], p[2])?;
+            }
+        }
+        csv.flush()?;
+        crate::plot::draw(scenario, &self.trajectories, dir).map_err(std::io::Error::other)
+    }
+}

@@ -1,0 +1,412 @@
+//! The swarm simulator: N agent cores stepped in parallel (rayon), joined only by a transport.
+//!
+//! Distributed mode, per tick: every agent starts its tick from its true state and broadcasts it;
+//! the radio delivers; every agent fixes its neighbourhood; then each ADMM round runs the three
+//! phases (local update and copies out; global update and globals out; dual update), each
+//! followed by one radio exchange. Agents compute in parallel; the radio runs alone, in agent
+//! order, with its own seeded stream, so a run is the same whatever the thread count.
+//! Centralised mode runs one stochastic search over the joint controls of all agents.
+
+use crate::metrics::{Metrics, RunResult};
+use crate::radio::{Radio, RadioCounters, Transport};
+use crate::scenario::{Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES, MAX_SAMPLES};
+use dss_core::cost::segment_enters_ball;
+use dss_core::msg::{decode, encode, max_encoded_len, Message};
+use dss_core::{
+    Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, InboxError, LaneScores, NoiseKey, Obstacle,
+    Quadcopter, Rollout, Shape, SolveError, Solver, SsConfig, TrackingCost, Unicycle, LANES,
+};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Horizon capacity.
+const H: usize = crate::scenario::MAX_HORIZON;
+/// Blocks: the agent plus at most 8 neighbours.
+const B: usize = crate::scenario::MAX_NEIGHBOURS + 1;
+/// Message capacity: the largest block is H x NX = 360 values (quadcopter).
+pub const MSG_CAPACITY: usize = 360;
+const FRAME: usize = max_encoded_len(MSG_CAPACITY);
+
+type SwarmAgent<D, const NX: usize, const NU: usize> = Agent<f32, D, NX, NU, MAX_OBSTACLES, B, H, MAX_SAMPLES>;
+
+/// Run settings that are not in the scenario file.
+#[derive(Clone, Copy, Debug)]
+pub struct RunOptions {
+    /// Distributed or centralised.
+    pub mode: Mode,
+    /// Shape function (overrides the scenario's).
+    pub optimizer: Optimizer,
+    /// Noise and radio seed.
+    pub seed: u64,
+    /// Worker threads (1 or more).
+    pub threads: usize,
+}
+
+/// Called after each tick with (ticks done, ticks in all).
+pub type Progress<'a> = &'a (dyn Fn(u32, u32) + Sync);
+
+/// Runs a scenario.
+pub fn run(scenario: &Scenario, options: &RunOptions, progress: Progress) -> RunResult {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads.max(1))
+        .build()
+        .expect("a thread pool");
+    pool.install(|| match scenario.system {
+        System::Unicycle => run_system::<Unicycle, 3, 2>(Unicycle, scenario, options, progress),
+        System::Dubins => run_system::<Dubins, 4, 2>(Dubins, scenario, options, progress),
+        System::Quadcopter => run_system::<Quadcopter<f32>, 12, 4>(Quadcopter::default(), scenario, options, progress),
+    })
+}
+
+fn arr<const N: usize>(v: &[f64]) -> [f32; N] {
+    core::array::from_fn(|k| v.get(k).copied().unwrap_or(0.0) as f32)
+}
+
+/// The shape function of `optimizer` with the scenario's parameters.
+pub fn shape(scenario: &Scenario, optimizer: Optimizer) -> Shape<f32> {
+    match optimizer {
+        Optimizer::Mppi => Shape::Mppi {
+            eta: scenario.mppi_eta as f32,
+        },
+        Optimizer::Cem => Shape::CemHard {
+            elite: scenario.elite as f32,
+        },
+        Optimizer::Tsallis => Shape::Tsallis {
+            q: scenario.tsallis_q as f32,
+            elite: scenario.elite as f32,
+        },
+    }
+}
+
+fn tracking_cost<const NX: usize, const NU: usize>(
+    scenario: &Scenario,
+    goal: &[f64],
+) -> TrackingCost<f32, NX, NU, MAX_OBSTACLES> {
+    let mut cost = TrackingCost::new(arr(&scenario.q), arr(&scenario.qf), arr(&scenario.r), arr(goal));
+    cost.u_ref = arr(&scenario.u_ref);
+    cost.agent_radius = scenario.agent_radius as f32;
+    for o in &scenario.obstacles {
+        let obstacle = match o.z {
+            None => Obstacle::Circle {
+                center: [o.center[0] as f32, o.center[1] as f32],
+                radius: o.radius as f32,
+            },
+            Some([z_min, z_max]) => Obstacle::Cylinder {
+                center: [o.center[0] as f32, o.center[1] as f32],
+                radius: o.radius as f32,
+                z_min: z_min as f32,
+                z_max: z_max as f32,
+            },
+        };
+        // The scenario holds at most MAX_OBSTACLES (checked when it was read).
+        let _ = cost.add_obstacle(obstacle);
+    }
+    cost
+}
+
+fn ss_config<const NU: usize>(scenario: &Scenario, optimizer: Optimizer, iterations: usize) -> SsConfig<f32, NU> {
+    let mut ss = SsConfig::new(scenario.samples, scenario.horizon, iterations, arr(&scenario.sigma));
+    ss.shape = shape(scenario, optimizer);
+    ss.bounds = Some(ControlBounds {
+        lower: arr(&scenario.lower),
+        upper: arr(&scenario.upper),
+    });
+    ss
+}
+
+fn run_system<D, const NX: usize, const NU: usize>(
+    dynamics: D,
+    scenario: &Scenario,
+    options: &RunOptions,
+    progress: Progress,
+) -> RunResult
+where
+    D: Dynamics<f32, NX, NU> + Clone + Send + Sync,
+{
+    let started = Instant::now();
+    let mut states: Vec<[f32; NX]> = scenario.agents.iter().map(|a| arr(&a.start)).collect();
+    let mut metrics = Metrics::new(scenario, &states.iter().map(|x| position(&dynamics, x)).collect::<Vec<_>>());
+    let radio_counters;
+    let mut inbox_rejects = 0u64;
+    match options.mode {
+        Mode::Distributed => {
+            let mut agents: Vec<Box<SwarmAgent<D, NX, NU>>> = scenario
+                .agents
+                .iter()
+                .enumerate()
+                .map(|(i, a)| {
+                    let mut config = AgentConfig::new(i as u16, ss_config(scenario, options.optimizer, scenario.ss_iterations), scenario.dt as f32);
+                    config.rounds = scenario.admm_rounds;
+                    config.rho = scenario.rho as f32;
+                    config.mu = scenario.mu as f32;
+                    config.neighbour_radius = scenario.neighbour_radius as f32;
+                    config.agent_radius = scenario.agent_radius as f32;
+                    config.safety_margin = scenario.safety_margin as f32;
+                    config.max_neighbours = scenario.max_neighbours;
+                    let agent = Agent::new(dynamics.clone(), tracking_cost(scenario, &a.goal), config)
+                        .expect("a validated scenario gives a valid agent");
+                    Box::new(agent)
+                })
+                .collect();
+            let encoding = if scenario.quantised {
+                Encoding::Quantised
+            } else {
+                Encoding::Plain
+            };
+            let mut radio = Radio::new(scenario.radio, agents.len(), options.seed);
+            for tick in 0..scenario.ticks {
+                let positions: Vec<[f64; 3]> = states.iter().map(|x| position(&dynamics, x)).collect();
+                let outboxes: Vec<Vec<Vec<u8>>> = agents
+                    .par_iter_mut()
+                    .zip(states.par_iter())
+                    .map(|(agent, x)| {
+                        agent.begin_tick(tick, x).expect("true states are finite");
+                        vec![frame(&agent.state_message::<MSG_CAPACITY>(encoding).expect("fits"))]
+                    })
+                    .collect();
+                inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
+                agents.par_iter_mut().for_each(|a| a.select_neighbours());
+                for round in 0..scenario.admm_rounds as u16 {
+                    let outboxes: Vec<Vec<Vec<u8>>> = agents
+                        .par_iter_mut()
+                        .map(|agent| {
+                            // A non-finite state was refused by begin_tick, so the solve runs.
+                            let _ = agent.local_update(round, options.seed);
+                            let neighbours: Vec<u16> = agent.neighbours().collect();
+                            neighbours
+                                .into_iter()
+                                .filter_map(|j| agent.copy_message::<MSG_CAPACITY>(j, encoding).expect("fits"))
+                                .map(|m| frame(&m))
+                                .collect()
+                        })
+                        .collect();
+                    inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
+                    let outboxes: Vec<Vec<Vec<u8>>> = agents
+                        .par_iter_mut()
+                        .map(|agent| {
+                            agent.global_update();
+                            vec![frame(&agent.global_message::<MSG_CAPACITY>(encoding).expect("fits"))]
+                        })
+                        .collect();
+                    inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
+                    agents.par_iter_mut().for_each(|a| {
+                        a.dual_update();
+                    });
+                }
+                let controls: Vec<[f32; NU]> = agents.iter().map(|a| a.control()).collect();
+                step_all(&dynamics, scenario, &mut states, &controls, &mut metrics);
+                progress(tick + 1, scenario.ticks);
+            }
+            radio_counters = radio.counters();
+        }
+        Mode::Centralized => {
+            let iterations = match options.optimizer {
+                Optimizer::Tsallis => scenario.centralized_iterations[0],
+                Optimizer::Cem => scenario.centralized_iterations[1],
+                Optimizer::Mppi => scenario.centralized_iterations[2],
+            };
+            let mut solver: Box<Solver<f32, NU, MAX_AGENTS_CENTRALIZED, H, MAX_SAMPLES>> =
+                Box::new(Solver::new(ss_config(scenario, options.optimizer, iterations)).expect("valid configuration"));
+            solver.reset(dynamics.rest_control());
+            let costs: Vec<TrackingCost<f32, NX, NU, MAX_OBSTACLES>> =
+                scenario.agents.iter().map(|a| tracking_cost(scenario, &a.goal)).collect();
+            for tick in 0..scenario.ticks {
+                let joint = Joint {
+                    dynamics: &dynamics,
+                    costs: &costs,
+                    x0: &states,
+                    dt: scenario.dt as f32,
+                    reach: (2.0 * scenario.agent_radius + scenario.safety_margin) as f32,
+                };
+                let key = NoiseKey {
+                    tick,
+                    ..NoiseKey::new(options.seed)
+                };
+                // A non-finite joint state would be refused; true states stay finite.
+                let _ = solver.solve(&joint, key);
+                let controls: Vec<[f32; NU]> = (0..states.len()).map(|b| solver.first_control(b)).collect();
+                solver.shift();
+                step_all(&dynamics, scenario, &mut states, &controls, &mut metrics);
+                progress(tick + 1, scenario.ticks);
+            }
+            radio_counters = RadioCounters::default();
+        }
+    }
+    let terminal: f64 = states
+        .iter()
+        .zip(&scenario.agents)
+        .map(|(x, a)| paper_cost::<NX, NU>(scenario, &a.goal).terminal(x) as f64)
+        .sum();
+    metrics.finish(
+        scenario,
+        options,
+        started.elapsed().as_secs_f64(),
+        radio_counters,
+        inbox_rejects,
+        terminal,
+    )
+}
+
+fn frame<const N: usize>(msg: &Message<N>) -> Vec<u8> {
+    let mut buf = [0u8; FRAME];
+    let n = encode(msg, &mut buf).expect("a message of capacity MSG_CAPACITY fits FRAME");
+    buf[..n].to_vec()
+}
+
+fn position<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(dynamics: &D, x: &[f32; NX]) -> [f64; 3] {
+    dynamics.position(x).map(|v| v as f64)
+}
+
+/// Sends every agent's outbox through the transport (in agent order) and feeds what arrives
+/// to the receivers (in parallel). Returns the frames refused on decoding or by an inbox.
+fn exchange<D, const NX: usize, const NU: usize>(
+    transport: &mut dyn Transport,
+    agents: &mut [Box<SwarmAgent<D, NX, NU>>],
+    outboxes: Vec<Vec<Vec<u8>>>,
+    positions: &[[f64; 3]],
+) -> u64
+where
+    D: Dynamics<f32, NX, NU> + Send + Sync,
+{
+    for (from, frames) in outboxes.iter().enumerate() {
+        for f in frames {
+            transport.send(from, f, positions);
+        }
+    }
+    let mut inboxes: Vec<Vec<Vec<u8>>> = vec![Vec::new(); agents.len()];
+    for (to, f) in transport.deliver() {
+        inboxes[to].push(f);
+    }
+    agents
+        .par_iter_mut()
+        .zip(inboxes.into_par_iter())
+        .map(|(agent, frames)| {
+            let mut rejected = 0u64;
+            for f in frames {
+                match decode::<MSG_CAPACITY>(&f) {
+                    Ok(msg) => match agent.receive(&msg) {
+                        Ok(()) | Err(InboxError::NotForMe { .. }) => {}
+                        // A late message from an earlier tick is normal with latency.
+                        Err(InboxError::Stale { .. }) => {}
+                        Err(_) => rejected += 1,
+                    },
+                    Err(_) => rejected += 1,
+                }
+            }
+            rejected
+        })
+        .sum()
+}
+
+fn step_all<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
+    dynamics: &D,
+    scenario: &Scenario,
+    states: &mut [[f32; NX]],
+    controls: &[[f32; NU]],
+    metrics: &mut Metrics,
+) {
+    let next: Vec<[f32; NX]> = states
+        .iter()
+        .zip(controls)
+        .map(|(x, u)| dynamics.step(x, u, scenario.dt as f32))
+        .collect();
+    let before: Vec<[f64; 3]> = states.iter().map(|x| position(dynamics, x)).collect();
+    let after: Vec<[f64; 3]> = next.iter().map(|x| position(dynamics, x)).collect();
+    let stage: Vec<f64> = next
+        .iter()
+        .zip(controls)
+        .zip(&scenario.agents)
+        .map(|((x, u), a)| paper_cost::<NX, NU>(scenario, &a.goal).stage(x, u) as f64)
+        .collect();
+    metrics.record(scenario, &before, &after, &stage);
+    states.copy_from_slice(&next);
+}
+
+/// The paper's quadratic cost of one agent, for the trajectory-cost metric.
+fn paper_cost<const NX: usize, const NU: usize>(scenario: &Scenario, goal: &[f64]) -> TrackingCost<f32, NX, NU, 0> {
+    let mut cost = TrackingCost::new(arr(&scenario.q), arr(&scenario.qf), arr(&scenario.r), arr(goal));
+    cost.u_ref = arr(&scenario.u_ref);
+    cost
+}
+
+/// The centralised problem: every agent's block in one search.
+struct Joint<'a, D, const NX: usize, const NU: usize> {
+    dynamics: &'a D,
+    costs: &'a [TrackingCost<f32, NX, NU, MAX_OBSTACLES>],
+    x0: &'a [[f32; NX]],
+    dt: f32,
+    reach: f32,
+}
+
+impl<D, const NX: usize, const NU: usize> Rollout<f32, NU, MAX_AGENTS_CENTRALIZED> for Joint<'_, D, NX, NU>
+where
+    D: Dynamics<f32, NX, NU>,
+{
+    type State = [[[f32; LANES]; NX]; MAX_AGENTS_CENTRALIZED];
+
+    fn blocks(&self) -> usize {
+        self.x0.len()
+    }
+
+    fn check_input(&self) -> Result<(), SolveError> {
+        if self.x0.iter().flatten().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(SolveError::NonFiniteInput)
+        }
+    }
+
+    fn initial(&self) -> Self::State {
+        let mut s = [[[0.0; LANES]; NX]; MAX_AGENTS_CENTRALIZED];
+        for (b, x) in self.x0.iter().enumerate().take(MAX_AGENTS_CENTRALIZED) {
+            s[b] = x.map(|v| [v; LANES]);
+        }
+        s
+    }
+
+    fn step(
+        &self,
+        _t: usize,
+        state: &mut Self::State,
+        u: &[[[f32; LANES]; NU]; MAX_AGENTS_CENTRALIZED],
+        scores: &mut LaneScores<f32>,
+    ) {
+        let n = self.blocks();
+        let mut before = [[[0.0f32; LANES]; 3]; MAX_AGENTS_CENTRALIZED];
+        let mut after = [[[0.0f32; LANES]; 3]; MAX_AGENTS_CENTRALIZED];
+        for b in 0..n {
+            before[b] = self.dynamics.position_lanes(&state[b]);
+            self.dynamics.step_lanes(&mut state[b], &u[b], self.dt);
+            after[b] = self.dynamics.position_lanes(&state[b]);
+            scores.add_costs(&self.costs[b].stage_lanes(&state[b], &u[b]));
+            if !self.costs[b].obstacles().is_empty() {
+                self.costs[b].add_obstacle_hits_lanes(&before[b], &after[b], &mut scores.collisions);
+            }
+        }
+        for a in 0..n {
+            for b in a + 1..n {
+                for l in 0..LANES {
+                    let rel0 = [
+                        before[a][0][l] - before[b][0][l],
+                        before[a][1][l] - before[b][1][l],
+                        before[a][2][l] - before[b][2][l],
+                    ];
+                    let rel1 = [
+                        after[a][0][l] - after[b][0][l],
+                        after[a][1][l] - after[b][1][l],
+                        after[a][2][l] - after[b][2][l],
+                    ];
+                    if segment_enters_ball(&rel0, &rel1, &[0.0; 3], self.reach) {
+                        scores.collisions[l] = scores.collisions[l].saturating_add(1);
+                    }
+                }
+            }
+        }
+    }
+
+    fn terminal(&self, state: &Self::State, scores: &mut LaneScores<f32>) {
+        for b in 0..self.blocks() {
+            scores.add_costs(&self.costs[b].terminal_lanes(&state[b]));
+        }
+    }
+}

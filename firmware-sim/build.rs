@@ -1,0 +1,42 @@
+//! Picks the board of a bare-target build and its memory layout: copies `memory/<board>.x` to
+//! `OUT_DIR/memory.x` (where the runtime's `link.x` finds it), passes the linker scripts, and
+//! sets `cfg(board = "...")`. Host builds get nothing.
+
+use std::{env, fs, path::PathBuf};
+
+fn main() {
+    println!("cargo::rustc-check-cfg=cfg(board, values(\"an386\", \"an385\", \"microbit\", \"virt\"))");
+    println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=memory");
+    if env::var("CARGO_CFG_TARGET_OS").as_deref() != Ok("none") {
+        return;
+    }
+    let target = env::var("TARGET").expect("cargo sets TARGET");
+    let paper = env::var_os("CARGO_FEATURE_PAPER_SIZE").is_some();
+    let board = if target.starts_with("thumbv7em") {
+        "an386"
+    } else if target.starts_with("thumbv6m") {
+        // The paper-size agent needs about 40 KiB of RAM; the micro:bit has 16.
+        if paper {
+            "an385"
+        } else {
+            "microbit"
+        }
+    } else if target.starts_with("riscv32") {
+        "virt"
+    } else {
+        panic!("firmware-sim: no board for target {target}");
+    };
+    let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
+    let layout = fs::read(format!("memory/{board}.x")).expect("memory layout of the board");
+    fs::write(out.join("memory.x"), layout).expect("write memory.x");
+    println!("cargo:rustc-link-search={}", out.display());
+    println!("cargo:rustc-cfg=board=\"{board}\"");
+    println!("cargo:rustc-env=DSS_BOARD={board}");
+    println!("cargo:rustc-env=DSS_TARGET={target}");
+    if target.starts_with("riscv32") {
+        // riscv-rt's link.x expects the layout (with its REGION_ALIASes) first.
+        println!("cargo:rustc-link-arg-bins=-Tmemory.x");
+    }
+    println!("cargo:rustc-link-arg-bins=-Tlink.x");
+}
