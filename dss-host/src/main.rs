@@ -2,7 +2,9 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use dss_host::scenario::{Mode, Optimizer, Scenario};
-use dss_host::single::{run_single, ShapeKind, SingleSettings, System, GOAL_TOLERANCE, MAX_SAMPLES};
+use dss_host::single::{
+    run_single, ShapeKind, SingleSettings, System, GOAL_TOLERANCE, MAX_SAMPLES,
+};
 use dss_host::swarm::{run, RunOptions};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
@@ -203,7 +205,8 @@ fn main() -> ExitCode {
                         };
                         eprintln!("{} {} {}", scn.name, mode.name(), optimizer.name());
                         let result = run_with_bar(&scn, &options);
-                        let dir = out.join(format!("{}-{}-{}", scn.name, mode.name(), optimizer.name()));
+                        let dir =
+                            out.join(format!("{}-{}-{}", scn.name, mode.name(), optimizer.name()));
                         if let Err(e) = result.write(&scn, &dir) {
                             eprintln!("error: writing to {}: {e}", dir.display());
                             return ExitCode::from(2);
@@ -281,7 +284,11 @@ fn load(path: Option<&Path>) -> Result<Scenario, ExitCode> {
 fn check_centralized(scn: &Scenario, mode: Mode) -> Option<ExitCode> {
     let cap = dss_host::scenario::MAX_AGENTS_CENTRALIZED;
     (mode == Mode::Centralized && scn.agents.len() > cap).then(|| {
-        eprintln!("error: the centralized mode holds at most {cap} agents, {} has {}", scn.name, scn.agents.len());
+        eprintln!(
+            "error: the centralized mode holds at most {cap} agents, {} has {}",
+            scn.name,
+            scn.agents.len()
+        );
         ExitCode::from(2)
     })
 }
@@ -338,7 +345,9 @@ fn ring_scenario(n: usize, ticks: u32) -> Scenario {
 }
 
 fn bench(counts: &[usize], ticks: u32) {
-    println!("| agents | threads | wall time per tick (ms) | sample-steps/s | speed-up 2 vs 1 thread |");
+    println!(
+        "| agents | threads | wall time per tick (ms) | sample-steps/s | speed-up 2 vs 1 thread |"
+    );
     println!("|---|---|---|---|---|");
     for &n in counts {
         let scn = ring_scenario(n, ticks);
@@ -357,7 +366,11 @@ fn bench(counts: &[usize], ticks: u32) {
         // Sample-steps of the own block per tick (copies add more blocks per sample-step).
         let steps = (n * scn.admm_rounds * scn.ss_iterations * scn.samples * scn.horizon) as f64;
         for (k, threads) in [1usize, 2].into_iter().enumerate() {
-            let speedup = if k == 1 { format!("{:.2}", per_tick[0] / per_tick[1]) } else { String::new() };
+            let speedup = if k == 1 {
+                format!("{:.2}", per_tick[0] / per_tick[1])
+            } else {
+                String::new()
+            };
             println!(
                 "| {n} | {threads} | {:.1} | {:.3e} | {speedup} |",
                 per_tick[k] * 1e3,
@@ -389,9 +402,19 @@ fn single(kind: ShapeKind, settings: &SingleSettings, out: &Path) -> std::io::Re
         let outcome = run_single::<f32>(system, kind, settings);
         let seconds = start.elapsed().as_secs_f64();
         for (tick, p) in outcome.positions.iter().enumerate() {
-            writeln!(csv, "{},{},{tick},{},{},{}", system.name(), kind.name(), p[0], p[1], p[2])?;
+            writeln!(
+                csv,
+                "{},{},{tick},{},{},{}",
+                system.name(),
+                kind.name(),
+                p[0],
+                p[1],
+                p[2]
+            )?;
         }
-        let arrived = outcome.arrived_at.map_or("no".to_string(), |t| t.to_string());
+        let arrived = outcome
+            .arrived_at
+            .map_or("no".to_string(), |t| t.to_string());
         println!(
             "| {} | {arrived} | {:.3} | {} | {seconds:.2} |",
             system.name(),

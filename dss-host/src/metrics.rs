@@ -114,13 +114,27 @@ impl Metrics {
     }
 
     /// Records one step of every agent: positions before and after, and each agent's stage cost.
-    pub fn record(&mut self, scenario: &Scenario, before: &[[f64; 3]], after: &[[f64; 3]], stage_cost: &[f64]) {
+    pub fn record(
+        &mut self,
+        scenario: &Scenario,
+        before: &[[f64; 3]],
+        after: &[[f64; 3]],
+        stage_cost: &[f64],
+    ) {
         let n = before.len();
         let reach = 2.0 * scenario.agent_radius;
         for a in 0..n {
             for b in a + 1..n {
-                let rel0 = [before[a][0] - before[b][0], before[a][1] - before[b][1], before[a][2] - before[b][2]];
-                let rel1 = [after[a][0] - after[b][0], after[a][1] - after[b][1], after[a][2] - after[b][2]];
+                let rel0 = [
+                    before[a][0] - before[b][0],
+                    before[a][1] - before[b][1],
+                    before[a][2] - before[b][2],
+                ];
+                let rel1 = [
+                    after[a][0] - after[b][0],
+                    after[a][1] - after[b][1],
+                    after[a][2] - after[b][2],
+                ];
                 let contact = segment_enters_ball(&rel0, &rel1, &[0.0; 3], reach);
                 let was = &mut self.pair_contact[a * n + b];
                 if contact && !*was {
@@ -155,7 +169,10 @@ impl Metrics {
         for (traj, spec) in self.trajectories.iter().zip(&scenario.agents) {
             let end = traj.last().copied().unwrap_or_default();
             let goal = goal_position(scenario, &spec.goal);
-            let error = ((end[0] - goal[0]).powi(2) + (end[1] - goal[1]).powi(2) + (end[2] - goal[2]).powi(2)).sqrt();
+            let error = ((end[0] - goal[0]).powi(2)
+                + (end[1] - goal[1]).powi(2)
+                + (end[2] - goal[2]).powi(2))
+            .sqrt();
             per_agent.push(AgentOutcome {
                 final_error: error,
                 arrived: error < scenario.goal_tolerance,

@@ -60,24 +60,39 @@ fn render<DB: DrawingBackend>(
     for o in &scenario.obstacles {
         let radius = (o.radius * px_per_m).round().max(1.0) as i32;
         chart
-            .draw_series(std::iter::once(Circle::new((o.center[0], o.center[1]), radius, BLACK.mix(0.3).filled())))
+            .draw_series(std::iter::once(Circle::new(
+                (o.center[0], o.center[1]),
+                radius,
+                BLACK.mix(0.3).filled(),
+            )))
             .map_err(err)?;
     }
     let n = trajectories.len().max(1);
     for (i, t) in trajectories.iter().enumerate() {
         let colour = HSLColor(i as f64 / n as f64, 0.8, 0.45);
         chart
-            .draw_series(LineSeries::new(t.iter().map(|p| (p[0], p[1])), colour.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                t.iter().map(|p| (p[0], p[1])),
+                colour.stroke_width(2),
+            ))
             .map_err(err)?;
         if let Some(start) = t.first() {
             chart
-                .draw_series(std::iter::once(Circle::new((start[0], start[1]), 5, colour.filled())))
+                .draw_series(std::iter::once(Circle::new(
+                    (start[0], start[1]),
+                    5,
+                    colour.filled(),
+                )))
                 .map_err(err)?;
         }
         if let Some(a) = scenario.agents.get(i) {
             let g = goal_position(scenario, &a.goal);
             chart
-                .draw_series(std::iter::once(Cross::new((g[0], g[1]), 7, colour.stroke_width(3))))
+                .draw_series(std::iter::once(Cross::new(
+                    (g[0], g[1]),
+                    7,
+                    colour.stroke_width(3),
+                )))
                 .map_err(err)?;
         }
     }

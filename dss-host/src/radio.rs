@@ -226,7 +226,8 @@ impl Transport for Radio {
         let phase = self.phase;
         self.phase += 1;
         self.budget_used.iter_mut().for_each(|b| *b = 0);
-        let (mut due, later): (Vec<_>, Vec<_>) = self.queue.drain(..).partition(|(p, _, _)| *p <= phase);
+        let (mut due, later): (Vec<_>, Vec<_>) =
+            self.queue.drain(..).partition(|(p, _, _)| *p <= phase);
         self.queue = later;
         if self.config.reorder {
             // Fisher-Yates with the radio's stream: deterministic for a seed.
@@ -327,7 +328,11 @@ mod tests {
             outcomes.push(radio.counters().lost > before);
         }
         let rate = outcomes.iter().filter(|l| **l).count() as f64 / outcomes.len() as f64;
-        assert!((rate - ge.mean_loss()).abs() < 0.03, "{rate} vs {}", ge.mean_loss());
+        assert!(
+            (rate - ge.mean_loss()).abs() < 0.03,
+            "{rate} vs {}",
+            ge.mean_loss()
+        );
         // P(loss | previous loss) is far above the mean: losses cluster.
         let pairs = outcomes.windows(2).filter(|w| w[0]).count() as f64;
         let runs = outcomes.windows(2).filter(|w| w[0] && w[1]).count() as f64;
@@ -377,7 +382,10 @@ mod tests {
         };
         let mut radio = Radio::new(config, 2, 1);
         radio.send(0, &frame(), &pos);
-        assert!(radio.deliver().is_empty(), "the frame does not fit the budget");
+        assert!(
+            radio.deliver().is_empty(),
+            "the frame does not fit the budget"
+        );
         assert!(radio.counters().frames_over_budget > 0);
     }
 }

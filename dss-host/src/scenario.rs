@@ -318,7 +318,11 @@ pub struct ScenarioError {
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.line {
-            Some(line) => write!(f, "{}:{}: `{}`: {}", self.file, line, self.key, self.message),
+            Some(line) => write!(
+                f,
+                "{}:{}: `{}`: {}",
+                self.file, line, self.key, self.message
+            ),
             None => write!(f, "{}: `{}`: {}", self.file, self.key, self.message),
         }
     }
@@ -333,7 +337,12 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn err(&self, key: &str, span: Range<usize>, message: impl Into<String>) -> ScenarioError {
-        let line = (span.end > 0).then(|| self.src[..span.start.min(self.src.len())].matches('\n').count() + 1);
+        let line = (span.end > 0).then(|| {
+            self.src[..span.start.min(self.src.len())]
+                .matches('\n')
+                .count()
+                + 1
+        });
         ScenarioError {
             file: self.file.to_string(),
             line,
@@ -350,23 +359,55 @@ impl Checker<'_> {
         Ok(x as usize)
     }
 
-    fn number(&self, key: &str, v: &Spanned<f64>, lo: f64, hi: f64, open_lo: bool) -> Result<f64, ScenarioError> {
+    fn number(
+        &self,
+        key: &str,
+        v: &Spanned<f64>,
+        lo: f64,
+        hi: f64,
+        open_lo: bool,
+    ) -> Result<f64, ScenarioError> {
         let x = *v.get_ref();
         let below = if open_lo { x <= lo } else { x < lo };
         if !x.is_finite() || below || x > hi {
-            let range = if open_lo { format!("({lo}, {hi}]") } else { format!("[{lo}, {hi}]") };
-            return Err(self.err(key, v.span(), format!("{x} is not a finite number in {range}")));
+            let range = if open_lo {
+                format!("({lo}, {hi}]")
+            } else {
+                format!("[{lo}, {hi}]")
+            };
+            return Err(self.err(
+                key,
+                v.span(),
+                format!("{x} is not a finite number in {range}"),
+            ));
         }
         Ok(x)
     }
 
-    fn vector(&self, key: &str, v: &Spanned<Vec<f64>>, len: usize, non_negative: bool) -> Result<Vec<f64>, ScenarioError> {
+    fn vector(
+        &self,
+        key: &str,
+        v: &Spanned<Vec<f64>>,
+        len: usize,
+        non_negative: bool,
+    ) -> Result<Vec<f64>, ScenarioError> {
         let x = v.get_ref();
         if x.len() != len {
-            return Err(self.err(key, v.span(), format!("needs {len} numbers, has {}", x.len())));
+            return Err(self.err(
+                key,
+                v.span(),
+                format!("needs {len} numbers, has {}", x.len()),
+            ));
         }
-        if let Some(bad) = x.iter().find(|e| !e.is_finite() || (non_negative && **e < 0.0)) {
-            let what = if non_negative { "finite and >= 0" } else { "finite" };
+        if let Some(bad) = x
+            .iter()
+            .find(|e| !e.is_finite() || (non_negative && **e < 0.0))
+        {
+            let what = if non_negative {
+                "finite and >= 0"
+            } else {
+                "finite"
+            };
             return Err(self.err(key, v.span(), format!("{bad} is not {what}")));
         }
         Ok(x.clone())
@@ -390,11 +431,19 @@ impl Scenario {
     pub fn parse(file: &str, src: &str) -> Result<Self, ScenarioError> {
         let c = Checker { file, src };
         let raw: File = toml::from_str(src).map_err(|e| {
-            let line = e.span().map(|s| src[..s.start.min(src.len())].matches('\n').count() + 1);
+            let line = e
+                .span()
+                .map(|s| src[..s.start.min(src.len())].matches('\n').count() + 1);
+            // The key is the left-hand side of the line the error points at.
+            let key = line
+                .and_then(|l| src.lines().nth(l - 1))
+                .and_then(|text| text.split_once('='))
+                .map(|(k, _)| k.trim().to_string())
+                .unwrap_or_default();
             ScenarioError {
                 file: file.to_string(),
                 line,
-                key: String::new(),
+                key,
                 message: e.message().to_string(),
             }
         })?;
@@ -405,8 +454,14 @@ impl Scenario {
         let samples = c.count("samples", &raw.samples, 1, MAX_SAMPLES as i64)?;
         let agent_radius = c.number("agent_radius", &raw.agent_radius, 0.0, 100.0, false)?;
         let goal_tolerance = c.number("goal_tolerance", &raw.goal_tolerance, 0.0, 100.0, true)?;
-        let neighbour_radius = c.number("neighbour_radius", &raw.neighbour_radius, 0.0, 1e6, false)?;
-        let max_neighbours = c.count("max_neighbours", &raw.max_neighbours, 0, MAX_NEIGHBOURS as i64)?;
+        let neighbour_radius =
+            c.number("neighbour_radius", &raw.neighbour_radius, 0.0, 1e6, false)?;
+        let max_neighbours = c.count(
+            "max_neighbours",
+            &raw.max_neighbours,
+            0,
+            MAX_NEIGHBOURS as i64,
+        )?;
         let safety_margin = c.number("safety_margin", &raw.safety_margin, 0.0, 100.0, false)?;
         let q = c.vector("cost.q", &raw.cost.q, nx, true)?;
         let qf = c.vector("cost.qf", &raw.cost.qf, nx, true)?;
@@ -432,14 +487,23 @@ impl Scenario {
         let tsallis_q = c.number("search.tsallis_q", &s.tsallis_q, -1e6, 0.999_999, false)?;
         let ci = &s.centralized_iterations;
         let centralized_iterations = [
-            c.count("search.centralized_iterations.tsallis", &ci.tsallis, 1, 10_000)?,
+            c.count(
+                "search.centralized_iterations.tsallis",
+                &ci.tsallis,
+                1,
+                10_000,
+            )?,
             c.count("search.centralized_iterations.cem", &ci.cem, 1, 10_000)?,
             c.count("search.centralized_iterations.mppi", &ci.mppi, 1, 10_000)?,
         ];
         let lower = c.vector("bounds.lower", &raw.bounds.lower, nu, false)?;
         let upper = c.vector("bounds.upper", &raw.bounds.upper, nu, false)?;
         if lower.iter().zip(&upper).any(|(l, u)| l > u) {
-            return Err(c.err("bounds.lower", raw.bounds.lower.span(), "a lower bound exceeds its upper bound"));
+            return Err(c.err(
+                "bounds.lower",
+                raw.bounds.lower.span(),
+                "a lower bound exceeds its upper bound",
+            ));
         }
         if raw.agents.is_empty() {
             return Err(c.err("agents", 0..0, "at least one agent is needed"));
@@ -455,7 +519,11 @@ impl Scenario {
             });
         }
         if raw.obstacles.len() > MAX_OBSTACLES {
-            return Err(c.err("obstacles", 0..0, format!("at most {MAX_OBSTACLES} obstacles")));
+            return Err(c.err(
+                "obstacles",
+                0..0,
+                format!("at most {MAX_OBSTACLES} obstacles"),
+            ));
         }
         let mut obstacles = Vec::new();
         for (i, o) in raw.obstacles.iter().enumerate() {
@@ -465,7 +533,11 @@ impl Scenario {
                 Some(z) => {
                     let v = c.vector(&format!("obstacles[{i}].z"), z, 2, false)?;
                     if v[0] > v[1] {
-                        return Err(c.err(&format!("obstacles[{i}].z"), z.span(), "z_min exceeds z_max"));
+                        return Err(c.err(
+                            &format!("obstacles[{i}].z"),
+                            z.span(),
+                            "z_min exceeds z_max",
+                        ));
                     }
                     Some([v[0], v[1]])
                 }
@@ -547,7 +619,8 @@ impl Scenario {
 
     /// The built-in quick default.
     pub fn quick_default() -> Self {
-        Self::parse("scenarios/quick-swap-4.toml (built in)", QUICK_DEFAULT).expect("the built-in scenario is valid")
+        Self::parse("scenarios/quick-swap-4.toml (built in)", QUICK_DEFAULT)
+            .expect("the built-in scenario is valid")
     }
 }
 
@@ -568,14 +641,26 @@ mod tests {
 
     #[test]
     fn errors_name_file_key_and_line() {
-        let line_of = |needle: &str| QUICK_DEFAULT.lines().position(|l| l.starts_with(needle)).unwrap() + 1;
+        let line_of = |needle: &str| {
+            QUICK_DEFAULT
+                .lines()
+                .position(|l| l.starts_with(needle))
+                .unwrap()
+                + 1
+        };
         let e = with("samples = ", "samples = -").unwrap_err();
-        assert_eq!((e.key.as_str(), e.line), ("samples", Some(line_of("samples = "))));
+        assert_eq!(
+            (e.key.as_str(), e.line),
+            ("samples", Some(line_of("samples = ")))
+        );
         assert!(e.to_string().starts_with("t.toml:"), "{e}");
         let e = with("dt = ", "dt = nan #").unwrap_err();
         assert_eq!(e.key, "dt");
         let e = with("ticks = ", "tickz = ").unwrap_err();
-        assert!(e.message.contains("unknown field") || e.message.contains("missing field"), "{e}");
+        assert!(
+            e.message.contains("unknown field") || e.message.contains("missing field"),
+            "{e}"
+        );
         assert!(e.line.is_some(), "{e}");
         let e = with("ticks = ", "ticks = \"many\" #").unwrap_err();
         assert_eq!(e.line, Some(line_of("ticks = ")), "{e}");

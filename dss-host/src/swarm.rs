@@ -9,12 +9,15 @@
 
 use crate::metrics::{Metrics, RunResult};
 use crate::radio::{Radio, RadioCounters, Transport};
-use crate::scenario::{Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES, MAX_SAMPLES};
+use crate::scenario::{
+    Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES, MAX_SAMPLES,
+};
 use dss_core::cost::segment_enters_ball;
 use dss_core::msg::{decode, encode, max_encoded_len, Message};
 use dss_core::{
-    Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, InboxError, LaneScores, NoiseKey, Obstacle,
-    Quadcopter, Rollout, Shape, SolveError, Solver, SsConfig, TrackingCost, Unicycle, LANES,
+    Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, InboxError, LaneScores,
+    NoiseKey, Obstacle, Quadcopter, Rollout, Shape, SolveError, Solver, SsConfig, TrackingCost,
+    Unicycle, LANES,
 };
 use rayon::prelude::*;
 use std::time::Instant;
@@ -27,7 +30,8 @@ const B: usize = crate::scenario::MAX_NEIGHBOURS + 1;
 pub const MSG_CAPACITY: usize = 360;
 const FRAME: usize = max_encoded_len(MSG_CAPACITY);
 
-type SwarmAgent<D, const NX: usize, const NU: usize> = Agent<f32, D, NX, NU, MAX_OBSTACLES, B, H, MAX_SAMPLES>;
+type SwarmAgent<D, const NX: usize, const NU: usize> =
+    Agent<f32, D, NX, NU, MAX_OBSTACLES, B, H, MAX_SAMPLES>;
 
 /// Run settings that are not in the scenario file.
 #[derive(Clone, Copy, Debug)]
@@ -54,7 +58,9 @@ pub fn run(scenario: &Scenario, options: &RunOptions, progress: Progress) -> Run
     pool.install(|| match scenario.system {
         System::Unicycle => run_system::<Unicycle, 3, 2>(Unicycle, scenario, options, progress),
         System::Dubins => run_system::<Dubins, 4, 2>(Dubins, scenario, options, progress),
-        System::Quadcopter => run_system::<Quadcopter<f32>, 12, 4>(Quadcopter::default(), scenario, options, progress),
+        System::Quadcopter => {
+            run_system::<Quadcopter<f32>, 12, 4>(Quadcopter::default(), scenario, options, progress)
+        }
     })
 }
 
@@ -82,7 +88,12 @@ fn tracking_cost<const NX: usize, const NU: usize>(
     scenario: &Scenario,
     goal: &[f64],
 ) -> TrackingCost<f32, NX, NU, MAX_OBSTACLES> {
-    let mut cost = TrackingCost::new(arr(&scenario.q), arr(&scenario.qf), arr(&scenario.r), arr(goal));
+    let mut cost = TrackingCost::new(
+        arr(&scenario.q),
+        arr(&scenario.qf),
+        arr(&scenario.r),
+        arr(goal),
+    );
     cost.u_ref = arr(&scenario.u_ref);
     cost.agent_radius = scenario.agent_radius as f32;
     for o in &scenario.obstacles {
@@ -104,8 +115,17 @@ fn tracking_cost<const NX: usize, const NU: usize>(
     cost
 }
 
-fn ss_config<const NU: usize>(scenario: &Scenario, optimizer: Optimizer, iterations: usize) -> SsConfig<f32, NU> {
-    let mut ss = SsConfig::new(scenario.samples, scenario.horizon, iterations, arr(&scenario.sigma));
+fn ss_config<const NU: usize>(
+    scenario: &Scenario,
+    optimizer: Optimizer,
+    iterations: usize,
+) -> SsConfig<f32, NU> {
+    let mut ss = SsConfig::new(
+        scenario.samples,
+        scenario.horizon,
+        iterations,
+        arr(&scenario.sigma),
+    );
     ss.shape = shape(scenario, optimizer);
     ss.bounds = Some(ControlBounds {
         lower: arr(&scenario.lower),
@@ -125,7 +145,13 @@ where
 {
     let started = Instant::now();
     let mut states: Vec<[f32; NX]> = scenario.agents.iter().map(|a| arr(&a.start)).collect();
-    let mut metrics = Metrics::new(scenario, &states.iter().map(|x| position(&dynamics, x)).collect::<Vec<_>>());
+    let mut metrics = Metrics::new(
+        scenario,
+        &states
+            .iter()
+            .map(|x| position(&dynamics, x))
+            .collect::<Vec<_>>(),
+    );
     let radio_counters;
     let mut inbox_rejects = 0u64;
     match options.mode {
@@ -135,7 +161,11 @@ where
                 .iter()
                 .enumerate()
                 .map(|(i, a)| {
-                    let mut config = AgentConfig::new(i as u16, ss_config(scenario, options.optimizer, scenario.ss_iterations), scenario.dt as f32);
+                    let mut config = AgentConfig::new(
+                        i as u16,
+                        ss_config(scenario, options.optimizer, scenario.ss_iterations),
+                        scenario.dt as f32,
+                    );
                     config.rounds = scenario.admm_rounds;
                     config.rho = scenario.rho as f32;
                     config.mu = scenario.mu as f32;
@@ -143,8 +173,9 @@ where
                     config.agent_radius = scenario.agent_radius as f32;
                     config.safety_margin = scenario.safety_margin as f32;
                     config.max_neighbours = scenario.max_neighbours;
-                    let agent = Agent::new(dynamics.clone(), tracking_cost(scenario, &a.goal), config)
-                        .expect("a validated scenario gives a valid agent");
+                    let agent =
+                        Agent::new(dynamics.clone(), tracking_cost(scenario, &a.goal), config)
+                            .expect("a validated scenario gives a valid agent");
                     Box::new(agent)
                 })
                 .collect();
@@ -155,13 +186,16 @@ where
             };
             let mut radio = Radio::new(scenario.radio, agents.len(), options.seed);
             for tick in 0..scenario.ticks {
-                let positions: Vec<[f64; 3]> = states.iter().map(|x| position(&dynamics, x)).collect();
+                let positions: Vec<[f64; 3]> =
+                    states.iter().map(|x| position(&dynamics, x)).collect();
                 let outboxes: Vec<Vec<Vec<u8>>> = agents
                     .par_iter_mut()
                     .zip(states.par_iter())
                     .map(|(agent, x)| {
                         agent.begin_tick(tick, x).expect("true states are finite");
-                        vec![frame(&agent.state_message::<MSG_CAPACITY>(encoding).expect("fits"))]
+                        vec![frame(
+                            &agent.state_message::<MSG_CAPACITY>(encoding).expect("fits"),
+                        )]
                     })
                     .collect();
                 inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
@@ -175,7 +209,11 @@ where
                             let neighbours: Vec<u16> = agent.neighbours().collect();
                             neighbours
                                 .into_iter()
-                                .filter_map(|j| agent.copy_message::<MSG_CAPACITY>(j, encoding).expect("fits"))
+                                .filter_map(|j| {
+                                    agent
+                                        .copy_message::<MSG_CAPACITY>(j, encoding)
+                                        .expect("fits")
+                                })
                                 .map(|m| frame(&m))
                                 .collect()
                         })
@@ -185,7 +223,11 @@ where
                         .par_iter_mut()
                         .map(|agent| {
                             agent.global_update();
-                            vec![frame(&agent.global_message::<MSG_CAPACITY>(encoding).expect("fits"))]
+                            vec![frame(
+                                &agent
+                                    .global_message::<MSG_CAPACITY>(encoding)
+                                    .expect("fits"),
+                            )]
                         })
                         .collect();
                     inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
@@ -205,11 +247,16 @@ where
                 Optimizer::Cem => scenario.centralized_iterations[1],
                 Optimizer::Mppi => scenario.centralized_iterations[2],
             };
-            let mut solver: Box<Solver<f32, NU, MAX_AGENTS_CENTRALIZED, H, MAX_SAMPLES>> =
-                Box::new(Solver::new(ss_config(scenario, options.optimizer, iterations)).expect("valid configuration"));
+            let mut solver: Box<Solver<f32, NU, MAX_AGENTS_CENTRALIZED, H, MAX_SAMPLES>> = Box::new(
+                Solver::new(ss_config(scenario, options.optimizer, iterations))
+                    .expect("valid configuration"),
+            );
             solver.reset(dynamics.rest_control());
-            let costs: Vec<TrackingCost<f32, NX, NU, MAX_OBSTACLES>> =
-                scenario.agents.iter().map(|a| tracking_cost(scenario, &a.goal)).collect();
+            let costs: Vec<TrackingCost<f32, NX, NU, MAX_OBSTACLES>> = scenario
+                .agents
+                .iter()
+                .map(|a| tracking_cost(scenario, &a.goal))
+                .collect();
             for tick in 0..scenario.ticks {
                 let joint = Joint {
                     dynamics: &dynamics,
@@ -224,7 +271,8 @@ where
                 };
                 // A non-finite joint state would be refused; true states stay finite.
                 let _ = solver.solve(&joint, key);
-                let controls: Vec<[f32; NU]> = (0..states.len()).map(|b| solver.first_control(b)).collect();
+                let controls: Vec<[f32; NU]> =
+                    (0..states.len()).map(|b| solver.first_control(b)).collect();
                 solver.shift();
                 step_all(&dynamics, scenario, &mut states, &controls, &mut metrics);
                 progress(tick + 1, scenario.ticks);
@@ -253,7 +301,10 @@ fn frame<const N: usize>(msg: &Message<N>) -> Vec<u8> {
     buf[..n].to_vec()
 }
 
-fn position<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(dynamics: &D, x: &[f32; NX]) -> [f64; 3] {
+fn position<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
+    dynamics: &D,
+    x: &[f32; NX],
+) -> [f64; 3] {
     dynamics.position(x).map(|v| v as f64)
 }
 
@@ -323,8 +374,16 @@ fn step_all<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
 }
 
 /// The paper's quadratic cost of one agent, for the trajectory-cost metric.
-fn paper_cost<const NX: usize, const NU: usize>(scenario: &Scenario, goal: &[f64]) -> TrackingCost<f32, NX, NU, 0> {
-    let mut cost = TrackingCost::new(arr(&scenario.q), arr(&scenario.qf), arr(&scenario.r), arr(goal));
+fn paper_cost<const NX: usize, const NU: usize>(
+    scenario: &Scenario,
+    goal: &[f64],
+) -> TrackingCost<f32, NX, NU, 0> {
+    let mut cost = TrackingCost::new(
+        arr(&scenario.q),
+        arr(&scenario.qf),
+        arr(&scenario.r),
+        arr(goal),
+    );
     cost.u_ref = arr(&scenario.u_ref);
     cost
 }
@@ -338,7 +397,8 @@ struct Joint<'a, D, const NX: usize, const NU: usize> {
     reach: f32,
 }
 
-impl<D, const NX: usize, const NU: usize> Rollout<f32, NU, MAX_AGENTS_CENTRALIZED> for Joint<'_, D, NX, NU>
+impl<D, const NX: usize, const NU: usize> Rollout<f32, NU, MAX_AGENTS_CENTRALIZED>
+    for Joint<'_, D, NX, NU>
 where
     D: Dynamics<f32, NX, NU>,
 {
@@ -380,7 +440,11 @@ where
             after[b] = self.dynamics.position_lanes(&state[b]);
             scores.add_costs(&self.costs[b].stage_lanes(&state[b], &u[b]));
             if !self.costs[b].obstacles().is_empty() {
-                self.costs[b].add_obstacle_hits_lanes(&before[b], &after[b], &mut scores.collisions);
+                self.costs[b].add_obstacle_hits_lanes(
+                    &before[b],
+                    &after[b],
+                    &mut scores.collisions,
+                );
             }
         }
         for a in 0..n {

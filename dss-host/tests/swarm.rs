@@ -1,0 +1,130 @@
+//! Swarm runs: determinism across thread counts, lossy radio, centralised mode, the CLI.
+
+use dss_host::scenario::{Mode, Scenario};
+use dss_host::swarm::{run, RunOptions};
+use std::process::Command;
+
+fn short_quick(ticks: u32) -> Scenario {
+    let mut s = Scenario::quick_default();
+    s.ticks = ticks;
+    s
+}
+
+fn json_without_timing(r: &dss_host::metrics::RunResult) -> String {
+    let mut v = serde_json::to_value(r).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("wall_time_s");
+    o.remove("threads");
+    serde_json::to_string(&v).unwrap()
+}
+
+#[test]
+fn same_seed_same_results_with_one_or_two_threads() {
+    let mut scn = short_quick(40);
+    scn.radio.loss = 0.1;
+    scn.radio.reorder = true;
+    let opts = |threads| RunOptions {
+        mode: Mode::Distributed,
+        optimizer: scn.optimizer,
+        seed: 3,
+        threads,
+    };
+    let one = run(&scn, &opts(1), &|_, _| {});
+    let two = run(&scn, &opts(2), &|_, _| {});
+    assert_eq!(json_without_timing(&one), json_without_timing(&two));
+    assert_eq!(one.trajectories, two.trajectories);
+    let other_seed = run(&scn, &RunOptions { seed: 4, ..opts(2) }, &|_, _| {});
+    assert_ne!(one.trajectories, other_seed.trajectories);
+}
+
+#[test]
+fn twenty_percent_loss_runs_to_the_end_and_reports() {
+    let mut scn = short_quick(60);
+    scn.radio.loss = 0.2;
+    let r = run(
+        &scn,
+        &RunOptions {
+            mode: Mode::Distributed,
+            optimizer: scn.optimizer,
+            seed: 1,
+            threads: 2,
+        },
+        &|_, _| {},
+    );
+    assert_eq!(r.trajectories[0].len(), 61);
+    assert!(r.radio.lost > 0);
+    let rate = r.radio.lost as f64 / (r.radio.lost + r.radio.delivered) as f64;
+    assert!((rate - 0.2).abs() < 0.02, "{rate}");
+    assert!((0.0..=100.0).contains(&r.completion_percent));
+    assert!(r
+        .trajectories
+        .iter()
+        .flatten()
+        .flatten()
+        .all(|v| v.is_finite()));
+}
+
+#[test]
+fn centralized_mode_runs_and_never_uses_the_radio() {
+    let mut scn = short_quick(10);
+    scn.samples = 64;
+    scn.centralized_iterations = [3, 3, 3];
+    let r = run(
+        &scn,
+        &RunOptions {
+            mode: Mode::Centralized,
+            optimizer: scn.optimizer,
+            seed: 1,
+            threads: 1,
+        },
+        &|_, _| {},
+    );
+    assert_eq!(r.radio.frames_sent, 0);
+    assert_eq!(r.mode, "centralized");
+    // The agents move towards their goals.
+    let moved = r.trajectories.iter().map(|t| {
+        let (a, b) = (t[0], t[t.len() - 1]);
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+    });
+    assert!(moved.fold(0.0, f64::max) > 0.1);
+}
+
+#[test]
+fn bad_scenario_files_give_a_clear_error_and_exit_code_2() {
+    let dir = std::env::temp_dir().join(format!("dss-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dss_host::scenario::QUICK_DEFAULT;
+    for (name, text, expect) in [
+        (
+            "unknown-key.toml",
+            good.replacen("ticks = ", "tics = ", 1),
+            "unknown field",
+        ),
+        (
+            "wrong-type.toml",
+            good.replacen("samples = 256", "samples = \"many\"", 1),
+            "samples",
+        ),
+        (
+            "negative.toml",
+            good.replacen("samples = 256", "samples = -3", 1),
+            "samples",
+        ),
+        ("nan.toml", good.replacen("dt = 0.02", "dt = nan", 1), "dt"),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_dss"))
+            .arg("run")
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(name) && err.contains(expect), "{name}: {err}");
+        assert!(
+            err.contains(&format!("{name}:")) && err.contains(':'),
+            "{name}: no line in {err}"
+        );
+    }
+}
