@@ -128,3 +128,18 @@ fn bad_scenario_files_give_a_clear_error_and_exit_code_2() {
         );
     }
 }
+
+#[test]
+fn every_shipped_scenario_file_is_valid() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert!(!s.agents.is_empty());
+            n += 1;
+        }
+    }
+    assert!(n >= 7, "{n} scenario files");
+}
