@@ -5,23 +5,19 @@
 use std::{env, fs, path::PathBuf};
 
 fn main() {
-    println!("cargo::rustc-check-cfg=cfg(board, values(\"an386\", \"an385\", \"microbit\", \"virt\"))");
+    println!("cargo::rustc-check-cfg=cfg(board, values(\"an386\", \"an385\", \"virt\"))");
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed=memory");
     if env::var("CARGO_CFG_TARGET_OS").as_deref() != Ok("none") {
         return;
     }
     let target = env::var("TARGET").expect("cargo sets TARGET");
-    let paper = env::var_os("CARGO_FEATURE_PAPER_SIZE").is_some();
     let board = if target.starts_with("thumbv7em") {
         "an386"
     } else if target.starts_with("thumbv6m") {
-        // The paper-size agent needs about 40 KiB of RAM; the micro:bit has 16.
-        if paper {
-            "an385"
-        } else {
-            "microbit"
-        }
+        // An M3 running Cortex-M0 code: a micro:bit (nRF51, 16 KiB of RAM) is too small for
+        // the reference solve (M = 1024: about 23 KiB of stack) and the agent loop.
+        "an385"
     } else if target.starts_with("riscv32") {
         "virt"
     } else {

@@ -20,8 +20,8 @@
 use core::fmt::{self, Write};
 use dss_core::msg::{self, Body, CobsAccumulator, CobsFeed, Header, Message, Values};
 use dss_core::{
-    ControlBounds, Dynamics, Encoding, NoiseKey, Obstacle, Shape, SingleAgent, Solver, SsConfig, TrackingCost,
-    Unicycle,
+    ControlBounds, Dynamics, Encoding, NoiseKey, Obstacle, Shape, SingleAgent, Solver, SsConfig,
+    TrackingCost, Unicycle,
 };
 
 /// Horizon of the reference problem (the paper's T_MPC).
@@ -190,8 +190,29 @@ pub trait Board {
     /// Instructions executed so far (under QEMU `-icount shift=0`, virtual time in ns is the
     /// instruction count), or `None` without a counter.
     fn instructions(&mut self) -> Option<u64>;
-    /// Deepest stack use so far in bytes (stack painted at reset, scanned now), if known.
+    /// Deepest stack use in bytes since the stack was last painted (at reset, or by
+    /// [`Board::repaint_stack`]), found by scanning for the paint; `None` if unknown.
     fn stack_high_water(&mut self) -> Option<usize>;
+    /// Paints the free stack again (below the current stack pointer), so that the next
+    /// [`Board::stack_high_water`] measures the phase that follows.
+    fn repaint_stack(&mut self) {}
+}
+
+/// The deepest stack use over the phases measured so far.
+struct StackPeak(Option<usize>);
+
+impl StackPeak {
+    /// Prints phase `name`'s stack high-water mark, keeps the peak, repaints for the next phase.
+    fn phase<B: Board>(&mut self, board: &mut B, name: &str) {
+        if let Some(bytes) = board.stack_high_water() {
+            say(
+                board,
+                format_args!("measure stack-high-water-{name} {bytes}\n"),
+            );
+            self.0 = Some(self.0.map_or(bytes, |p| p.max(bytes)));
+            board.repaint_stack();
+        }
+    }
 }
 
 /// Formats into a small buffer and hands it to [`Board::print`] in chunks.
@@ -414,8 +435,8 @@ impl Phantoms {
     /// Phantom `k`'s copy of the agent: it agrees with the agent's current plan.
     fn copy(&mut self, k: usize, agent: &FirmwareAgent, round: u16) -> usize {
         let x0 = Values::plain(agent.state()).unwrap_or(Values::Plain(Default::default()));
-        let controls = Values::plain(agent.plan().as_flattened())
-            .unwrap_or(Values::Plain(Default::default()));
+        let controls =
+            Values::plain(agent.plan().as_flattened()).unwrap_or(Values::Plain(Default::default()));
         let body = Body::Copy {
             subject: agent.id(),
             x0,
@@ -550,10 +571,14 @@ fn control_tick<B: Board>(
 #[cfg(not(feature = "paper-size"))]
 #[inline(never)]
 fn reference_solve<B: Board>(board: &mut B) -> Result<(), Failure> {
-    let mut solver = ReferenceSolver::new(reference_config()).map_err(|_| Failure("config"))?;
+    // Used in place (see `control_loop`).
+    let mut made = ReferenceSolver::new(reference_config());
+    let Ok(solver) = made.as_mut() else {
+        return Err(Failure("config"));
+    };
     let mut meter = Meter::default();
     meter.start(board);
-    solve_reference(&mut solver).map_err(|_| Failure("solve"))?;
+    solve_reference(solver).map_err(|_| Failure("solve"))?;
     meter.stop(board);
     let mut console = Console::new(board);
     let _ = console.write_str("plan ");
@@ -575,14 +600,22 @@ fn reference_solve<B: Board>(board: &mut B) -> Result<(), Failure> {
 /// The control loop: [`variant::LONE_TICKS`] ticks alone, then one with [`PHANTOMS`] phantom
 /// neighbours.
 #[inline(never)]
-fn control_loop<B: Board>(board: &mut B) -> Result<(), Failure> {
-    let mut agent = variant::agent().map_err(|_| Failure("agent config"))?;
+fn control_loop<B: Board>(board: &mut B, peak: &mut StackPeak) -> Result<(), Failure> {
+    // Used where Agent::new put it, inside the Result: moving it out would copy it (33 KiB at
+    // paper size) to a second stack slot. Agent::new builds its solver in a temporary and
+    // copies it in, so construction is the deepest point of the stack; the loop is measured
+    // apart.
+    let mut made = variant::agent();
+    let Ok(agent) = made.as_mut() else {
+        return Err(Failure("agent config"));
+    };
+    peak.phase(board, "agent-setup");
     let mut link = Link::new();
     let mut x = [0.0f32; 3];
     let counted = board.instructions().is_some();
     for tick in 0..=variant::LONE_TICKS {
         let mut phantoms = (tick == variant::LONE_TICKS).then(|| Phantoms::around(&x));
-        let r = control_tick(board, &mut agent, &mut link, tick, &x, phantoms.as_mut())?;
+        let r = control_tick(board, agent, &mut link, tick, &x, phantoms.as_mut())?;
         x = Unicycle.step(&x, &r.control, DT);
         say(
             board,
@@ -618,6 +651,7 @@ fn control_loop<B: Board>(board: &mut B) -> Result<(), Failure> {
             link.tx_frames, link.tx_bytes, link.rx_frames, link.rx_rejected
         ),
     );
+    peak.phase(board, "agent-loop");
     Ok(())
 }
 
@@ -625,8 +659,8 @@ fn control_loop<B: Board>(board: &mut B) -> Result<(), Failure> {
 ///
 /// Output, one line each: a banner; `plan <hex>` (default build); `tick N ...` per control tick
 /// (fixed decimals); the UART counters; `done`. Lines starting `measure ` are measurements
-/// (instructions, stack) that depend on the compiler and QEMU, not on the algorithm; they are
-/// printed only when the board has a counter.
+/// (instructions, stack per phase and at its peak) that depend on the compiler and QEMU, not on
+/// the algorithm; they are printed only when the board can measure them.
 pub fn run<B: Board>(board: &mut B, target: &str, machine: &str) -> i32 {
     say(
         board,
@@ -638,16 +672,20 @@ pub fn run<B: Board>(board: &mut B, target: &str, machine: &str) -> i32 {
             variant::B,
         ),
     );
+    let mut peak = StackPeak(None);
     #[cfg(not(feature = "paper-size"))]
-    if let Err(Failure(what)) = reference_solve(board) {
+    {
+        if let Err(Failure(what)) = reference_solve(board) {
+            say(board, format_args!("error {what}\n"));
+            return 1;
+        }
+        peak.phase(board, "reference-solve");
+    }
+    if let Err(Failure(what)) = control_loop(board, &mut peak) {
         say(board, format_args!("error {what}\n"));
         return 1;
     }
-    if let Err(Failure(what)) = control_loop(board) {
-        say(board, format_args!("error {what}\n"));
-        return 1;
-    }
-    if let Some(bytes) = board.stack_high_water() {
+    if let Some(bytes) = peak.0 {
         say(board, format_args!("measure stack-high-water {bytes}\n"));
     }
     say(board, format_args!("done\n"));

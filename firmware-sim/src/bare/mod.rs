@@ -6,9 +6,6 @@ mod semihosting;
 #[cfg(any(board = "an386", board = "an385"))]
 #[path = "mps2.rs"]
 mod board;
-#[cfg(board = "microbit")]
-#[path = "microbit.rs"]
-mod board;
 #[cfg(board = "virt")]
 #[path = "virt.rs"]
 mod board;
@@ -32,15 +29,57 @@ fn main() -> ! {
 #[cfg(target_arch = "riscv32")]
 #[riscv_rt::entry]
 fn main() -> ! {
-    // SAFETY: called once, first thing, on the boot stack; paints only below the stack pointer.
-    unsafe { board::paint_stack() };
+    // riscv-rt does not paint the stack: do it first thing.
+    paint_stack(board::stack_bounds().0);
     firmware()
+}
+
+/// Paints the free stack, from `lo` (the end of the statics) up to just below the stack pointer.
+#[inline(never)]
+pub fn paint_stack(lo: usize) {
+    let sp: usize;
+    // SAFETY: reads the stack pointer.
+    unsafe {
+        #[cfg(target_arch = "arm")]
+        core::arch::asm!("mov {}, sp", out(reg) sp, options(nomem, nostack));
+        #[cfg(target_arch = "riscv32")]
+        core::arch::asm!("mv {}, sp", out(reg) sp, options(nomem, nostack));
+    }
+    let mut p = lo;
+    // A margin below the stack pointer: nothing here uses the stack, but stay clear of it.
+    while p + 64 <= sp {
+        // SAFETY: free stack below the current frame, word aligned.
+        unsafe { core::ptr::write_volatile(p as *mut u32, STACK_PAINT) };
+        p += 4;
+    }
 }
 
 fn firmware() -> ! {
     let mut b = board::Fw::init();
+    counter_check(&mut b);
     let code = firmware_sim::run(&mut b, TARGET, MACHINE);
     semihosting::exit(code)
+}
+
+/// Checks the instruction counter on a loop of known length (two instructions per pass) and
+/// prints what it counted: `-icount shift=0` and the board's clock conversion must agree.
+fn counter_check(b: &mut board::Fw) {
+    use firmware_sim::Board;
+    const PASSES: u32 = 1_000_000;
+    let Some(t0) = b.instructions() else { return };
+    // SAFETY: a register-only countdown loop.
+    unsafe {
+        #[cfg(target_arch = "arm")]
+        core::arch::asm!("2:", "subs {n}, #1", "bne 2b", n = inout(reg) PASSES => _, options(nomem, nostack));
+        #[cfg(target_arch = "riscv32")]
+        core::arch::asm!("2:", "addi {n}, {n}, -1", "bnez {n}, 2b", n = inout(reg) PASSES => _, options(nomem, nostack));
+    }
+    let Some(t1) = b.instructions() else { return };
+    let mut text = [0u8; 16];
+    semihosting::print("measure counter-check loop of 2000000 instructions counted ");
+    let n = decimal((t1 - t0).min(u32::MAX as u64) as u32, &mut text);
+    semihosting::print(core::str::from_utf8(&text[..n]).unwrap_or("?"));
+    semihosting::print("\n");
 }
 
 /// Deepest stack use: the distance from the top of the stack to the lowest word whose paint was

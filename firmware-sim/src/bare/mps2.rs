@@ -55,6 +55,8 @@ impl Fw {
             write_volatile(reg(BAUDDIV), 217);
             write_volatile(reg(CTRL), 0b11); // TX and RX enabled, no interrupts
         }
+        // The first read after enabling is 0, before the counter loads RELOAD: wait for it.
+        while SYST::get_current() == 0 {}
         Fw { _syst: syst }
     }
 
@@ -104,12 +106,23 @@ impl firmware_sim::Board for Fw {
     }
 
     fn stack_high_water(&mut self) -> Option<usize> {
-        extern "C" {
-            static _stack_start: u32;
-            static _stack_end: u32;
-        }
-        let hi = &raw const _stack_start as usize;
-        let lo = &raw const _stack_end as usize;
+        let (lo, hi) = stack_bounds();
         Some(super::stack_high_water(lo, hi))
     }
+
+    fn repaint_stack(&mut self) {
+        super::paint_stack(stack_bounds().0);
+    }
+}
+
+/// The stack region: from the end of the statics (`_stack_end`) to `_stack_start`.
+pub fn stack_bounds() -> (usize, usize) {
+    extern "C" {
+        static _stack_start: u32;
+        static _stack_end: u32;
+    }
+    (
+        &raw const _stack_end as usize,
+        &raw const _stack_start as usize,
+    )
 }

@@ -81,5 +81,7 @@ pub fn exit(code: i32) -> ! {
         };
         call(SYS_EXIT, reason);
     }
-    loop {}
+    loop {
+        core::hint::spin_loop();
+    }
 }

@@ -18,25 +18,17 @@ fn r(offset: usize) -> u8 {
     unsafe { read_volatile((UART + offset) as *const u8) }
 }
 
-extern "C" {
-    static __sheap: u32;
-    static _stack_start: u32;
-}
-
-/// Paints the stack from the end of the statics up to just below the current stack pointer.
-///
-/// # Safety
-/// Call once at entry: it overwrites everything below the stack pointer down to the statics.
-pub unsafe fn paint_stack() {
-    let sp: usize;
-    // SAFETY: reads the stack pointer.
-    unsafe { core::arch::asm!("mv {}, sp", out(reg) sp) };
-    let mut p = &raw const __sheap as usize;
-    while p + 16 < sp {
-        // SAFETY: free stack below the current frame.
-        unsafe { write_volatile(p as *mut u32, super::STACK_PAINT) };
-        p += 4;
+/// The stack region: from the end of the statics (`__sheap`, the heap being empty) to
+/// `_stack_start`.
+pub fn stack_bounds() -> (usize, usize) {
+    extern "C" {
+        static __sheap: u32;
+        static _stack_start: u32;
     }
+    (
+        &raw const __sheap as usize,
+        &raw const _stack_start as usize,
+    )
 }
 
 pub struct Fw;
@@ -90,8 +82,11 @@ impl firmware_sim::Board for Fw {
     }
 
     fn stack_high_water(&mut self) -> Option<usize> {
-        let hi = &raw const _stack_start as usize;
-        let lo = &raw const __sheap as usize;
+        let (lo, hi) = stack_bounds();
         Some(super::stack_high_water(lo, hi))
+    }
+
+    fn repaint_stack(&mut self) {
+        super::paint_stack(stack_bounds().0);
     }
 }
