@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every check of the project: formatting, lints, the whole test suite, the no_std / no-alloc
-# cross builds. Installs what it needs first (rustup targets). Usage: scripts/test-all.sh
+# cross builds, the firmware under QEMU. Installs what it needs first (rustup targets here, QEMU
+# in scripts/firmware.sh). Usage: scripts/test-all.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -42,3 +43,6 @@ fi
 
 step "cargo test --workspace"
 cargo test --workspace
+
+step "firmware under QEMU (scripts/firmware.sh)"
+scripts/firmware.sh
