@@ -160,7 +160,7 @@ fn sin_cos_poly_q62(r: i128) -> (i128, i128) {
     let mut k = 8usize;
     while k > 0 {
         k -= 1;
-        let sign = if k % 2 == 0 { 1 } else { -1 };
+        let sign = if k.is_multiple_of(2) { 1 } else { -1 };
         s = sign * INV_FACT_Q62[2 * k + 1] + mul_q62(z, s);
         c = sign * INV_FACT_Q62[2 * k] + mul_q62(z, c);
     }
@@ -655,10 +655,7 @@ mod tests {
         assert_eq!(Fix64::from_f64(30.0).exp(), Fix64::MAX);
         assert_eq!(Fix32::ZERO.ln(), -Fix32::MAX);
         assert_eq!(Fix32::from_f64(-1.0).sqrt(), Fix32::ZERO);
-        assert_eq!(
-            Fix32::MAX * Fix32::from_f64(0.5),
-            Fix32::from_bits(1 << 30)
-        );
+        assert_eq!(Fix32::MAX * Fix32::from_f64(0.5), Fix32::from_bits(1 << 30));
         // Extremes through the elementary functions.
         for v in [Fix32::MIN, Fix32::MAX, Fix32::DELTA, -Fix32::DELTA] {
             let _ = (v.sin_cos(), v.exp(), v.ln(), v.sqrt(), v / v, v * v);

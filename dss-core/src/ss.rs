@@ -566,8 +566,16 @@ fn shifted_cost<S: Scalar>(
         if sum.is_finite() && sum < S::MAX {
             sum
         } else {
-            // Just below the exclusion marker, so it still counts as valid.
-            S::MAX * S::from_f64(0.5)
+            // Below the exclusion marker, so it still counts as valid, and still ordered by
+            // (extra collisions, cost): in [MAX / 2, MAX), one band of MAX / 32 per extra
+            // collision (up to 15), the cost difference clipped to the band. In fixed point the
+            // penalty saturates for every sample with an extra collision; a constant here would
+            // tie them all, and an elite threshold among them would weigh samples that cut
+            // through an obstacle (many collisions, low cost). Floats only get here with a
+            // penalty near their MAX.
+            let band = S::MAX * S::from_f64(1.0 / 32.0);
+            let level = S::from_u32(extra.min(15) as u32 - 1);
+            S::MAX * S::from_f64(0.5) + band * level + dc.max(S::ZERO).min(band)
         }
     }
 }
