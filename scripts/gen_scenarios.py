@@ -103,6 +103,15 @@ write("scenarios/quadcopter-formation-24.toml", "quadcopter-formation-24",
       QUAD, 280, 1024, 40, 0.85, (60, 50, 60), formation(4, 6, 0.6, 3.0, "quadcopter"),
       field(2, 3, 1.2, 1.0, 0.25, [0.0, 3.0]))
 # Quick variants (8 agents or fewer, fewer samples).
+write("scenarios/quick-swap-4.toml", "quick-swap-4",
+      "4 unicycles in two lanes 1.2 m apart swap ends head-on, a disc between the lanes (quick test and default run)",
+      UNI, 300, 256, 10, 0.2, (50, 50, 80),
+      [([-1.6, 0.6, 0.0], [1.6, 0.6, 0.0]), ([1.6, 0.6, math.pi], [-1.6, 0.6, math.pi]),
+       ([-1.6, -0.6, 0.0], [1.6, -0.6, 0.0]), ([1.6, -0.6, math.pi], [-1.6, -0.6, math.pi])],
+      [([0.0, 0.0], 0.25)])
+write("scenarios/quick-swap-circle-4.toml", "quick-swap-circle-4",
+      "4 unicycles on a 1.6 m circle swap to the antipodes across a central disc (quick, hard: they jam at the disc)",
+      UNI, 300, 256, 10, 0.2, (50, 50, 80), swap(4, 1.6, 8.0), [([0.0, 0.0], 0.25)])
 write("scenarios/quick-formation-8.toml", "quick-formation-8",
       "8 unicycles in a 2 x 4 grid (0.6 m) cross 2 discs to the mirrored grid (quick test)",
       UNI, 300, 256, 10, 0.2, (50, 50, 50), formation(2, 4, 0.6, 2.0, "unicycle"), field(1, 2, 1.2, 1.2, 0.2))

@@ -143,3 +143,37 @@ fn every_shipped_scenario_file_is_valid() {
     }
     assert!(n >= 7, "{n} scenario files");
 }
+
+/// Runs a shipped scenario at its own settings, seed 1, 2 threads.
+fn shipped(name: &str) -> dss_host::metrics::RunResult {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(name);
+    let scn = Scenario::load(&path).unwrap();
+    run(
+        &scn,
+        &RunOptions {
+            mode: Mode::Distributed,
+            optimizer: scn.optimizer,
+            seed: 1,
+            threads: 2,
+        },
+        &|_, _| {},
+    )
+}
+
+#[test]
+fn quick_swap_reaches_the_papers_unicycle_swap_completion_without_collisions() {
+    // Paper, distributed Tsallis, unicycle swap: 53.3 % completion, 0 collisions.
+    let r = shipped("quick-swap-4.toml");
+    assert_eq!((r.inter_agent_collisions, r.obstacle_collisions), (0, 0));
+    assert!(r.completion_percent >= 53.3, "{} %", r.completion_percent);
+}
+
+#[test]
+fn quick_dubins_formation_reaches_the_papers_dubins_completion_without_collisions() {
+    // Paper, distributed Tsallis, Dubins formation: 100 % completion, 0 collisions.
+    let r = shipped("quick-dubins-4.toml");
+    assert_eq!((r.inter_agent_collisions, r.obstacle_collisions), (0, 0));
+    assert!(r.completion_percent >= 100.0, "{} %", r.completion_percent);
+}
