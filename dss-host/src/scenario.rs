@@ -22,7 +22,7 @@ pub const MAX_OBSTACLES: usize = 16;
 /// Agent capacity of the centralised mode.
 pub const MAX_AGENTS_CENTRALIZED: usize = 64;
 
-/// The built-in default: 4 unicycles swapping places on a circle around an obstacle.
+/// The built-in default: two pairs of unicycles swap ends head-on in two lanes, a disc between.
 pub const QUICK_DEFAULT: &str = include_str!("../../scenarios/quick-swap-4.toml");
 
 /// Robot model.
