@@ -1,17 +1,34 @@
 //! Picks the board of a bare-target build and its memory layout: copies `memory/<board>.x` to
 //! `OUT_DIR/memory.x` (where the runtime's `link.x` finds it), passes the linker scripts, and
-//! sets `cfg(board = "...")`. Host builds get nothing.
+//! sets `cfg(board = "...")`. Sets `cfg(fw_scalar = "f32" | "fix32")`, the firmware's number
+//! type (`FirmwareScalar` in src/lib.rs): `Fix32` on the Cortex-M0 (no FPU), `f32` on the other
+//! targets and the host; features `float` and `fixed-point` override it. Host builds get no
+//! board.
 
 use std::{env, fs, path::PathBuf};
 
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(board, values(\"an386\", \"an385\", \"virt\"))");
+    println!("cargo::rustc-check-cfg=cfg(fw_scalar, values(\"f32\", \"fix32\"))");
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed=memory");
+    let target = env::var("TARGET").expect("cargo sets TARGET");
+    let float = env::var_os("CARGO_FEATURE_FLOAT").is_some();
+    let fixed = env::var_os("CARGO_FEATURE_FIXED_POINT").is_some();
+    let scalar = match (float, fixed) {
+        (true, true) => {
+            panic!("firmware-sim: features `float` and `fixed-point` exclude each other")
+        }
+        (true, false) => "f32",
+        (false, true) => "fix32",
+        // The Cortex-M0 has no FPU: fixed point by default.
+        (false, false) if target.starts_with("thumbv6m") => "fix32",
+        (false, false) => "f32",
+    };
+    println!("cargo:rustc-cfg=fw_scalar=\"{scalar}\"");
     if env::var("CARGO_CFG_TARGET_OS").as_deref() != Ok("none") {
         return;
     }
-    let target = env::var("TARGET").expect("cargo sets TARGET");
     let board = if target.starts_with("thumbv7em") {
         "an386"
     } else if target.starts_with("thumbv6m") {

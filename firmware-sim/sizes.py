@@ -9,7 +9,9 @@ the initial values of .data); static RAM is .data + .bss + .uninit. The stack fi
 firmware's `measure stack-high-water*` lines (stack painted at reset, scanned after each phase),
 the instruction counts its `measure tick ...` lines (QEMU -icount shift=0). A footprint figure
 (flash, static RAM, stack, total RAM) more than 10 % above sizes.toml fails; instruction counts
-are compared and reported only. --bless rewrites sizes.toml from the runs.
+are compared and reported only. --bless rewrites sizes.toml from the runs. A build VARIANT-f32
+next to VARIANT (the Cortex-M0 in soft-float f32 and in Fix32) is also printed side by side with
+it: instructions per SS iteration, per tick, for the reference solve, and their ratio.
 """
 
 import struct
@@ -98,7 +100,7 @@ def main():
         now.setdefault(target, {})[variant] = fig
 
     failures = []
-    print(f"{'target':<30} {'variant':<10} {'flash':>8} {'static':>7} {'stack':>7} {'ram':>7}"
+    print(f"{'target':<30} {'variant':<14} {'flash':>8} {'static':>7} {'stack':>7} {'ram':>7}"
           f" {'instr/tick (K nbrs)':>22} {'ms @168MHz':>10}")
     for target, variants in now.items():
         for variant, fig in variants.items():
@@ -106,7 +108,7 @@ def main():
                            key=lambda k: int(k.rsplit("k", 1)[1]))
             last = ticks[-1] if ticks else None
             per_tick = fig.get(last, 0)
-            print(f"{target:<30} {variant:<10} {fig['flash']:>8} {fig['ram_static']:>7}"
+            print(f"{target:<30} {variant:<14} {fig['flash']:>8} {fig['ram_static']:>7}"
                   f" {fig['stack_high_water']:>7} {fig['ram']:>7}"
                   f" {per_tick:>16} (K={last.rsplit('k', 1)[1] if last else '-'})"
                   f" {per_tick / (MHZ * 1e3):>10.2f}")
@@ -123,6 +125,7 @@ def main():
                 if key.startswith("instructions_") and key in old and v > old[key] * GROWTH:
                     print(f"  note: {target} {variant} {key} {v} vs {old[key]} recorded (+"
                           f"{100 * (v / old[key] - 1):.0f} %)")
+    compare(now)
     if bless:
         write(toml_path, now)
         print(f"wrote {toml_path}")
@@ -130,6 +133,21 @@ def main():
     for f in failures:
         print("FAIL:", f, file=sys.stderr)
     return 1 if failures else 0
+
+
+def compare(now):
+    """Soft-float f32 against fixed point: builds VARIANT-f32 against VARIANT of one target."""
+    for target, variants in now.items():
+        for name, f32 in variants.items():
+            if not name.endswith("-f32") or name[:-4] not in variants:
+                continue
+            fix = variants[name[:-4]]
+            print(f"\n{target} {name[:-4]}: soft-float f32 vs Fix32 (instructions, ms at {MHZ} MHz CPI 1)")
+            keys = sorted(k for k in fix if k.startswith("instructions_") and k in f32)
+            for key in keys:
+                a, b = f32[key], fix[key]
+                print(f"  {key[len('instructions_'):]:<24} f32 {a:>12} ({a / (MHZ * 1e3):>9.2f} ms)"
+                      f"  Fix32 {b:>12} ({b / (MHZ * 1e3):>9.2f} ms)  ratio {a / b:.2f}")
 
 
 def write(path, now):
@@ -142,7 +160,8 @@ def write(path, now):
         "# each phase: reference-solve, agent-setup = Agent::new, agent-loop = the control ticks);",
         "# ram = ram_static + stack_high_water. instructions_* under QEMU -icount shift=0 for one",
         "# control tick of 1 ADMM round x 2 SS iterations with K neighbours (k0: alone, k4/k8: phantom",
-        "# neighbours), its round, one SS iteration; compared, not checked.",
+        "# neighbours), its round, one SS iteration; compared, not checked. Number types: Fix32 on",
+        "# thumbv6m-none-eabi (the *-f32 builds: soft-float f32, for comparison), f32 elsewhere.",
         "",
     ]
     for target in sorted(now):

@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # Builds the firmware (firmware-sim) for Cortex-M4F, Cortex-M0 and RISC-V, runs each under QEMU
-# and checks it: its output against firmware-sim/expected/<target>[.paper-size].txt (lines
+# and checks it: its output against firmware-sim/expected/<target>[.paper-size][.f32].txt (lines
 # starting `measure ` excluded), the reference plan against the host's (bit-identical), the
-# control ticks against the host run of the same firmware program, the UART bytes across
-# targets, and flash / RAM / stack against firmware-sim/sizes.toml (fails on > 10 % growth).
+# control ticks and the UART bytes against the host run of the same firmware program, each in
+# the build's number type, and flash / RAM / stack against firmware-sim/sizes.toml (fails on
+# > 10 % growth). Number types: f32 on the Cortex-M4F and RISC-V, Fix32 (Q16.16) on the
+# Cortex-M0; the M0 is built a second time with feature `float` (soft-float f32, builds
+# `reference-f32`, `paper-size-f32`, expected files `*.f32.txt`) to compare the two: sizes.py
+# prints their instruction counts side by side with the ratio. The host binary runs both types.
 # Installs QEMU (apt) and the rustup targets when missing.
 #
 # Usage: scripts/firmware.sh [--bless]   (--bless rewrites expected/ and sizes.toml)
@@ -66,78 +70,110 @@ work="$target_dir/firmware-check"
 rm -rf "$work"
 mkdir -p "$work" firmware-sim/expected
 
-step "build (release): host and three targets, reference and paper-size"
+# Builds, one per run: target:variant:scalar (scalar: the number type, f32 or fix32). A build is
+# named by its variant, with "-f32" for the M0's extra soft-float build.
 variants=(reference paper-size)
-features() { [[ $1 == paper-size ]] && echo "--features paper-size" || true; }
+default_scalar() { [[ $1 == thumbv6m* ]] && echo fix32 || echo f32; }
+builds=()
+for v in "${variants[@]}"; do
+  for t in "${targets[@]}"; do
+    builds+=("$t:$v:$(default_scalar "$t")")
+    if [[ $t == thumbv6m* ]]; then builds+=("$t:$v:f32"); fi
+  done
+done
+name_of() { # target variant scalar -> the build's name (sizes.toml)
+  if [[ $3 == "$(default_scalar "$1")" ]]; then echo "$2"; else echo "$2-$3"; fi
+}
+features() { # variant [scalar target] -> cargo's feature arguments
+  local f=()
+  [[ $1 == paper-size ]] && f+=(paper-size)
+  if [[ -n "${2:-}" && $2 != "$(default_scalar "$3")" ]]; then
+    if [[ $2 == f32 ]]; then f+=(float); else f+=(fixed-point); fi
+  fi
+  if ((${#f[@]})); then
+    local IFS=,
+    echo "--features ${f[*]}"
+  fi
+}
+
+step "build (release): host, three targets (the M0 in Fix32 and in f32), reference and paper-size"
 for v in "${variants[@]}"; do
   # shellcheck disable=SC2046
   cargo build -q -p firmware-sim --release $(features "$v")
-  "$target_dir/release/firmware-sim" firmware >"$work/host-$v.out"
-  for t in "${targets[@]}"; do
-    # shellcheck disable=SC2046
-    cargo build -q -p firmware-sim --release --target "$t" $(features "$v")
-    cp "$target_dir/$t/release/firmware-sim" "$work/$t-$v.elf"
+  for s in f32 fix32; do
+    "$target_dir/release/firmware-sim" firmware "$s" "$work/host-$v-$s.uart" >"$work/host-$v-$s.out"
   done
 done
+for b in "${builds[@]}"; do
+  IFS=: read -r t v s <<<"$b"
+  # shellcheck disable=SC2046
+  cargo build -q -p firmware-sim --release --target "$t" $(features "$v" "$s" "$t")
+  cp "$target_dir/$t/release/firmware-sim" "$work/$t-$(name_of "$t" "$v" "$s").elf"
+done
 cargo build -q -p firmware-sim --release
-host_plan="$("$target_dir/release/firmware-sim")"
+declare -A host_plan=(
+  [f32]="$("$target_dir/release/firmware-sim" plan f32)"
+  [fix32]="$("$target_dir/release/firmware-sim" plan fix32)"
+)
 
 step "run under QEMU (-icount shift=0)"
 runs=()
-for v in "${variants[@]}"; do
-  for t in "${targets[@]}"; do
-    base="$work/$t-$v"
-    start=$SECONDS
-    rc=0
-    # shellcheck disable=SC2046
-    timeout 900 $(qemu_cmd "$t") -nographic -monitor none -serial "file:$base.uart" \
-      -semihosting-config enable=on,target=native -icount shift=0 \
-      -kernel "$base.elf" >"$base.out" 2>"$base.err" </dev/null || rc=$?
-    echo "$t $v on ${machine[$t]}: exit $rc, $((SECONDS - start)) s"
-    if ((rc != 0)); then
-      problem "$t $v exited $rc"; cat "$base.out" "$base.err" >&2; continue
-    fi
-    runs+=("$t:$v:${machine[$t]}:$base.elf:$base.out")
-  done
+for b in "${builds[@]}"; do
+  IFS=: read -r t v s <<<"$b"
+  n="$(name_of "$t" "$v" "$s")"
+  base="$work/$t-$n"
+  start=$SECONDS
+  rc=0
+  # shellcheck disable=SC2046
+  timeout 900 $(qemu_cmd "$t") -nographic -monitor none -serial "file:$base.uart" \
+    -semihosting-config enable=on,target=native -icount shift=0 \
+    -kernel "$base.elf" >"$base.out" 2>"$base.err" </dev/null || rc=$?
+  echo "$t $n ($s) on ${machine[$t]}: exit $rc, $((SECONDS - start)) s"
+  if ((rc != 0)); then
+    problem "$t $n exited $rc"; cat "$base.out" "$base.err" >&2; continue
+  fi
+  runs+=("$t:$n:${machine[$t]}:$base.elf:$base.out")
 done
 
 step "compare outputs"
-for v in "${variants[@]}"; do
-  suffix=""; [[ $v == paper-size ]] && suffix=".paper-size"
-  first_uart=""
-  for t in "${targets[@]}"; do
-    base="$work/$t-$v"
-    [[ -s "$base.out" ]] || continue
-    expected="firmware-sim/expected/$t$suffix.txt"
-    grep -v '^measure ' "$base.out" >"$base.txt" || true
-    if ((bless)); then
-      cp "$base.txt" "$expected"
-    elif ! diff -u "$expected" "$base.txt"; then
-      problem "$t $v: output differs from $expected"
-    fi
-    # Bit-identical to the host: the reference plan, and every control tick.
-    if [[ $v == reference ]]; then
-      if [[ "$(grep '^plan ' "$base.out")" == "plan $host_plan" ]]; then
-        echo "$t: plan bit-identical to the host's"
-      else
-        problem "$t: plan differs from the host's (cargo run -p firmware-sim --release)"
-      fi
-    fi
-    if diff <(grep '^tick ' "$work/host-$v.out") <(grep '^tick ' "$base.out") >/dev/null; then
-      echo "$t $v: control ticks identical to the host run"
+for b in "${builds[@]}"; do
+  IFS=: read -r t v s <<<"$b"
+  n="$(name_of "$t" "$v" "$s")"
+  base="$work/$t-$n"
+  [[ -s "$base.out" ]] || continue
+  suffix=""
+  [[ $v == paper-size ]] && suffix=".paper-size"
+  [[ $n != "$v" ]] && suffix+=".$s"
+  expected="firmware-sim/expected/$t$suffix.txt"
+  grep -v '^measure ' "$base.out" >"$base.txt" || true
+  if ((bless)); then
+    cp "$base.txt" "$expected"
+  elif ! diff -u "$expected" "$base.txt"; then
+    problem "$t $n: output differs from $expected"
+  fi
+  # Bit-identical to the host in the same number type: the reference plan, every control tick.
+  if [[ $v == reference ]]; then
+    if [[ "$(grep '^plan ' "$base.out")" == "plan ${host_plan[$s]}" ]]; then
+      echo "$t $n: $s plan bit-identical to the host's"
     else
-      problem "$t $v: control ticks differ from the host run (firmware-sim firmware)"
+      problem "$t $n: $s plan differs from the host's (cargo run -p firmware-sim --release -- plan $s)"
     fi
-    # The UART carries exactly the frames counted, the same bytes on every target.
-    bytes="$(sed -n 's/^uart .*tx-bytes=\([0-9]*\).*/\1/p' "$base.out")"
-    size="$(stat -c %s "$base.uart")"
-    [[ "$bytes" == "$size" ]] || problem "$t $v: UART carried $size bytes, firmware sent ${bytes:-?}"
-    if [[ -z "$first_uart" ]]; then
-      first_uart="$base.uart"
-    elif ! cmp -s "$first_uart" "$base.uart"; then
-      problem "$t $v: UART bytes differ from $(basename "$first_uart")"
-    fi
-  done
+  fi
+  host="$work/host-$v-$s"
+  if diff <(grep '^tick ' "$host.out") <(grep '^tick ' "$base.out") >/dev/null; then
+    echo "$t $n: $s control ticks identical to the host run"
+  else
+    problem "$t $n: $s control ticks differ from the host run (firmware-sim firmware $s)"
+  fi
+  # The UART carries exactly the frames counted, the bytes of the host run.
+  bytes="$(sed -n 's/^uart .*tx-bytes=\([0-9]*\).*/\1/p' "$base.out")"
+  size="$(stat -c %s "$base.uart")"
+  [[ "$bytes" == "$size" ]] || problem "$t $n: UART carried $size bytes, firmware sent ${bytes:-?}"
+  if cmp -s "$host.uart" "$base.uart"; then
+    echo "$t $n: UART bytes identical to the host run's"
+  else
+    problem "$t $n: UART bytes differ from the host run's ($(basename "$host.uart"))"
+  fi
 done
 
 step "footprint and cost (firmware-sim/sizes.toml)"

@@ -16,13 +16,104 @@
 //! H = 30, K = 8) for the footprint and cost figures. Both end with a tick against K phantom
 //! neighbours, whose messages enter through the same receive path as UART bytes, so that the
 //! measured tick optimises B = K + 1 blocks.
+//!
+//! # Number type
+//!
+//! Everything here (reference solve, agent, its dynamics and cost, the executed state) is
+//! generic over [`FwScalar`]: `f32` or [`Fix32`] (Q16.16, saturating, integer-only; see
+//! `dss_core::fixed`). A firmware binary runs one of them, [`FirmwareScalar`], chosen per
+//! target by `build.rs`, which sets `cfg(fw_scalar = "f32" | "fix32")`:
+//!
+//! | target | default | feature `float` | feature `fixed-point` |
+//! |---|---|---|---|
+//! | Cortex-M0 (`thumbv6m-none-eabi`, no FPU) | `Fix32` | `f32` (soft-float) | `Fix32` |
+//! | Cortex-M4F (`thumbv7em-none-eabihf`), RISC-V (`riscv32imac`) | `f32` | `f32` | `Fix32` |
+//!
+//! (The two features exclude each other.) The host binary is built without either and runs
+//! both types by argument (`firmware-sim [plan] [f32|fix32]`, `firmware-sim firmware
+//! [f32|fix32]`), so that `scripts/firmware.sh` can check each target's plan, ticks and UART
+//! bytes bit for bit against the host run in the same number type: `f32` by IEEE-754
+//! arithmetic (soft-float on the M0 included), `Fix32` by integer arithmetic. The wire carries
+//! `f32` in both cases (`dss_core::wire`: `to_f64() as f32` out, `from_f64` in, both exact
+//! conversions). The M0's `float` build exists to measure soft-float `f32` against `Fix32` on
+//! the same problem (`scripts/firmware.sh` runs both and prints the ratio).
 
 use core::fmt::{self, Write};
 use dss_core::msg::{self, Body, CobsAccumulator, CobsFeed, Header, Message, Values};
+pub use dss_core::Fix32;
 use dss_core::{
-    ControlBounds, Dynamics, Encoding, NoiseKey, Obstacle, Shape, SingleAgent, Solver, SsConfig,
-    TrackingCost, Unicycle,
+    ControlBounds, Dynamics, Encoding, NoiseKey, Obstacle, Scalar, Shape, SingleAgent, Solver,
+    SsConfig, TrackingCost, Unicycle,
 };
+
+/// A number type the firmware runs in: what the firmware prints of it, besides [`Scalar`].
+pub trait FwScalar: Scalar {
+    /// Name printed in the banner and the measurements.
+    const NAME: &'static str;
+    /// The value's 4 bytes, little-endian (f32: IEEE-754 bits; [`Fix32`]: the raw Q16.16
+    /// integer): what [`write_plan_hex`] prints.
+    fn le_bytes(self) -> [u8; 4];
+    /// The value as sent on the wire (`f32`, as `dss_core::wire` converts it).
+    fn to_f32(self) -> f32;
+    /// The value times 1e4, rounded half away from zero; `None` if not finite.
+    fn ten_thousandths(self) -> Option<i64>;
+}
+
+impl FwScalar for f32 {
+    const NAME: &'static str = "f32";
+    fn le_bytes(self) -> [u8; 4] {
+        self.to_le_bytes()
+    }
+    fn to_f32(self) -> f32 {
+        self
+    }
+    fn ten_thousandths(self) -> Option<i64> {
+        if !self.is_finite() {
+            return None;
+        }
+        // The f32 product, as the firmware always printed it.
+        let scaled = self * 10000.0;
+        Some(if scaled >= 0.0 {
+            (scaled + 0.5) as i64
+        } else {
+            (scaled - 0.5) as i64
+        })
+    }
+}
+
+impl FwScalar for Fix32 {
+    const NAME: &'static str = "Fix32";
+    fn le_bytes(self) -> [u8; 4] {
+        self.to_bits().to_le_bytes()
+    }
+    fn to_f32(self) -> f32 {
+        self.to_f64() as f32
+    }
+    fn ten_thousandths(self) -> Option<i64> {
+        // Exact: bits * 1e4 / 2^16, in integers.
+        let n = self.to_bits() as i64 * 10000;
+        let half = 1i64 << (Fix32::FRAC_BITS - 1);
+        Some(if n >= 0 {
+            (n + half) >> Fix32::FRAC_BITS
+        } else {
+            -((half - n) >> Fix32::FRAC_BITS)
+        })
+    }
+}
+
+/// The number type of this firmware build (see the crate docs): [`Fix32`] on the Cortex-M0,
+/// or anywhere with feature `fixed-point`.
+#[cfg(fw_scalar = "fix32")]
+pub type FirmwareScalar = Fix32;
+/// The number type of this firmware build (see the crate docs): `f32` on the Cortex-M4F, on
+/// RISC-V, on the host, and on the Cortex-M0 with feature `float`.
+#[cfg(not(fw_scalar = "fix32"))]
+pub type FirmwareScalar = f32;
+
+/// A configuration constant in `S` (rounded to nearest; for `f32` the same bits as the literal).
+fn c<S: Scalar>(v: f64) -> S {
+    S::from_f64(v)
+}
 
 /// Horizon of the reference problem (the paper's T_MPC).
 pub const HORIZON: usize = 30;
@@ -30,47 +121,54 @@ pub const HORIZON: usize = 30;
 pub const SAMPLES: usize = 1024;
 
 /// The reference problem's solver type: unicycle controls, one block.
-pub type ReferenceSolver = Solver<f32, 2, 1, HORIZON, SAMPLES>;
+pub type ReferenceSolver<S> = Solver<S, 2, 1, HORIZON, SAMPLES>;
+
+/// The paper's unicycle tracking cost towards (3, 0), without obstacles.
+fn unicycle_cost<S: Scalar>() -> TrackingCost<S, 3, 2, 1> {
+    TrackingCost::new(
+        [c(0.8), c(0.8), c(0.0)],
+        [c(10.0), c(10.0), c(0.0)],
+        [c(0.1), c(0.05)],
+        [c(3.0), c(0.0), c(0.0)],
+    )
+}
 
 /// Solves the reference problem (a unicycle at the origin, goal (3, 0), a disc obstacle at
 /// (1.5, 0.05) of radius 0.4, paper weights, Tsallis, 2 SS iterations, seed 7) into `solver`'s
-/// plan. Deterministic: the same bits on every target.
-pub fn solve_reference(solver: &mut ReferenceSolver) -> Result<(), dss_core::SolveError> {
-    let mut cost = TrackingCost::<f32, 3, 2, 1>::new(
-        [0.8, 0.8, 0.0],
-        [10.0, 10.0, 0.0],
-        [0.1, 0.05],
-        [3.0, 0.0, 0.0],
-    );
-    cost.agent_radius = 0.1;
+/// plan. Deterministic: the same bits on every target (per number type).
+pub fn solve_reference<S: Scalar>(
+    solver: &mut ReferenceSolver<S>,
+) -> Result<(), dss_core::SolveError> {
+    let mut cost = unicycle_cost::<S>();
+    cost.agent_radius = c(0.1);
     // Capacity 1 holds the one obstacle.
     let _ = cost.add_obstacle(Obstacle::Circle {
-        center: [1.5, 0.05],
-        radius: 0.4,
+        center: [c(1.5), c(0.05)],
+        radius: c(0.4),
     });
     let problem = SingleAgent {
         dynamics: &Unicycle,
         cost: &cost,
-        dt: 0.02,
-        x0: [0.0, 0.0, 0.0],
+        dt: c(0.02),
+        x0: [S::ZERO; 3],
     };
-    solver.reset([0.0, 0.0]);
+    solver.reset([S::ZERO; 2]);
     solver.solve(&problem, NoiseKey::new(7)).map(|_| ())
 }
 
 /// The reference solver's configuration.
-pub fn reference_config() -> SsConfig<f32, 2> {
-    let mut config = SsConfig::new(SAMPLES, HORIZON, 2, [0.8, 0.8]);
+pub fn reference_config<S: Scalar>() -> SsConfig<S, 2> {
+    let mut config = SsConfig::new(SAMPLES, HORIZON, 2, [c(0.8), c(0.8)]);
     config.shape = Shape::tsallis_default();
     config
 }
 
-/// Appends the plan's bytes (little-endian f32, lower-case hex) to `out`: the line the host
-/// binary prints and the firmware prints after `plan `.
-pub fn write_plan_hex<W: Write>(out: &mut W, plan: &[[f32; 2]]) -> fmt::Result {
+/// Appends the plan's bytes ([`FwScalar::le_bytes`], lower-case hex) to `out`: the line the
+/// host binary prints and the firmware prints after `plan `.
+pub fn write_plan_hex<W: Write, S: FwScalar>(out: &mut W, plan: &[[S; 2]]) -> fmt::Result {
     for u in plan {
         for v in u {
-            for b in v.to_le_bytes() {
+            for b in v.le_bytes() {
                 write!(out, "{b:02x}")?;
             }
         }
@@ -84,45 +182,39 @@ pub const AGENT_MSG_CAPACITY: usize = 64;
 pub const PAPER_MSG_CAPACITY: usize = 96;
 
 /// The firmware agent: a unicycle with one obstacle slot, at most 4 neighbours, H = 20, M = 64.
-pub type ReferenceAgent = dss_core::Agent<f32, Unicycle, 3, 2, 1, 5, 20, 64>;
+pub type ReferenceAgent<S> = dss_core::Agent<S, Unicycle, 3, 2, 1, 5, 20, 64>;
 /// The paper-size agent: a unicycle with one obstacle slot, at most 8 neighbours, H = 30,
 /// M = 1024.
-pub type PaperAgent = dss_core::Agent<f32, Unicycle, 3, 2, 1, 9, 30, 1024>;
+pub type PaperAgent<S> = dss_core::Agent<S, Unicycle, 3, 2, 1, 9, 30, 1024>;
 
 /// ADMM rounds per tick of the firmware agents.
 pub const ROUNDS: usize = 1;
 /// SS iterations per ADMM round of the firmware agents.
 pub const SS_ITERATIONS: usize = 2;
-/// Control period in seconds.
+/// Control period in seconds (converted with [`Scalar::from_f64`]).
 pub const DT: f32 = 0.02;
 /// Seed of the agents' noise streams.
 pub const AGENT_SEED: u64 = 7;
 
-fn unicycle_agent<const B: usize, const H: usize, const M: usize>(
-) -> Result<dss_core::Agent<f32, Unicycle, 3, 2, 1, B, H, M>, dss_core::ConfigError> {
-    let cost = TrackingCost::<f32, 3, 2, 1>::new(
-        [0.8, 0.8, 0.0],
-        [10.0, 10.0, 0.0],
-        [0.1, 0.05],
-        [3.0, 0.0, 0.0],
-    );
-    let mut ss = SsConfig::new(M, H, SS_ITERATIONS, [0.8, 0.8]);
+fn unicycle_agent<S: Scalar, const B: usize, const H: usize, const M: usize>(
+) -> Result<dss_core::Agent<S, Unicycle, 3, 2, 1, B, H, M>, dss_core::ConfigError> {
+    let mut ss = SsConfig::new(M, H, SS_ITERATIONS, [c(0.8), c(0.8)]);
     ss.shape = Shape::tsallis_default();
-    ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
-    let mut config = dss_core::AgentConfig::new(1, ss, DT);
+    ss.bounds = Some(ControlBounds::symmetric([c(1.5), c(3.0)]));
+    let mut config = dss_core::AgentConfig::new(1, ss, c(DT as f64));
     config.rounds = ROUNDS;
-    dss_core::Agent::new(Unicycle, cost, config)
+    dss_core::Agent::new(Unicycle, unicycle_cost(), config)
 }
 
 /// A reference agent (id 1) at the origin heading for (3, 0): [`ROUNDS`] ADMM round of
 /// [`SS_ITERATIONS`] SS iterations per tick, Tsallis, the paper's unicycle weights, v in
 /// [-1.5, 1.5] m/s and omega in [-3, 3] rad/s.
-pub fn reference_agent() -> Result<ReferenceAgent, dss_core::ConfigError> {
+pub fn reference_agent<S: Scalar>() -> Result<ReferenceAgent<S>, dss_core::ConfigError> {
     unicycle_agent()
 }
 
 /// The paper-size agent, configured like [`reference_agent`].
-pub fn paper_agent() -> Result<PaperAgent, dss_core::ConfigError> {
+pub fn paper_agent<S: Scalar>() -> Result<PaperAgent<S>, dss_core::ConfigError> {
     unicycle_agent()
 }
 
@@ -142,9 +234,9 @@ pub mod variant {
     /// Ticks run alone before the tick with phantom neighbours.
     pub const LONE_TICKS: u32 = 5;
     /// The agent of this build.
-    pub type FirmwareAgent = super::ReferenceAgent;
+    pub type FirmwareAgent<S> = super::ReferenceAgent<S>;
     /// Builds it.
-    pub fn agent() -> Result<FirmwareAgent, dss_core::ConfigError> {
+    pub fn agent<S: dss_core::Scalar>() -> Result<FirmwareAgent<S>, dss_core::ConfigError> {
         super::reference_agent()
     }
 }
@@ -165,9 +257,9 @@ pub mod variant {
     /// Ticks run alone before the tick with phantom neighbours.
     pub const LONE_TICKS: u32 = 2;
     /// The agent of this build.
-    pub type FirmwareAgent = super::PaperAgent;
+    pub type FirmwareAgent<S> = super::PaperAgent<S>;
     /// Builds it.
-    pub fn agent() -> Result<FirmwareAgent, dss_core::ConfigError> {
+    pub fn agent<S: dss_core::Scalar>() -> Result<FirmwareAgent<S>, dss_core::ConfigError> {
         super::paper_agent()
     }
 }
@@ -259,21 +351,14 @@ fn say<B: Board>(board: &mut B, args: fmt::Arguments) {
     console.flush();
 }
 
-/// An f32 printed with 4 fixed decimals (rounded half away from zero on the value times 1e4),
-/// without `core`'s float formatting: the same text on every target, and small.
-pub struct Fixed(pub f32);
+/// A value printed with 4 fixed decimals ([`FwScalar::ten_thousandths`]), without `core`'s
+/// float formatting: the same text on every target, and small.
+pub struct Fixed<S>(pub S);
 
-impl fmt::Display for Fixed {
+impl<S: FwScalar> fmt::Display for Fixed<S> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let v = self.0;
-        if !v.is_finite() {
+        let Some(r) = self.0.ten_thousandths() else {
             return f.write_str("nan");
-        }
-        let scaled = v * 10000.0;
-        let r = if scaled >= 0.0 {
-            (scaled + 0.5) as i64
-        } else {
-            (scaled - 0.5) as i64
         };
         let sign = if r < 0 { "-" } else { "" };
         let a = r.unsigned_abs();
@@ -343,7 +428,7 @@ impl Link {
     }
 
     /// Drains the UART into the accumulator and the agent.
-    pub fn poll<B: Board>(&mut self, board: &mut B, agent: &mut FirmwareAgent) {
+    pub fn poll<S: Scalar, B: Board>(&mut self, board: &mut B, agent: &mut FirmwareAgent<S>) {
         let mut buf = [0u8; 32];
         loop {
             let n = board.uart_read(&mut buf);
@@ -355,7 +440,7 @@ impl Link {
     }
 
     /// Feeds received bytes: each complete frame is decoded and handed to the agent.
-    pub fn feed(&mut self, agent: &mut FirmwareAgent, mut bytes: &[u8]) {
+    pub fn feed<S: Scalar>(&mut self, agent: &mut FirmwareAgent<S>, mut bytes: &[u8]) {
         loop {
             match self.acc.feed(bytes) {
                 CobsFeed::Consumed => return,
@@ -401,10 +486,10 @@ struct Phantoms {
 }
 
 impl Phantoms {
-    fn around(x: &[f32; 3]) -> Self {
+    fn around<S: FwScalar>(x: &[S; 3]) -> Self {
         let mut states = [[0.0; 3]; PHANTOMS];
         for (s, o) in states.iter_mut().zip(PHANTOM_OFFSETS.iter()) {
-            *s = [x[0] + o[0], x[1] + o[1], 0.0];
+            *s = [x[0].to_f32() + o[0], x[1].to_f32() + o[1], 0.0];
         }
         Phantoms {
             states,
@@ -433,10 +518,9 @@ impl Phantoms {
     }
 
     /// Phantom `k`'s copy of the agent: it agrees with the agent's current plan.
-    fn copy(&mut self, k: usize, agent: &FirmwareAgent, round: u16) -> usize {
-        let x0 = Values::plain(agent.state()).unwrap_or(Values::Plain(Default::default()));
-        let controls =
-            Values::plain(agent.plan().as_flattened()).unwrap_or(Values::Plain(Default::default()));
+    fn copy<S: FwScalar>(&mut self, k: usize, agent: &FirmwareAgent<S>, round: u16) -> usize {
+        let x0 = wire_values(agent.state());
+        let controls = wire_values(agent.plan().as_flattened());
         let body = Body::Copy {
             subject: agent.id(),
             x0,
@@ -446,7 +530,7 @@ impl Phantoms {
     }
 
     /// Phantom `k`'s global: it stays where it is.
-    fn global(&mut self, k: usize, agent: &FirmwareAgent, round: u16) -> usize {
+    fn global<S: Scalar>(&mut self, k: usize, agent: &FirmwareAgent<S>, round: u16) -> usize {
         let mut states = heapless_plain();
         let mut controls = heapless_plain();
         let horizon = agent.config().ss.horizon;
@@ -464,9 +548,23 @@ fn heapless_plain() -> Values<MSG_N> {
     Values::Plain(Default::default())
 }
 
+/// `values` as plain wire values ([`FwScalar::to_f32`]); empty if they do not fit.
+fn wire_values<S: FwScalar>(values: &[S]) -> Values<MSG_N> {
+    let mut out = heapless_plain();
+    if let Values::Plain(v) = &mut out {
+        for x in values {
+            if v.push(x.to_f32()).is_err() {
+                v.clear();
+                break;
+            }
+        }
+    }
+    out
+}
+
 /// What one tick did.
-struct TickReport {
-    control: [f32; 2],
+struct TickReport<S> {
+    control: [S; 2],
     neighbours: usize,
     /// Instructions of the whole tick (the agent's part), of its rounds, and of the SS
     /// (local updates) inside them.
@@ -478,14 +576,14 @@ struct TickReport {
 /// One distributed control tick from state `x`: discovery, [`ROUNDS`] ADMM rounds, every
 /// message onto the UART and every received byte into the agent. With `phantoms`, their
 /// messages arrive at each phase.
-fn control_tick<B: Board>(
+fn control_tick<S: FwScalar, B: Board>(
     board: &mut B,
-    agent: &mut FirmwareAgent,
+    agent: &mut FirmwareAgent<S>,
     link: &mut Link,
     tick: u32,
-    x: &[f32; 3],
+    x: &[S; 3],
     mut phantoms: Option<&mut Phantoms>,
-) -> Result<TickReport, Failure> {
+) -> Result<TickReport<S>, Failure> {
     let (mut whole, mut rounds, mut local) = (Meter::default(), Meter::default(), Meter::default());
     whole.start(board);
     agent
@@ -570,9 +668,9 @@ fn control_tick<B: Board>(
 /// The reference solve: prints `plan <hex>`.
 #[cfg(not(feature = "paper-size"))]
 #[inline(never)]
-fn reference_solve<B: Board>(board: &mut B) -> Result<(), Failure> {
+fn reference_solve<S: FwScalar, B: Board>(board: &mut B) -> Result<(), Failure> {
     // Used in place (see `control_loop`).
-    let mut made = ReferenceSolver::new(reference_config());
+    let mut made = ReferenceSolver::<S>::new(reference_config());
     let Ok(solver) = made.as_mut() else {
         return Err(Failure("config"));
     };
@@ -589,8 +687,9 @@ fn reference_solve<B: Board>(board: &mut B) -> Result<(), Failure> {
         say(
             board,
             format_args!(
-                "measure reference-solve instructions {} (M={SAMPLES} H={HORIZON}, 2 SS iterations)\n",
-                meter.total
+                "measure reference-solve instructions {} (M={SAMPLES} H={HORIZON}, 2 SS iterations, {})\n",
+                meter.total,
+                S::NAME,
             ),
         );
     }
@@ -600,23 +699,24 @@ fn reference_solve<B: Board>(board: &mut B) -> Result<(), Failure> {
 /// The control loop: [`variant::LONE_TICKS`] ticks alone, then one with [`PHANTOMS`] phantom
 /// neighbours.
 #[inline(never)]
-fn control_loop<B: Board>(board: &mut B, peak: &mut StackPeak) -> Result<(), Failure> {
+fn control_loop<S: FwScalar, B: Board>(board: &mut B, peak: &mut StackPeak) -> Result<(), Failure> {
     // Used where Agent::new put it, inside the Result: moving it out would copy it (33 KiB at
     // paper size) to a second stack slot. Agent::new builds its solver in a temporary and
     // copies it in, so construction is the deepest point of the stack; the loop is measured
     // apart.
-    let mut made = variant::agent();
+    let mut made = variant::agent::<S>();
     let Ok(agent) = made.as_mut() else {
         return Err(Failure("agent config"));
     };
     peak.phase(board, "agent-setup");
     let mut link = Link::new();
-    let mut x = [0.0f32; 3];
+    let mut x = [S::ZERO; 3];
+    let dt = c(DT as f64);
     let counted = board.instructions().is_some();
     for tick in 0..=variant::LONE_TICKS {
         let mut phantoms = (tick == variant::LONE_TICKS).then(|| Phantoms::around(&x));
         let r = control_tick(board, agent, &mut link, tick, &x, phantoms.as_mut())?;
-        x = Unicycle.step(&x, &r.control, DT);
+        x = Unicycle.step(&x, &r.control, dt);
         say(
             board,
             format_args!(
@@ -633,13 +733,14 @@ fn control_loop<B: Board>(board: &mut B, peak: &mut StackPeak) -> Result<(), Fai
             say(
                 board,
                 format_args!(
-                    "measure tick {tick} neighbours {} instructions {} rounds {} ss {} (per round {}, per SS iteration {})\n",
+                    "measure tick {tick} neighbours {} instructions {} rounds {} ss {} (per round {}, per SS iteration {}, {})\n",
                     r.neighbours,
                     r.tick,
                     r.rounds,
                     r.local,
                     r.rounds / ROUNDS as u64,
                     r.local / (ROUNDS * SS_ITERATIONS) as u64,
+                    S::NAME,
                 ),
             );
         }
@@ -655,33 +756,35 @@ fn control_loop<B: Board>(board: &mut B, peak: &mut StackPeak) -> Result<(), Fai
     Ok(())
 }
 
-/// The whole firmware program; returns the exit code (0: every step succeeded).
+/// The whole firmware program in number type `S` (a firmware binary passes
+/// [`FirmwareScalar`]); returns the exit code (0: every step succeeded).
 ///
 /// Output, one line each: a banner; `plan <hex>` (default build); `tick N ...` per control tick
 /// (fixed decimals); the UART counters; `done`. Lines starting `measure ` are measurements
 /// (instructions, stack per phase and at its peak) that depend on the compiler and QEMU, not on
 /// the algorithm; they are printed only when the board can measure them.
-pub fn run<B: Board>(board: &mut B, target: &str, machine: &str) -> i32 {
+pub fn run<S: FwScalar, B: Board>(board: &mut B, target: &str, machine: &str) -> i32 {
     say(
         board,
         format_args!(
-            "dss firmware {target} on {machine}: {} agent M={} H={} B={}, {ROUNDS} round x {SS_ITERATIONS} SS iterations per tick\n",
+            "dss firmware {target} on {machine}: {} agent M={} H={} B={} in {}, {ROUNDS} round x {SS_ITERATIONS} SS iterations per tick\n",
             variant::NAME,
             variant::M,
             variant::H,
             variant::B,
+            S::NAME,
         ),
     );
     let mut peak = StackPeak(None);
     #[cfg(not(feature = "paper-size"))]
     {
-        if let Err(Failure(what)) = reference_solve(board) {
+        if let Err(Failure(what)) = reference_solve::<S, B>(board) {
             say(board, format_args!("error {what}\n"));
             return 1;
         }
         peak.phase(board, "reference-solve");
     }
-    if let Err(Failure(what)) = control_loop(board, &mut peak) {
+    if let Err(Failure(what)) = control_loop::<S, B>(board, &mut peak) {
         say(board, format_args!("error {what}\n"));
         return 1;
     }

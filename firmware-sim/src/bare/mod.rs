@@ -57,7 +57,7 @@ pub fn paint_stack(lo: usize) {
 fn firmware() -> ! {
     let mut b = board::Fw::init();
     counter_check(&mut b);
-    let code = firmware_sim::run(&mut b, TARGET, MACHINE);
+    let code = firmware_sim::run::<firmware_sim::FirmwareScalar, _>(&mut b, TARGET, MACHINE);
     semihosting::exit(code)
 }
 
