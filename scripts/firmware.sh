@@ -8,6 +8,9 @@
 # Cortex-M0; the M0 is built a second time with feature `float` (soft-float f32, builds
 # `reference-f32`, `paper-size-f32`, expected files `*.f32.txt`) to compare the two: sizes.py
 # prints their instruction counts side by side with the ratio. The host binary runs both types.
+# Then the firmware swarm: feature `swarm` on the Cortex-M4F, 4 QEMU agents joined over loopback
+# TCP to `dss firmware` (the host's world and radio model), on firmware-sim/swarm-quick-swap-4.toml;
+# its trajectories and radio counters must be bit-identical to the thread swarm's (--compare).
 # Installs QEMU (apt) and the rustup targets when missing.
 #
 # Usage: scripts/firmware.sh [--bless]   (--bless rewrites expected/ and sizes.toml)
@@ -176,10 +179,78 @@ for b in "${builds[@]}"; do
   fi
 done
 
+step "firmware swarm: 4 QEMU agents (mps2-an386, f32) on loopback TCP vs the thread swarm"
+# Feature `swarm` builds to the same path as the reference firmware: copy it away (all the
+# builds above are copied already).
+cargo build -q -p firmware-sim --release --target thumbv7em-none-eabihf --features swarm
+cp "$target_dir/thumbv7em-none-eabihf/release/firmware-sim" "$work/thumbv7em-none-eabihf-swarm.elf"
+cargo build -q -p dss-host --release
+start=$SECONDS
+rc=0
+# Every wait for a firmware reply is bounded by --reply-timeout (then dss kills its QEMUs); the
+# outer timeout is a backstop.
+timeout -k 10 600 "$target_dir/release/dss" firmware firmware-sim/swarm-quick-swap-4.toml \
+  --elf "$work/thumbv7em-none-eabihf-swarm.elf" --reply-timeout 60 --compare --out "$work/swarm" \
+  >"$work/swarm.out" 2>&1 </dev/null || rc=$?
+cat "$work/swarm.out"
+if ((rc == 0)); then
+  echo "firmware swarm: bit-identical to the thread swarm, $((SECONDS - start)) s"
+else
+  problem "firmware swarm (firmware-sim/swarm-quick-swap-4.toml) failed: exit $rc$( ((rc == 124)) && echo ' (timed out after 600 s)'), $((SECONDS - start)) s; output $work/swarm.out, QEMU consoles $work/swarm/firmware/agent-*.log"
+fi
+
 step "footprint and cost (firmware-sim/sizes.toml)"
 bless_arg=()
 ((bless)) && bless_arg=(--bless)
 python3 firmware-sim/sizes.py "${bless_arg[@]}" firmware-sim/sizes.toml "${runs[@]}" || fail=1
+
+step "flash target: Cortex-M4F at opt-level \"s\" (profile firmware) <= 64 KiB, bit-identical"
+# The builds above are release (opt-level 3: the speed figures). The profile `firmware` (root
+# Cargo.toml) is the flashed build: same checks of outputs and bits, sizes in
+# firmware-sim/sizes-opt-s.toml (the same 10 % rule), and flash at most 64 KiB.
+t=thumbv7em-none-eabihf
+os_runs=()
+for v in "${variants[@]}"; do
+  # shellcheck disable=SC2046
+  cargo build -q -p firmware-sim --profile firmware --target "$t" $(features "$v")
+  base="$work/$t-$v-opt-s"
+  cp "$target_dir/$t/firmware/firmware-sim" "$base.elf"
+  rc=0
+  # shellcheck disable=SC2046
+  timeout 900 $(qemu_cmd "$t") -nographic -monitor none -serial "file:$base.uart" \
+    -semihosting-config enable=on,target=native -icount shift=0 \
+    -kernel "$base.elf" >"$base.out" 2>"$base.err" </dev/null || rc=$?
+  if ((rc != 0)); then
+    problem "$t $v (opt-level s) exited $rc"; cat "$base.out" "$base.err" >&2; continue
+  fi
+  suffix=""
+  [[ $v == paper-size ]] && suffix=".paper-size"
+  diff -u "firmware-sim/expected/$t$suffix.txt" <(grep -v '^measure ' "$base.out") ||
+    problem "$t $v (opt-level s): output differs from firmware-sim/expected/$t$suffix.txt"
+  if [[ $v == reference && "$(grep '^plan ' "$base.out")" != "plan ${host_plan[f32]}" ]]; then
+    problem "$t $v (opt-level s): plan differs from the host's"
+  fi
+  diff <(grep '^tick ' "$work/host-$v-f32.out") <(grep '^tick ' "$base.out") >/dev/null ||
+    problem "$t $v (opt-level s): control ticks differ from the host run"
+  cmp -s "$work/host-$v-f32.uart" "$base.uart" ||
+    problem "$t $v (opt-level s): UART bytes differ from the host run's"
+  echo "$t $v (opt-level s): output, plan, ticks and UART bytes as the host's"
+  os_runs+=("$t:$v:${machine[$t]}:$base.elf:$base.out")
+done
+if ((${#os_runs[@]})); then
+  python3 firmware-sim/sizes.py "${bless_arg[@]}" firmware-sim/sizes-opt-s.toml "${os_runs[@]}" || fail=1
+  python3 - firmware-sim/sizes-opt-s.toml <<'PY' || fail=1
+import sys, tomllib
+limit = 64 * 1024
+bad = 0
+for target, builds in tomllib.load(open(sys.argv[1], "rb")).items():
+    for variant, v in builds.items():
+        ok = v["flash"] <= limit
+        bad |= not ok
+        print(f"{target} {variant} (opt-level s): flash {v['flash']} B, {'within' if ok else 'OVER'} the 64 KiB target")
+sys.exit(1 if bad else 0)
+PY
+fi
 
 if ((fail)); then
   echo "firmware check FAILED" >&2

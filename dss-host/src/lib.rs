@@ -4,6 +4,7 @@
 //! only by a seeded radio model ([`radio`]); scenario files ([`scenario`]); metrics and outputs
 //! ([`metrics`], [`plot`]); and the single-agent MPC tasks ([`single`]).
 
+pub mod firmware;
 pub mod metrics;
 pub mod plot;
 pub mod radio;

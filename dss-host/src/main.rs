@@ -78,6 +78,35 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         ticks: u32,
     },
+    /// Runs a swarm scenario (unicycles, distributed) with every agent a QEMU firmware instance
+    /// (firmware-sim built with feature `swarm` for thumbv7em-none-eabihf) joined over loopback
+    /// TCP to the host's radio model; writes the same outputs as `run`.
+    Firmware {
+        /// Scenario file (TOML); omitted: the built-in quick default.
+        scenario: Option<PathBuf>,
+        /// The firmware ELF.
+        #[arg(long)]
+        elf: PathBuf,
+        /// Radio frame loss probability (overrides the scenario's radio loss).
+        #[arg(long)]
+        loss: Option<f64>,
+        /// Seed of the noise and of the radio.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The QEMU binary.
+        #[arg(long, default_value = "qemu-system-arm")]
+        qemu: String,
+        /// Longest wait in seconds for one reply of one firmware agent.
+        #[arg(long, default_value_t = 60)]
+        reply_timeout: u64,
+        /// Also run the thread swarm on the same scenario and seed and fail (exit 1) unless the
+        /// trajectories and radio counters are bit-identical.
+        #[arg(long)]
+        compare: bool,
+        /// Output directory (agents' console logs in DIR/firmware).
+        #[arg(long, default_value = "out/firmware")]
+        out: PathBuf,
+    },
     /// The single-agent tasks: a unicycle, a Dubins car and a quadcopter each drive to a goal
     /// past an obstacle that blocks the straight line (MPC with stochastic search).
     Single {
@@ -233,6 +262,25 @@ fn main() -> ExitCode {
             }
             ExitCode::SUCCESS
         }
+        Command::Firmware {
+            scenario,
+            elf,
+            loss,
+            seed,
+            qemu,
+            reply_timeout,
+            compare,
+            out,
+        } => firmware(FirmwareArgs {
+            scenario,
+            elf,
+            loss,
+            seed,
+            qemu,
+            reply_timeout,
+            compare,
+            out,
+        }),
         Command::Bench { agents, ticks } => {
             bench(&agents, ticks);
             ExitCode::SUCCESS
@@ -269,6 +317,99 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+struct FirmwareArgs {
+    scenario: Option<PathBuf>,
+    elf: PathBuf,
+    loss: Option<f64>,
+    seed: u64,
+    qemu: String,
+    reply_timeout: u64,
+    compare: bool,
+    out: PathBuf,
+}
+
+fn firmware(a: FirmwareArgs) -> ExitCode {
+    let mut scn = match load(a.scenario.as_deref()) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    if let Some(loss) = a.loss {
+        if !(0.0..=1.0).contains(&loss) {
+            eprintln!("error: --loss must be in [0, 1], got {loss}");
+            return ExitCode::from(2);
+        }
+        scn.radio.loss = loss;
+        scn.radio.burst = None;
+    }
+    let options = RunOptions {
+        mode: Mode::Distributed,
+        optimizer: scn.optimizer,
+        seed: a.seed,
+        threads: 2,
+    };
+    if let Some(why) = dss_host::firmware::unsupported(&scn, &options) {
+        eprintln!("error: {}: {why}", scn.name);
+        return ExitCode::from(2);
+    }
+    let fw = dss_host::firmware::FirmwareOptions {
+        elf: a.elf,
+        qemu: a.qemu,
+        reply_timeout: std::time::Duration::from_secs(a.reply_timeout.max(1)),
+        log_dir: a.out.join("firmware"),
+    };
+    println!(
+        "{}: {} firmware agents (QEMU mps2-an386), distributed {}, {} ticks, seed {}",
+        scn.name,
+        scn.agents.len(),
+        options.optimizer.name(),
+        scn.ticks,
+        a.seed
+    );
+    let bar = ProgressBar::new(scn.ticks as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} ticks, {elapsed} elapsed, ETA {eta}")
+            .expect("a valid template"),
+    );
+    let result = dss_host::firmware::run(&scn, &options, &fw, &|done, _| {
+        bar.set_position(done as u64)
+    });
+    bar.finish_and_clear();
+    let result = match result {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!(
+                "error: firmware swarm: {e} (consoles: {})",
+                fw.log_dir.display()
+            );
+            return ExitCode::from(1);
+        }
+    };
+    print_summary(&result);
+    if let Err(e) = result.write(&scn, &a.out) {
+        eprintln!("error: writing to {}: {e}", a.out.display());
+        return ExitCode::from(2);
+    }
+    println!(
+        "outputs: {}/results.json, trajectories.csv, trajectories.svg, trajectories.png",
+        a.out.display()
+    );
+    if a.compare {
+        let threads = run(&scn, &options, &|_, _| {});
+        match dss_host::firmware::first_difference(&result, &threads) {
+            None => println!(
+                "firmware swarm matches the thread swarm: trajectories ({} agents x {} samples) and radio counters bit-identical",
+                result.trajectories.len(),
+                result.trajectories.first().map_or(0, Vec::len)
+            ),
+            Some(d) => {
+                eprintln!("error: the firmware swarm differs from the thread swarm: {d}");
+                return ExitCode::from(1);
+            }
+        }
+    }
+    ExitCode::SUCCESS
 }
 
 fn load(path: Option<&Path>) -> Result<Scenario, ExitCode> {

@@ -38,6 +38,8 @@
 //! conversions). The M0's `float` build exists to measure soft-float `f32` against `Fix32` on
 //! the same problem (`scripts/firmware.sh` runs both and prints the ratio).
 
+pub mod swarm;
+
 use core::fmt::{self, Write};
 use dss_core::msg::{self, Body, CobsAccumulator, CobsFeed, Header, Message, Values};
 pub use dss_core::Fix32;
@@ -279,6 +281,9 @@ pub trait Board {
     fn uart_write(&mut self, bytes: &[u8]);
     /// Reads the bytes the UART has received, without waiting; returns how many.
     fn uart_read(&mut self, buf: &mut [u8]) -> usize;
+    /// Waits (sleeping if the board can) until the UART may have received a byte; returns at
+    /// once if it holds one. May return early. Default: returns at once (the caller polls).
+    fn uart_wait(&mut self) {}
     /// Instructions executed so far (under QEMU `-icount shift=0`, virtual time in ns is the
     /// instruction count), or `None` without a counter.
     fn instructions(&mut self) -> Option<u64>;

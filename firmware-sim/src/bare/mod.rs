@@ -56,11 +56,17 @@ pub fn paint_stack(lo: usize) {
 
 fn firmware() -> ! {
     let mut b = board::Fw::init();
-    counter_check(&mut b);
-    let code = firmware_sim::run::<firmware_sim::FirmwareScalar, _>(&mut b, TARGET, MACHINE);
+    #[cfg(feature = "swarm")]
+    let code = firmware_sim::swarm::run_swarm(&mut b, TARGET, MACHINE);
+    #[cfg(not(feature = "swarm"))]
+    let code = {
+        counter_check(&mut b);
+        firmware_sim::run::<firmware_sim::FirmwareScalar, _>(&mut b, TARGET, MACHINE)
+    };
     semihosting::exit(code)
 }
 
+#[cfg(not(feature = "swarm"))]
 /// Checks the instruction counter on a loop of known length (two instructions per pass) and
 /// prints what it counted: `-icount shift=0` and the board's clock conversion must agree.
 fn counter_check(b: &mut board::Fw) {

@@ -23,6 +23,11 @@ const CTRL: usize = 0x008;
 const BAUDDIV: usize = 0x010;
 const STATE_TX_FULL: u32 = 1 << 0;
 const STATE_RX_FULL: u32 = 1 << 1;
+const INTSTATUS: usize = 0x00c;
+const CTRL_RX_INTERRUPT: u32 = 1 << 2;
+/// UART0's RX interrupt line on the MPS2 images: IRQ 0.
+const NVIC_ISER0: usize = 0xe000_e100;
+const NVIC_ICPR0: usize = 0xe000_e280;
 
 fn reg(offset: usize) -> *mut u32 {
     (UART0 + offset) as *mut u32
@@ -39,6 +44,8 @@ fn SysTick() {
 
 pub struct Fw {
     _syst: SYST,
+    /// Whether `uart_wait` has set up the RX interrupt (and masked interrupts).
+    rx_wake: bool,
 }
 
 impl Fw {
@@ -57,7 +64,10 @@ impl Fw {
         }
         // The first read after enabling is 0, before the counter loads RELOAD: wait for it.
         while SYST::get_current() == 0 {}
-        Fw { _syst: syst }
+        Fw {
+            _syst: syst,
+            rx_wake: false,
+        }
     }
 
     fn systicks() -> u64 {
@@ -99,6 +109,28 @@ impl firmware_sim::Board for Fw {
             n += 1;
         }
         n
+    }
+
+    fn uart_wait(&mut self) {
+        // Sleeps in WFI until the UART's RX interrupt is pending. Interrupts are masked
+        // (PRIMASK): a pending interrupt ends WFI without running a handler, so a byte that
+        // arrives between the check and WFI is not missed. Under QEMU a sleeping CPU leaves
+        // the host's core to the other agents and to the thread that delivers the bytes.
+        // SAFETY: UART0 and NVIC registers; masking interrupts stops the SysTick count, which
+        // the swarm agent does not use.
+        unsafe {
+            if !self.rx_wake {
+                cortex_m::interrupt::disable();
+                write_volatile(reg(CTRL), read_volatile(reg(CTRL)) | CTRL_RX_INTERRUPT);
+                write_volatile(NVIC_ISER0 as *mut u32, 1);
+                self.rx_wake = true;
+            }
+            write_volatile(reg(INTSTATUS), STATE_RX_FULL);
+            write_volatile(NVIC_ICPR0 as *mut u32, 1);
+            if read_volatile(reg(STATE)) & STATE_RX_FULL == 0 {
+                cortex_m::asm::wfi();
+            }
+        }
     }
 
     fn instructions(&mut self) -> Option<u64> {
