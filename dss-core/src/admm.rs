@@ -36,7 +36,7 @@
 //! copy's plan when no global is fresh), then leaves the neighbourhood. The agent keeps
 //! producing a plan whatever arrives.
 
-use crate::cost::{segment_enters_ball, TrackingCost};
+use crate::cost::{agents_meet_lanes, TrackingCost};
 use crate::dynamics::Dynamics;
 use crate::error::{ConfigError, InboxError, SolveError};
 use crate::noise::NoiseKey;
@@ -880,19 +880,9 @@ where
         let reach = self.config.agent_radius + self.config.agent_radius + self.config.safety_margin;
         for b in 1..self.blocks {
             let after_copy = self.dynamics.position_lanes(&state[b]);
+            let hits = agents_meet_lanes(&before, &after, &before_copies[b], &after_copy, reach);
             for l in 0..LANES {
-                let rel0 = [
-                    before[0][l] - before_copies[b][0][l],
-                    before[1][l] - before_copies[b][1][l],
-                    before[2][l] - before_copies[b][2][l],
-                ];
-                let rel1 = [
-                    after[0][l] - after_copy[0][l],
-                    after[1][l] - after_copy[1][l],
-                    after[2][l] - after_copy[2][l],
-                ];
-                let hit = segment_enters_ball(&rel0, &rel1, &[S::ZERO; 3], reach);
-                scores.collisions[l] = scores.collisions[l].saturating_add(hit as u32);
+                scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
             }
         }
         // Consensus terms: lam' (x - y) + rho/2 |x - y|^2 + xi' (u - z) + mu/2 |u - z|^2.

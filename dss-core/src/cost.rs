@@ -158,6 +158,43 @@ pub fn segment_enters_ball<S: Scalar, const D: usize>(
     starts_inside | (approaching & ((end_closest & end_inside) | (!end_closest & interior_inside)))
 }
 
+/// Whether two agents moving linearly over one step, `a0 -> a1` and `b0 -> b1`, come closer than
+/// `reach` at any instant of it: their relative motion is linear too, so this is
+/// [`segment_enters_ball`] on the relative positions.
+#[inline]
+pub fn agents_meet<S: Scalar>(
+    a0: &[S; 3],
+    a1: &[S; 3],
+    b0: &[S; 3],
+    b1: &[S; 3],
+    reach: S,
+) -> bool {
+    let rel0 = [a0[0] - b0[0], a0[1] - b0[1], a0[2] - b0[2]];
+    let rel1 = [a1[0] - b1[0], a1[1] - b1[1], a1[2] - b1[2]];
+    segment_enters_ball(&rel0, &rel1, &[S::ZERO; 3], reach)
+}
+
+/// [`agents_meet`] for `L` pairs side by side (positions as `[coordinate][lane]`).
+#[inline(always)]
+pub fn agents_meet_lanes<S: Scalar, const L: usize>(
+    a0: &[[S; L]; 3],
+    a1: &[[S; L]; 3],
+    b0: &[[S; L]; 3],
+    b1: &[[S; L]; 3],
+    reach: S,
+) -> [bool; L] {
+    let lane = |p: &[[S; L]; 3], l: usize| [p[0][l], p[1][l], p[2][l]];
+    core::array::from_fn(|l| {
+        agents_meet(
+            &lane(a0, l),
+            &lane(a1, l),
+            &lane(b0, l),
+            &lane(b1, l),
+            reach,
+        )
+    })
+}
+
 /// Whether the segment `p0 -> p1` passes inside the vertical cylinder of radius `reach` about
 /// `center` between heights `z_lo` and `z_hi`: the part of the segment inside the infinite
 /// cylinder is found from a quadratic in the segment parameter, then its height range is

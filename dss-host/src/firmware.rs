@@ -15,9 +15,9 @@
 use crate::metrics::{Metrics, RunResult};
 use crate::radio::{Radio, Transport};
 use crate::scenario::{Mode, Optimizer, Scenario, System};
-use crate::swarm::RunOptions;
+use crate::swarm::{arr, paper_cost, RunOptions};
 use dss_core::msg::{CobsAccumulator, CobsFeed};
-use dss_core::{Dynamics, TrackingCost, Unicycle};
+use dss_core::{Dynamics, Unicycle};
 use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
@@ -335,21 +335,6 @@ fn exchange(
     Ok(())
 }
 
-fn arr<const N: usize>(v: &[f64]) -> [f32; N] {
-    core::array::from_fn(|k| v.get(k).copied().unwrap_or(0.0) as f32)
-}
-
-fn paper_cost(scenario: &Scenario, goal: &[f64]) -> TrackingCost<f32, 3, 2, 0> {
-    let mut cost = TrackingCost::new(
-        arr(&scenario.q),
-        arr(&scenario.qf),
-        arr(&scenario.r),
-        arr(goal),
-    );
-    cost.u_ref = arr(&scenario.u_ref);
-    cost
-}
-
 fn position(x: &[f32; 3]) -> [f64; 3] {
     Unicycle.position(x).map(|v| v as f64)
 }
@@ -429,7 +414,7 @@ pub fn run(
             .iter()
             .zip(&controls)
             .zip(&scenario.agents)
-            .map(|((x, u), a)| paper_cost(scenario, &a.goal).stage(x, u) as f64)
+            .map(|((x, u), a)| paper_cost::<3, 2, 0>(scenario, &a.goal).stage(x, u) as f64)
             .collect();
         metrics.record(scenario, &before, &after, &stage);
         states = next;
@@ -455,7 +440,7 @@ pub fn run(
     let terminal: f64 = states
         .iter()
         .zip(&scenario.agents)
-        .map(|(x, a)| paper_cost(scenario, &a.goal).terminal(x) as f64)
+        .map(|(x, a)| paper_cost::<3, 2, 0>(scenario, &a.goal).terminal(x) as f64)
         .sum();
     Ok(metrics.finish(
         scenario,

@@ -165,13 +165,8 @@ fn main() -> ExitCode {
                 Ok(s) => s,
                 Err(code) => return code,
             };
-            if let Some(loss) = loss {
-                if !(0.0..=1.0).contains(&loss) {
-                    eprintln!("error: --loss must be in [0, 1], got {loss}");
-                    return ExitCode::from(2);
-                }
-                scn.radio.loss = loss;
-                scn.radio.burst = None;
+            if let Err(code) = override_loss(&mut scn, loss) {
+                return code;
             }
             let options = RunOptions {
                 mode,
@@ -335,13 +330,8 @@ fn firmware(a: FirmwareArgs) -> ExitCode {
         Ok(s) => s,
         Err(code) => return code,
     };
-    if let Some(loss) = a.loss {
-        if !(0.0..=1.0).contains(&loss) {
-            eprintln!("error: --loss must be in [0, 1], got {loss}");
-            return ExitCode::from(2);
-        }
-        scn.radio.loss = loss;
-        scn.radio.burst = None;
+    if let Err(code) = override_loss(&mut scn, a.loss) {
+        return code;
     }
     let options = RunOptions {
         mode: Mode::Distributed,
@@ -420,6 +410,19 @@ fn load(path: Option<&Path>) -> Result<Scenario, ExitCode> {
             ExitCode::from(2)
         }),
     }
+}
+
+/// `--loss P`: iid loss `P` in place of the scenario's radio loss model.
+fn override_loss(scn: &mut Scenario, loss: Option<f64>) -> Result<(), ExitCode> {
+    if let Some(loss) = loss {
+        if !(0.0..=1.0).contains(&loss) {
+            eprintln!("error: --loss must be in [0, 1], got {loss}");
+            return Err(ExitCode::from(2));
+        }
+        scn.radio.loss = loss;
+        scn.radio.burst = None;
+    }
+    Ok(())
 }
 
 fn check_centralized(scn: &Scenario, mode: Mode) -> Option<ExitCode> {

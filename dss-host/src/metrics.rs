@@ -16,7 +16,7 @@
 use crate::radio::RadioCounters;
 use crate::scenario::Scenario;
 use crate::swarm::RunOptions;
-use dss_core::cost::segment_enters_ball;
+use dss_core::cost::agents_meet;
 use dss_core::Obstacle;
 use serde::Serialize;
 use std::io::Write;
@@ -125,17 +125,7 @@ impl Metrics {
         let reach = 2.0 * scenario.agent_radius;
         for a in 0..n {
             for b in a + 1..n {
-                let rel0 = [
-                    before[a][0] - before[b][0],
-                    before[a][1] - before[b][1],
-                    before[a][2] - before[b][2],
-                ];
-                let rel1 = [
-                    after[a][0] - after[b][0],
-                    after[a][1] - after[b][1],
-                    after[a][2] - after[b][2],
-                ];
-                let contact = segment_enters_ball(&rel0, &rel1, &[0.0; 3], reach);
+                let contact = agents_meet(&before[a], &after[a], &before[b], &after[b], reach);
                 let was = &mut self.pair_contact[a * n + b];
                 if contact && !*was {
                     self.inter_agent += 1;

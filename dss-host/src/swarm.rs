@@ -12,7 +12,7 @@ use crate::radio::{Radio, RadioCounters, Transport};
 use crate::scenario::{
     Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES, MAX_SAMPLES,
 };
-use dss_core::cost::segment_enters_ball;
+use dss_core::cost::agents_meet_lanes;
 use dss_core::msg::{decode, encode, max_encoded_len, Message};
 use dss_core::{
     Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, InboxError, LaneScores,
@@ -64,7 +64,8 @@ pub fn run(scenario: &Scenario, options: &RunOptions, progress: Progress) -> Run
     })
 }
 
-fn arr<const N: usize>(v: &[f64]) -> [f32; N] {
+/// The first `N` values of `v` as `f32` (zeros past its end).
+pub(crate) fn arr<const N: usize>(v: &[f64]) -> [f32; N] {
     core::array::from_fn(|k| v.get(k).copied().unwrap_or(0.0) as f32)
 }
 
@@ -88,13 +89,7 @@ fn tracking_cost<const NX: usize, const NU: usize>(
     scenario: &Scenario,
     goal: &[f64],
 ) -> TrackingCost<f32, NX, NU, MAX_OBSTACLES> {
-    let mut cost = TrackingCost::new(
-        arr(&scenario.q),
-        arr(&scenario.qf),
-        arr(&scenario.r),
-        arr(goal),
-    );
-    cost.u_ref = arr(&scenario.u_ref);
+    let mut cost = paper_cost(scenario, goal);
     cost.agent_radius = scenario.agent_radius as f32;
     for o in &scenario.obstacles {
         let obstacle = match o.z {
@@ -283,7 +278,7 @@ where
     let terminal: f64 = states
         .iter()
         .zip(&scenario.agents)
-        .map(|(x, a)| paper_cost::<NX, NU>(scenario, &a.goal).terminal(x) as f64)
+        .map(|(x, a)| paper_cost::<NX, NU, 0>(scenario, &a.goal).terminal(x) as f64)
         .sum();
     metrics.finish(
         scenario,
@@ -367,17 +362,18 @@ fn step_all<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
         .iter()
         .zip(controls)
         .zip(&scenario.agents)
-        .map(|((x, u), a)| paper_cost::<NX, NU>(scenario, &a.goal).stage(x, u) as f64)
+        .map(|((x, u), a)| paper_cost::<NX, NU, 0>(scenario, &a.goal).stage(x, u) as f64)
         .collect();
     metrics.record(scenario, &before, &after, &stage);
     states.copy_from_slice(&next);
 }
 
-/// The paper's quadratic cost of one agent, for the trajectory-cost metric.
-fn paper_cost<const NX: usize, const NU: usize>(
+/// The paper's quadratic cost of one agent (weights, goal, `u_ref`; no obstacles added): the
+/// trajectory-cost metric, and the base of the agents' planning cost.
+pub(crate) fn paper_cost<const NX: usize, const NU: usize, const NO: usize>(
     scenario: &Scenario,
     goal: &[f64],
-) -> TrackingCost<f32, NX, NU, 0> {
+) -> TrackingCost<f32, NX, NU, NO> {
     let mut cost = TrackingCost::new(
         arr(&scenario.q),
         arr(&scenario.qf),
@@ -449,20 +445,10 @@ where
         }
         for a in 0..n {
             for b in a + 1..n {
+                let hits =
+                    agents_meet_lanes(&before[a], &after[a], &before[b], &after[b], self.reach);
                 for l in 0..LANES {
-                    let rel0 = [
-                        before[a][0][l] - before[b][0][l],
-                        before[a][1][l] - before[b][1][l],
-                        before[a][2][l] - before[b][2][l],
-                    ];
-                    let rel1 = [
-                        after[a][0][l] - after[b][0][l],
-                        after[a][1][l] - after[b][1][l],
-                        after[a][2][l] - after[b][2][l],
-                    ];
-                    if segment_enters_ball(&rel0, &rel1, &[0.0; 3], self.reach) {
-                        scores.collisions[l] = scores.collisions[l].saturating_add(1);
-                    }
+                    scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
                 }
             }
         }
