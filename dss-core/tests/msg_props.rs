@@ -202,7 +202,13 @@ proptest! {
         let n = encode_cobs(&msg, &mut buf).unwrap();
         let cobs = buf[..n].to_vec();
         for k in 0..n - 1 {
-            prop_assert!(decode_cobs::<N>(&cobs[..k]).is_err(), "cobs prefix {} accepted", k);
+            // A prefix may only decode if it is itself a complete encoding of the same frame:
+            // a frame whose last COBS group is full (code 0xFF) ends with a redundant 0x01 code,
+            // and the prefix without it decodes to the same bytes. Nothing else may pass.
+            if let Ok(decoded) = decode_cobs::<N>(&cobs[..k]) {
+                prop_assert_eq!(&decoded, &msg, "cobs prefix {} decoded to another message", k);
+                prop_assert_eq!(k, n - 2, "cobs prefix {} accepted", k);
+            }
         }
         let mut c = cobs.clone();
         for bit in 0..(n - 1) * 8 {
