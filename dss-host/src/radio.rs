@@ -13,7 +13,9 @@
 use dss_core::msg::{fragment, fragment_count, Reassembler};
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
+use rayon::prelude::*;
 use serde::Serialize;
+use std::sync::Arc;
 
 /// Largest encoded frame the receivers reassemble (a quadcopter global is under 2 KiB).
 pub const MAX_FRAME: usize = 4096;
@@ -119,6 +121,17 @@ pub trait Transport {
     fn counters(&self) -> RadioCounters;
 }
 
+/// One frame on its way to one receiver.
+struct Reception {
+    /// Exchange phase at which it arrives.
+    due: u64,
+    to: usize,
+    /// The frame as sent, shared by every receiver of the broadcast.
+    bytes: Arc<[u8]>,
+    /// The bit the channel flipped, if any.
+    flipped_bit: Option<usize>,
+}
+
 /// The seeded radio model.
 pub struct Radio {
     config: RadioConfig,
@@ -126,8 +139,8 @@ pub struct Radio {
     agents: usize,
     /// Gilbert-Elliott state per (sender, receiver) link: true = bad.
     link_bad: Vec<bool>,
-    /// Frames in flight: (due phase, receiver, bytes).
-    queue: Vec<(u64, usize, Vec<u8>)>,
+    /// Frames in flight, each held once however many receivers hear it.
+    queue: Vec<Reception>,
     receivers: Vec<Box<Reassembler<SLOTS, MAX_FRAME>>>,
     phase: u64,
     budget_used: Vec<usize>,
@@ -193,6 +206,7 @@ impl Transport for Radio {
             self.budget_used[from] += n;
             self.counters.frames_sent += 1;
             self.counters.bytes_sent += n as u64;
+            let bytes: Arc<[u8]> = Arc::from(&air[..n]);
             for to in 0..self.agents {
                 if to == from {
                     continue;
@@ -206,18 +220,25 @@ impl Transport for Radio {
                     self.counters.lost += 1;
                     continue;
                 }
-                let mut bytes = air[..n].to_vec();
+                let mut flipped_bit = None;
                 if self.config.corruption > 0.0 && self.uniform() < self.config.corruption {
-                    let bit = (self.rng.next_u64() % (n as u64 * 8)) as usize;
-                    bytes[bit / 8] ^= 1 << (bit % 8);
+                    flipped_bit = Some((self.rng.next_u64() % (n as u64 * 8)) as usize);
                     self.counters.corrupted += 1;
                 }
-                let due = self.phase + self.config.latency as u64;
+                let reception = Reception {
+                    due: self.phase + self.config.latency as u64,
+                    to,
+                    bytes: bytes.clone(),
+                    flipped_bit,
+                };
                 if self.config.duplication > 0.0 && self.uniform() < self.config.duplication {
                     self.counters.duplicated += 1;
-                    self.queue.push((due, to, bytes.clone()));
+                    self.queue.push(Reception {
+                        bytes: reception.bytes.clone(),
+                        ..reception
+                    });
                 }
-                self.queue.push((due, to, bytes));
+                self.queue.push(reception);
             }
         }
     }
@@ -227,7 +248,7 @@ impl Transport for Radio {
         self.phase += 1;
         self.budget_used.iter_mut().for_each(|b| *b = 0);
         let (mut due, later): (Vec<_>, Vec<_>) =
-            self.queue.drain(..).partition(|(p, _, _)| *p <= phase);
+            self.queue.drain(..).partition(|r| r.due <= phase);
         self.queue = later;
         if self.config.reorder {
             // Fisher-Yates with the radio's stream: deterministic for a seed.
@@ -236,17 +257,45 @@ impl Transport for Radio {
                 due.swap(i, j);
             }
         }
-        let mut out = Vec::new();
-        for (_, to, bytes) in due {
-            self.counters.delivered += 1;
-            match self.receivers[to].push(&bytes) {
-                Ok(Some(frame)) => {
-                    self.counters.messages_delivered += 1;
-                    out.push((to, frame.to_vec()));
+        // Receivers reassemble independently, each in its own arrival order: in parallel, and
+        // the same result whatever the thread count.
+        let mut per_receiver: Vec<Vec<Reception>> = (0..self.agents).map(|_| Vec::new()).collect();
+        self.counters.delivered += due.len() as u64;
+        for r in due {
+            per_receiver[r.to].push(r);
+        }
+        let results: Vec<(u64, Vec<Vec<u8>>)> = self
+            .receivers
+            .par_iter_mut()
+            .zip(per_receiver.into_par_iter())
+            .map(|(rx, receptions)| {
+                let mut rejected = 0u64;
+                let mut frames = Vec::new();
+                let mut flipped = Vec::new();
+                for r in receptions {
+                    let bytes: &[u8] = match r.flipped_bit {
+                        None => &r.bytes,
+                        Some(bit) => {
+                            flipped.clear();
+                            flipped.extend_from_slice(&r.bytes);
+                            flipped[bit / 8] ^= 1 << (bit % 8);
+                            &flipped
+                        }
+                    };
+                    match rx.push(bytes) {
+                        Ok(Some(frame)) => frames.push(frame.to_vec()),
+                        Ok(None) => {}
+                        Err(_) => rejected += 1,
+                    }
                 }
-                Ok(None) => {}
-                Err(_) => self.counters.rejected_fragments += 1,
-            }
+                (rejected, frames)
+            })
+            .collect();
+        let mut out = Vec::new();
+        for (to, (rejected, frames)) in results.into_iter().enumerate() {
+            self.counters.rejected_fragments += rejected;
+            self.counters.messages_delivered += frames.len() as u64;
+            out.extend(frames.into_iter().map(|f| (to, f)));
         }
         out
     }
