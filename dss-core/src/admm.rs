@@ -33,7 +33,9 @@
 //! aged out after `max_age` ticks, after which the block has no consensus term (the copy follows
 //! only `i`'s own collision avoidance). A neighbour whose state message is lost stays a neighbour
 //! for up to `max_age` ticks at its predicted state (the first step of its global, or of the
-//! copy's plan when no global is fresh), then leaves the neighbourhood. The agent keeps
+//! copy's plan when no global is fresh), then leaves the neighbourhood and *falls silent*: for
+//! `silent_hold` ticks, or until it is heard again, the own plan treats its last heard position
+//! as a standing agent (a robot that crashed or lost its radio is still there). The agent keeps
 //! producing a plan whatever arrives.
 
 use crate::cost::{agents_meet_lanes, TrackingCost};
@@ -72,6 +74,10 @@ pub struct AgentConfig<S, const NU: usize> {
     pub safety_margin: S,
     /// Ticks a received copy or global stays usable when no newer one arrives (default 2).
     pub max_age: u32,
+    /// Ticks a neighbour that fell silent (no state heard for more than `max_age` ticks) stays
+    /// an obstacle at its last heard position, unless heard again first (default 500, 10 s at
+    /// the paper's 0.02 s): a robot that crashed or lost its radio is still there.
+    pub silent_hold: u32,
     /// Time step in seconds.
     pub dt: S,
 }
@@ -91,6 +97,7 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             agent_radius: S::from_f64(0.1),
             safety_margin: S::from_f64(0.05),
             max_age: 2,
+            silent_hold: 500,
             dt,
         }
     }
@@ -184,6 +191,15 @@ impl<S: Scalar, const NX: usize, const NU: usize, const H: usize> Trajectory<S, 
     }
 }
 
+/// A neighbour that fell silent: an obstacle at its last heard position.
+#[derive(Clone, Copy, Debug)]
+struct Silent<S> {
+    id: u16,
+    position: [S; 3],
+    /// Tick its state was last heard in.
+    heard_tick: u32,
+}
+
 /// A value received from another agent, with the tick it was received in.
 #[derive(Clone, Copy, Debug)]
 struct Received<T> {
@@ -201,6 +217,8 @@ struct Neighbour<S, const NX: usize, const NU: usize, const H: usize> {
     x0: [S; NX],
     /// Tick in which its state was last heard.
     heard_tick: u32,
+    /// Its state as last heard (not predicted).
+    heard_x0: [S; NX],
     /// Its latest global, `y_j, z_j`.
     global: Option<Received<Trajectory<S, NX, NU, H>>>,
     /// This agent's duals for the copy of `j`.
@@ -285,6 +303,8 @@ pub struct Agent<
     heard: Vec<Heard<S, NX>, B>,
     /// The neighbourhood of this tick; neighbour `k` is solver block `k + 1`.
     neighbours: Vec<Neighbour<S, NX, NU, H>, B>,
+    /// Former neighbours gone silent, held as obstacles (the nearest `B` when more).
+    silent: Vec<Silent<S>, B>,
     /// This agent's own global `y_i, z_i` and duals.
     global: Trajectory<S, NX, NU, H>,
     has_global: bool,
@@ -332,6 +352,7 @@ where
             x0: [S::ZERO; NX],
             heard: Vec::new(),
             neighbours: Vec::new(),
+            silent: Vec::new(),
             global: Trajectory::zero(),
             has_global: false,
             dual: Trajectory::zero(),
@@ -443,6 +464,7 @@ where
         if !state.iter().all(|v| v.is_finite()) {
             return Err(InboxError::NonFinite);
         }
+        self.silent.retain(|s| s.id != sender);
         if let Some(entry) = self.candidate(sender, state, self.tick) {
             offer(&mut self.heard, entry, self.config.max_neighbours);
         }
@@ -474,9 +496,17 @@ where
         let mut heard = self.heard.clone();
         // Neighbours whose state message was lost this tick stay, at their predicted state,
         // while their last state is at most `max_age` ticks old.
-        for n in self.neighbours.iter() {
+        let (tick, hold) = (self.tick, self.config.silent_hold);
+        self.silent
+            .retain(|s| tick.wrapping_sub(s.heard_tick) <= hold);
+        for k in 0..self.neighbours.len() {
+            let n = self.neighbours[k];
             let heard_now = heard.iter().any(|h| h.id == n.id);
-            if heard_now || self.tick.wrapping_sub(n.heard_tick) > self.config.max_age {
+            if heard_now {
+                continue;
+            }
+            if self.tick.wrapping_sub(n.heard_tick) > self.config.max_age {
+                self.fall_silent(&n);
                 continue;
             }
             if let Some(entry) = self.candidate(n.id, &n.x0, n.heard_tick) {
@@ -493,6 +523,9 @@ where
             let neighbour = match previous {
                 Some(p) => {
                     let mut n = self.neighbours[p];
+                    if h.tick == self.tick {
+                        n.heard_x0 = h.x0;
+                    }
                     n.x0 = h.x0;
                     n.heard_tick = h.tick;
                     plans[k + 1][..horizon].copy_from_slice(self.solver.plan(p + 1));
@@ -507,6 +540,7 @@ where
                         id: h.id,
                         x0: h.x0,
                         heard_tick: h.tick,
+                        heard_x0: h.x0,
                         global: None,
                         dual: Trajectory::zero(),
                         seeded: false,
@@ -528,6 +562,45 @@ where
     /// The neighbourhood of this tick, by id.
     pub fn neighbours(&self) -> impl Iterator<Item = u16> + '_ {
         self.neighbours.iter().map(|n| n.id)
+    }
+
+    /// Former neighbours gone silent and held as obstacles: `(id, last heard position)`.
+    pub fn silent(&self) -> impl Iterator<Item = (u16, [S; 3])> + '_ {
+        self.silent.iter().map(|s| (s.id, s.position))
+    }
+
+    /// Holds neighbour `n`, not heard for more than `max_age` ticks, as an obstacle at its last
+    /// heard position; when the list is full the farthest entry makes room if `n` is nearer.
+    fn fall_silent(&mut self, n: &Neighbour<S, NX, NU, H>) {
+        let entry = Silent {
+            id: n.id,
+            position: self.dynamics.position(&n.heard_x0),
+            heard_tick: n.heard_tick,
+        };
+        self.silent.retain(|s| s.id != n.id);
+        let me = self.dynamics.position(&self.x0);
+        let distance_sq = |p: &[S; 3]| {
+            let mut d2 = S::ZERO;
+            for k in 0..3 {
+                let d = p[k] - me[k];
+                d2 += d * d;
+            }
+            d2
+        };
+        if let Err(entry) = self.silent.push(entry) {
+            let farthest = (0..self.silent.len()).fold(None::<(usize, S)>, |acc, k| {
+                let d = distance_sq(&self.silent[k].position);
+                match acc {
+                    Some((_, best)) if best >= d => acc,
+                    _ => Some((k, d)),
+                }
+            });
+            if let Some((k, d)) = farthest {
+                if distance_sq(&entry.position) < d {
+                    self.silent[k] = entry;
+                }
+            }
+        }
     }
 
     /// Phase 1 of a round: stochastic search on the augmented Lagrangian.
@@ -557,6 +630,10 @@ where
                 .map(|g| &g.value);
             duals[k + 1] = &n.dual;
         }
+        let mut silent = [[S::ZERO; 3]; B];
+        for (k, s) in self.silent.iter().enumerate() {
+            silent[k] = s.position;
+        }
         let problem = Augmented {
             dynamics: &self.dynamics,
             cost: &self.cost,
@@ -565,6 +642,7 @@ where
             x0,
             targets,
             duals,
+            silent: &silent[..self.silent.len()],
         };
         self.solver.solve(&problem, key)
     }
@@ -822,6 +900,8 @@ struct Augmented<
     /// Global of each block, if one is known.
     targets: [Option<&'a Trajectory<S, NX, NU, H>>; B],
     duals: [&'a Trajectory<S, NX, NU, H>; B],
+    /// Silent former neighbours: static agents at these positions.
+    silent: &'a [[S; 3]],
 }
 
 impl<S, D, const NX: usize, const NU: usize, const NO: usize, const B: usize, const H: usize>
@@ -881,6 +961,14 @@ where
         for b in 1..self.blocks {
             let after_copy = self.dynamics.position_lanes(&state[b]);
             let hits = agents_meet_lanes(&before, &after, &before_copies[b], &after_copy, reach);
+            for l in 0..LANES {
+                scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
+            }
+        }
+        // Silent former neighbours stand still where they were last heard.
+        for p in self.silent {
+            let at = p.map(|v| [v; LANES]);
+            let hits = agents_meet_lanes(&before, &after, &at, &at, reach);
             for l in 0..LANES {
                 scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
             }

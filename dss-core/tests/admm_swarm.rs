@@ -481,6 +481,65 @@ fn copies_age_out_after_max_age_ticks() {
 }
 
 #[test]
+fn a_neighbour_gone_silent_is_an_obstacle_at_its_last_heard_position() {
+    // a drives along the x axis to (3, 0); b was heard at (1, 0) (in a's way), then fell silent.
+    let mut config = AgentConfig::new(0, ss_config(), DT);
+    config.max_age = 2;
+    config.silent_hold = 50;
+    let mut a = UnicycleAgent::new(Unicycle, cost([3.0, 0.0]), config).unwrap();
+    let xb = [1.0f32, 0.0, core::f32::consts::PI];
+    let mut x = [0.0f32, 0.0, 0.0];
+    let mut min_gap = f32::INFINITY;
+    for tick in 0..200u32 {
+        a.begin_tick(tick, &x).unwrap();
+        if tick == 0 {
+            a.hear_state(1, &xb).unwrap();
+        }
+        a.select_neighbours();
+        let silent: Vec<_> = a.silent().collect();
+        match tick {
+            0..=2 => assert!(
+                silent.is_empty(),
+                "tick {tick}: still a neighbour (predicted)"
+            ),
+            // Last heard at tick 0, held while at most silent_hold = 50 ticks old.
+            3..=50 => assert_eq!(silent, [(1, [1.0, 0.0, 0.0])], "tick {tick}"),
+            _ => assert!(silent.is_empty(), "tick {tick}: released after silent_hold"),
+        }
+        if tick <= 50 {
+            for round in 0..ROUNDS as u16 {
+                a.local_update(round, 7).unwrap();
+                a.global_update();
+                a.dual_update();
+            }
+        } else {
+            break;
+        }
+        let before = x;
+        x = Unicycle.step(&x, &a.control(), DT);
+        let gap = if segment_enters_ball(
+            &[before[0], before[1]],
+            &[x[0], x[1]],
+            &[xb[0], xb[1]],
+            2.0 * RADIUS,
+        ) {
+            0.0
+        } else {
+            ((x[0] - xb[0]).powi(2) + (x[1] - xb[1]).powi(2)).sqrt()
+        };
+        min_gap = min_gap.min(gap);
+    }
+    assert!(
+        min_gap >= 2.0 * RADIUS,
+        "a touched the silent agent: gap {min_gap}"
+    );
+    // Heard again: no longer an obstacle.
+    a.begin_tick(60, &x).unwrap();
+    a.hear_state(1, &xb).unwrap();
+    assert_eq!(a.silent().count(), 0);
+}
+
+#[test]
 fn bad_messages_are_refused_without_changing_the_agent() {
     let mut a = UnicycleAgent::new(
         Unicycle,
