@@ -426,6 +426,13 @@ fn override_loss(scn: &mut Scenario, loss: Option<f64>) -> Result<(), ExitCode> 
 }
 
 fn check_centralized(scn: &Scenario, mode: Mode) -> Option<ExitCode> {
+    if mode == Mode::Centralized && !scn.faults.is_empty() {
+        eprintln!(
+            "error: {} has agent faults, which need the distributed mode (a centralized planner has no per-agent cores to crash)",
+            scn.name
+        );
+        return Some(ExitCode::from(2));
+    }
     let cap = dss_host::scenario::MAX_AGENTS_CENTRALIZED;
     (mode == Mode::Centralized && scn.agents.len() > cap).then(|| {
         eprintln!(

@@ -14,7 +14,7 @@
 //! - **Computation time**: wall time of the whole run.
 
 use crate::radio::RadioCounters;
-use crate::scenario::Scenario;
+use crate::scenario::{Fault, Scenario};
 use crate::swarm::RunOptions;
 use dss_core::cost::agents_meet;
 use dss_core::Obstacle;
@@ -66,6 +66,8 @@ pub struct RunResult {
     pub rejected_messages: u64,
     /// Per agent.
     pub per_agent: Vec<AgentOutcome>,
+    /// Agent faults injected (from the scenario).
+    pub faults: Vec<Fault>,
     /// Executed positions `[x, y, z]`, per tick (the start first), per agent.
     #[serde(skip)]
     pub trajectories: Vec<Vec<[f64; 3]>>,
@@ -187,6 +189,7 @@ impl Metrics {
             radio,
             rejected_messages,
             per_agent,
+            faults: scenario.faults.clone(),
             trajectories: self.trajectories,
         }
     }

@@ -116,6 +116,45 @@ struct File {
     obstacles: Vec<ObstacleFile>,
     #[serde(default)]
     radio: RadioFile,
+    #[serde(default)]
+    silent_hold: Option<Spanned<i64>>,
+    #[serde(default)]
+    faults: Vec<FaultFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FaultFile {
+    agent: Spanned<i64>,
+    kind: FaultKind,
+    tick: Spanned<i64>,
+    #[serde(default)]
+    down_ticks: Option<Spanned<i64>>,
+}
+
+/// What goes wrong with an agent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FaultKind {
+    /// The controller stops for good: the robot brakes to a standstill where it is and never
+    /// transmits again.
+    Crash,
+    /// The controller restarts: the robot stands still and silent for `down_ticks`, then its
+    /// agent core starts afresh (no plan, no neighbours, no copies) and rejoins.
+    Reboot,
+}
+
+/// An agent fault at a tick (distributed mode).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Fault {
+    /// Agent index.
+    pub agent: usize,
+    /// Crash or reboot.
+    pub kind: FaultKind,
+    /// Tick at which it happens (the agent does not run in it).
+    pub tick: u32,
+    /// Ticks a reboot keeps the agent down (0 for a crash).
+    pub down_ticks: u32,
 }
 
 fn default_margin() -> Spanned<f64> {
@@ -300,6 +339,10 @@ pub struct Scenario {
     pub radio: RadioConfig,
     /// Quantised messages.
     pub quantised: bool,
+    /// Ticks a silent former neighbour stays an obstacle (`dss_core::AgentConfig::silent_hold`).
+    pub silent_hold: u32,
+    /// Agent faults, in file order.
+    pub faults: Vec<Fault>,
 }
 
 /// A scenario file that cannot be used.
@@ -581,6 +624,41 @@ impl Scenario {
         if let Some(v) = &rf.bandwidth {
             radio.bandwidth = Some(c.count("radio.bandwidth", v, 16, i64::MAX)?);
         }
+        let silent_hold = match &raw.silent_hold {
+            Some(v) => c.count("silent_hold", v, 0, u32::MAX as i64)? as u32,
+            None => 500,
+        };
+        let mut faults: Vec<Fault> = Vec::new();
+        for (i, f) in raw.faults.iter().enumerate() {
+            let key = |k: &str| format!("faults[{i}].{k}");
+            let agent = c.count(&key("agent"), &f.agent, 0, agents.len() as i64 - 1)?;
+            let tick = c.count(&key("tick"), &f.tick, 0, ticks as i64 - 1)? as u32;
+            let down_ticks = match (f.kind, &f.down_ticks) {
+                (FaultKind::Reboot, Some(d)) => {
+                    c.count(&key("down_ticks"), d, 1, 1_000_000)? as u32
+                }
+                (FaultKind::Reboot, None) => {
+                    return Err(c.err(
+                        &key("down_ticks"),
+                        f.tick.span(),
+                        "a reboot needs down_ticks",
+                    ))
+                }
+                (FaultKind::Crash, Some(d)) => {
+                    return Err(c.err(&key("down_ticks"), d.span(), "a crash has no down_ticks"))
+                }
+                (FaultKind::Crash, None) => 0,
+            };
+            if faults.iter().any(|g| g.agent == agent) {
+                return Err(c.err(&key("agent"), f.agent.span(), "at most one fault per agent"));
+            }
+            faults.push(Fault {
+                agent,
+                kind: f.kind,
+                tick,
+                down_ticks,
+            });
+        }
         Ok(Scenario {
             name: raw.name,
             description: raw.description,
@@ -614,6 +692,8 @@ impl Scenario {
             obstacles,
             radio,
             quantised: rf.quantised.unwrap_or(false),
+            silent_hold,
+            faults,
         })
     }
 

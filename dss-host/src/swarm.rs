@@ -6,11 +6,19 @@
 //! followed by one radio exchange. Agents compute in parallel; the radio runs alone, in agent
 //! order, with its own seeded stream, so a run is the same whatever the thread count.
 //! Centralised mode runs one stochastic search over the joint controls of all agents.
+//!
+//! Agent faults (scenario `[[faults]]`, distributed mode; the centralised mode has no per-agent
+//! cores and leaves them out): at its tick a faulty robot brakes to a standstill
+//! (`Dynamics::stopped`), its core stops computing, sending and hearing; a crashed one stays so,
+//! a rebooting one comes back after `down_ticks` with a fresh core (as after power-on) and
+//! rejoins. Its neighbours see it fall silent and keep clear of its last heard position
+//! (`dss_core::AgentConfig::silent_hold`).
 
 use crate::metrics::{Metrics, RunResult};
 use crate::radio::{Radio, RadioCounters, Transport};
 use crate::scenario::{
-    Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES, MAX_SAMPLES,
+    FaultKind, Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
+    MAX_SAMPLES,
 };
 use dss_core::cost::agents_meet_lanes;
 use dss_core::msg::{decode, encode, max_encoded_len, Message};
@@ -151,11 +159,9 @@ where
     let mut inbox_rejects = 0u64;
     match options.mode {
         Mode::Distributed => {
-            let mut agents: Vec<Box<SwarmAgent<D, NX, NU>>> = scenario
-                .agents
-                .iter()
-                .enumerate()
-                .map(|(i, a)| {
+            let new_agent = |i: usize| -> Box<SwarmAgent<D, NX, NU>> {
+                let a = &scenario.agents[i];
+                {
                     let mut config = AgentConfig::new(
                         i as u16,
                         ss_config(scenario, options.optimizer, scenario.ss_iterations),
@@ -168,12 +174,18 @@ where
                     config.agent_radius = scenario.agent_radius as f32;
                     config.safety_margin = scenario.safety_margin as f32;
                     config.max_neighbours = scenario.max_neighbours;
+                    config.silent_hold = scenario.silent_hold;
                     let agent =
                         Agent::new(dynamics.clone(), tracking_cost(scenario, &a.goal), config)
                             .expect("a validated scenario gives a valid agent");
                     Box::new(agent)
-                })
-                .collect();
+                }
+            };
+            let mut agents: Vec<Box<SwarmAgent<D, NX, NU>>> =
+                (0..scenario.agents.len()).map(new_agent).collect();
+            // Per agent: None while it runs, Some(tick it comes back) while down (u32::MAX:
+            // crashed for good).
+            let mut down: Vec<Option<u32>> = vec![None; agents.len()];
             let encoding = if scenario.quantised {
                 Encoding::Quantised
             } else {
@@ -181,24 +193,51 @@ where
             };
             let mut radio = Radio::new(scenario.radio, agents.len(), options.seed);
             for tick in 0..scenario.ticks {
+                for f in scenario.faults.iter().filter(|f| f.tick == tick) {
+                    down[f.agent] = Some(match f.kind {
+                        FaultKind::Crash => u32::MAX,
+                        FaultKind::Reboot => tick.saturating_add(f.down_ticks),
+                    });
+                    states[f.agent] = dynamics.stopped(&states[f.agent]);
+                }
+                for i in 0..agents.len() {
+                    if down[i] == Some(tick) {
+                        // Back from a reboot: a fresh core, as after power-on.
+                        agents[i] = new_agent(i);
+                        down[i] = None;
+                    }
+                }
+                let running: Vec<bool> = down.iter().map(Option::is_none).collect();
                 let positions: Vec<[f64; 3]> =
                     states.iter().map(|x| position(&dynamics, x)).collect();
                 let outboxes: Vec<Vec<Vec<u8>>> = agents
                     .par_iter_mut()
                     .zip(states.par_iter())
-                    .map(|(agent, x)| {
+                    .zip(running.par_iter())
+                    .map(|((agent, x), &run)| {
+                        if !run {
+                            return Vec::new();
+                        }
                         agent.begin_tick(tick, x).expect("true states are finite");
                         vec![frame(
                             &agent.state_message::<MSG_CAPACITY>(encoding).expect("fits"),
                         )]
                     })
                     .collect();
-                inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
-                agents.par_iter_mut().for_each(|a| a.select_neighbours());
+                inbox_rejects += exchange(&mut radio, &mut agents, &running, outboxes, &positions);
+                agents
+                    .par_iter_mut()
+                    .zip(running.par_iter())
+                    .filter(|(_, &run)| run)
+                    .for_each(|(a, _)| a.select_neighbours());
                 for round in 0..scenario.admm_rounds as u16 {
                     let outboxes: Vec<Vec<Vec<u8>>> = agents
                         .par_iter_mut()
-                        .map(|agent| {
+                        .zip(running.par_iter())
+                        .map(|(agent, &run)| {
+                            if !run {
+                                return Vec::new();
+                            }
                             // A non-finite state was refused by begin_tick, so the solve runs.
                             let _ = agent.local_update(round, options.seed);
                             let neighbours: Vec<u16> = agent.neighbours().collect();
@@ -213,10 +252,15 @@ where
                                 .collect()
                         })
                         .collect();
-                    inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
+                    inbox_rejects +=
+                        exchange(&mut radio, &mut agents, &running, outboxes, &positions);
                     let outboxes: Vec<Vec<Vec<u8>>> = agents
                         .par_iter_mut()
-                        .map(|agent| {
+                        .zip(running.par_iter())
+                        .map(|(agent, &run)| {
+                            if !run {
+                                return Vec::new();
+                            }
                             agent.global_update();
                             vec![frame(
                                 &agent
@@ -225,12 +269,21 @@ where
                             )]
                         })
                         .collect();
-                    inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
-                    agents.par_iter_mut().for_each(|a| {
-                        a.dual_update();
-                    });
+                    inbox_rejects +=
+                        exchange(&mut radio, &mut agents, &running, outboxes, &positions);
+                    agents
+                        .par_iter_mut()
+                        .zip(running.par_iter())
+                        .filter(|(_, &run)| run)
+                        .for_each(|(a, _)| {
+                            a.dual_update();
+                        });
                 }
-                let controls: Vec<[f32; NU]> = agents.iter().map(|a| a.control()).collect();
+                let controls: Vec<Option<[f32; NU]>> = agents
+                    .iter()
+                    .zip(&running)
+                    .map(|(a, &run)| run.then(|| a.control()))
+                    .collect();
                 step_all(&dynamics, scenario, &mut states, &controls, &mut metrics);
                 progress(tick + 1, scenario.ticks);
             }
@@ -266,8 +319,9 @@ where
                 };
                 // A non-finite joint state would be refused; true states stay finite.
                 let _ = solver.solve(&joint, key);
-                let controls: Vec<[f32; NU]> =
-                    (0..states.len()).map(|b| solver.first_control(b)).collect();
+                let controls: Vec<Option<[f32; NU]>> = (0..states.len())
+                    .map(|b| Some(solver.first_control(b)))
+                    .collect();
                 solver.shift();
                 step_all(&dynamics, scenario, &mut states, &controls, &mut metrics);
                 progress(tick + 1, scenario.ticks);
@@ -304,10 +358,12 @@ fn position<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
 }
 
 /// Sends every agent's outbox through the transport (in agent order) and feeds what arrives
-/// to the receivers (in parallel). Returns the frames refused on decoding or by an inbox.
+/// to the running receivers (in parallel; an agent that is down hears nothing). Returns the
+/// frames refused on decoding or by an inbox.
 fn exchange<D, const NX: usize, const NU: usize>(
     transport: &mut dyn Transport,
     agents: &mut [Box<SwarmAgent<D, NX, NU>>],
+    running: &[bool],
     outboxes: Vec<Vec<Vec<u8>>>,
     positions: &[[f64; 3]],
 ) -> u64
@@ -321,7 +377,9 @@ where
     }
     let mut inboxes: Vec<Vec<Vec<u8>>> = vec![Vec::new(); agents.len()];
     for (to, f) in transport.deliver() {
-        inboxes[to].push(f);
+        if running[to] {
+            inboxes[to].push(f);
+        }
     }
     agents
         .par_iter_mut()
@@ -348,19 +406,25 @@ fn step_all<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
     dynamics: &D,
     scenario: &Scenario,
     states: &mut [[f32; NX]],
-    controls: &[[f32; NU]],
+    controls: &[Option<[f32; NU]>],
     metrics: &mut Metrics,
 ) {
+    // An agent without a control (down) stands still; it was stopped when it went down.
+    let rest = dynamics.rest_control();
     let next: Vec<[f32; NX]> = states
         .iter()
         .zip(controls)
-        .map(|(x, u)| dynamics.step(x, u, scenario.dt as f32))
+        .map(|(x, u)| match u {
+            Some(u) => dynamics.step(x, u, scenario.dt as f32),
+            None => *x,
+        })
         .collect();
+    let controls: Vec<[f32; NU]> = controls.iter().map(|u| u.unwrap_or(rest)).collect();
     let before: Vec<[f64; 3]> = states.iter().map(|x| position(dynamics, x)).collect();
     let after: Vec<[f64; 3]> = next.iter().map(|x| position(dynamics, x)).collect();
     let stage: Vec<f64> = next
         .iter()
-        .zip(controls)
+        .zip(&controls)
         .zip(&scenario.agents)
         .map(|((x, u), a)| paper_cost::<NX, NU, 0>(scenario, &a.goal).stage(x, u) as f64)
         .collect();

@@ -10,6 +10,10 @@ pub struct Dubins;
 impl<S: Scalar> Dynamics<S, 4, 2> for Dubins {
     const POSITION: [Option<usize>; 3] = [Some(0), Some(1), None];
 
+    fn stopped(&self, x: &[S; 4]) -> [S; 4] {
+        [x[0], x[1], x[2], S::ZERO]
+    }
+
     #[inline(always)]
     fn derivative_lanes<const L: usize>(&self, x: &[[S; L]; 4], u: &[[S; L]; 2]) -> [[S; L]; 4] {
         let (sin, cos) = S::sin_cos_lanes(&x[2]);

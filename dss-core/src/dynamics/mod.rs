@@ -30,6 +30,13 @@ pub trait Dynamics<S: Scalar, const NX: usize, const NU: usize> {
         [S::ZERO; NU]
     }
 
+    /// The state of the robot brought to a standstill where it is (velocities zeroed, pose
+    /// kept): a robot whose controller crashed or is rebooting, brakes on. Kinematic models,
+    /// which have no velocity state, keep `x` as it is.
+    fn stopped(&self, x: &[S; NX]) -> [S; NX] {
+        *x
+    }
+
     /// `F(x, u)` for one robot.
     #[inline]
     fn derivative(&self, x: &[S; NX], u: &[S; NU]) -> [S; NX] {

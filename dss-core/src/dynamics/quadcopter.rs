@@ -46,6 +46,14 @@ impl<S: Scalar> Quadcopter<S> {
 impl<S: Scalar> Dynamics<S, 12, 4> for Quadcopter<S> {
     const POSITION: [Option<usize>; 3] = [Some(0), Some(1), Some(2)];
 
+    /// Hovering in place, level, at the same heading (velocities, roll, pitch and rates zeroed).
+    fn stopped(&self, x: &[S; 12]) -> [S; 12] {
+        let mut s = [S::ZERO; 12];
+        s[..3].copy_from_slice(&x[..3]);
+        s[8] = x[8];
+        s
+    }
+
     #[inline(always)]
     fn derivative_lanes<const L: usize>(&self, x: &[[S; L]; 12], u: &[[S; L]; 4]) -> [[S; L]; 12] {
         let (sphi, cphi) = S::sin_cos_lanes(&x[6]);
