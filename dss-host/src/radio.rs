@@ -247,8 +247,7 @@ impl Transport for Radio {
         let phase = self.phase;
         self.phase += 1;
         self.budget_used.iter_mut().for_each(|b| *b = 0);
-        let (mut due, later): (Vec<_>, Vec<_>) =
-            self.queue.drain(..).partition(|r| r.due <= phase);
+        let (mut due, later): (Vec<_>, Vec<_>) = self.queue.drain(..).partition(|r| r.due <= phase);
         self.queue = later;
         if self.config.reorder {
             // Fisher-Yates with the radio's stream: deterministic for a seed.
