@@ -1,5 +1,7 @@
-//! Golden bytes: the wire format of protocol version 1 is fixed by these literals. A change here
-//! is a protocol change and must bump `PROTOCOL_VERSION`.
+//! Golden bytes: the wire format of protocol version 1 is fixed by these literals. A change of
+//! a message's bytes is a protocol change and must bump `PROTOCOL_VERSION`. The fragment layer
+//! has no version field of its own: its layout (10-byte header with a CRC-16 check, see
+//! `dss_core::msg::fragment`) is fixed by `golden_fragment*` below.
 
 use dss_core::msg::{
     decode, decode_cobs, encode, encode_cobs, fragment, max_encoded_cobs_len, max_encoded_len,
@@ -144,13 +146,15 @@ fn golden_cobs_frame() {
 fn golden_fragment() {
     let frame = encoded(&global(false));
     let mut out = [0u8; 16];
-    // sender 0x0102, msg id 0x0304, MTU 16: the second fragment.
+    // sender 0x0102, msg id 0x0304, MTU 16 (6 payload bytes): the second fragment.
     let n = fragment(&frame, 0x0102, 0x0304, 16, 1, &mut out).unwrap();
-    // Header 02 01 | 04 03 | index 01 | count 06 | frame_len 2f 00, then bytes 8..16.
+    // Header 02 01 | 04 03 | index 01 | count 08 | frame_len 2f 00 | check (CRC-16/IBM-SDLC of
+    // the 8 bytes before it and the payload), then frame bytes 6..12.
     assert_eq!(frame.len(), 47);
-    assert_eq!(hex(&out[..n]), "0201040301062f00060000803f000000");
+    assert_eq!(hex(&out[..n]), "0201040301082f00bd39020006000080");
     let mut r = Reassembler::<1, { max_encoded_len(N) }>::new();
     let count = dss_core::msg::fragment_count(frame.len(), 16).unwrap();
+    assert_eq!(count, 8);
     let mut done = None;
     for i in (0..count).rev() {
         let n = fragment(&frame, 0x0102, 0x0304, 16, i, &mut out).unwrap();
@@ -159,4 +163,20 @@ fn golden_fragment() {
         }
     }
     assert_eq!(done.as_deref(), Some(&frame[..]));
+}
+
+#[test]
+fn golden_fragment_check_is_crc16_ibm_sdlc() {
+    // The check of a one-fragment frame of bytes "123456789" (the CRC catalogue's check input)
+    // with an all-zero header: CRC-16/IBM-SDLC over 00 x 8 then the payload.
+    let mut out = [0u8; 32];
+    let n = fragment(b"123456789", 0, 0, 32, 0, &mut out).unwrap();
+    assert_eq!(n, 19);
+    let crc = crc::Crc::<u16>::new(&crc::CRC_16_IBM_SDLC);
+    assert_eq!(crc.checksum(b"123456789"), 0x906e);
+    let mut d = crc.digest();
+    d.update(&[0, 0, 0, 0, 0, 1, 9, 0]);
+    d.update(b"123456789");
+    assert_eq!(out[8..10], d.finalize().to_le_bytes());
+    assert_eq!(hex(&out[..n]), "0000000000010900fb85313233343536373839");
 }

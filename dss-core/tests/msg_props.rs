@@ -82,6 +82,17 @@ fn fragments(frame: &[u8], sender: u16, id: u16, mtu: usize) -> Vec<Vec<u8>> {
     all
 }
 
+/// Writes the CRC-16/IBM-SDLC fragment check of `f` (header bytes 0..8 and the payload) into
+/// bytes 8..10, as `fragment` does.
+fn seal_fragment(f: &mut [u8]) {
+    let crc = crc::Crc::<u16>::new(&crc::CRC_16_IBM_SDLC);
+    let mut d = crc.digest();
+    d.update(&f[..8]);
+    d.update(&f[FRAGMENT_HEADER_LEN..]);
+    let check = d.finalize();
+    f[8..10].copy_from_slice(&check.to_le_bytes());
+}
+
 fn reseal(body: &[u8]) -> Vec<u8> {
     let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(body);
     let mut v = body.to_vec();
@@ -133,6 +144,36 @@ proptest! {
         prop_assert_eq!(decode::<N>(&got[0][0]).unwrap(), a);
         prop_assert_eq!(decode::<N>(&got[1][0]).unwrap(), b);
         prop_assert_eq!(r.evictions(), 0);
+    }
+
+    #[test]
+    fn corrupted_fragments_are_refused_on_arrival(
+        msg in message(),
+        mtu in 16usize..=255,
+        bits in prop::collection::vec(any::<prop::sample::Index>(), 1..4),
+    ) {
+        // One bit flipped (anywhere: header, check or payload) in every fragment: each is
+        // refused with BadCrc as it arrives and leaves nothing behind; the genuine fragments
+        // then reassemble the frame.
+        let frame = frame_of(&msg);
+        let frags = fragments(&frame, 4, 11, mtu);
+        let mut r = Reassembler::<2, MAX>::new();
+        for f in &frags {
+            for bit in &bits {
+                let mut c = f.clone();
+                let b = bit.index(c.len() * 8);
+                c[b / 8] ^= 1 << (b % 8);
+                prop_assert_eq!(r.push(&c), Err(FragmentError::BadCrc));
+            }
+        }
+        prop_assert_eq!(r.in_flight(), 0);
+        let mut got = None;
+        for f in &frags {
+            if let Some(done) = r.push(f).unwrap() {
+                got = Some(done.to_vec());
+            }
+        }
+        prop_assert_eq!(got, Some(frame));
     }
 
     #[test]
@@ -234,7 +275,9 @@ proptest! {
             f.push(index);
             f.push(count);
             f.extend_from_slice(&len.to_le_bytes());
+            f.extend_from_slice(&[0, 0]);
             f.extend_from_slice(&payload);
+            seal_fragment(&mut f);
             if let Ok(Some(frame)) = r.push(&f) {
                 prop_assert_eq!(frame.len(), len as usize);
                 let _ = decode::<N>(frame);
@@ -472,10 +515,10 @@ fn fragment_errors() {
         fragment_count(100, FRAGMENT_HEADER_LEN),
         Err(FragmentError::MtuTooSmall { .. })
     ));
-    assert_eq!(fragment_count(100, 9), Ok(100));
+    assert_eq!(fragment_count(100, FRAGMENT_HEADER_LEN + 1), Ok(100));
     assert_eq!(fragment_count(0, 32), Err(FragmentError::EmptyFrame));
     assert_eq!(
-        fragment_count(300, 9),
+        fragment_count(300, FRAGMENT_HEADER_LEN + 1),
         Err(FragmentError::TooManyFragments { needed: 300 })
     );
     assert_eq!(
@@ -509,10 +552,19 @@ fn fragment_errors() {
     let mut conflicting = out[..FRAGMENT_HEADER_LEN].to_vec();
     conflicting[5] = 3;
     conflicting.extend_from_slice(&[2u8; 14]);
+    seal_fragment(&mut conflicting);
     assert_eq!(r.push(&conflicting), Err(FragmentError::Conflict));
+    // One byte short: the CRC no longer matches; resealed, the length is wrong.
     let mut short = out[..n].to_vec();
     short.pop();
+    assert_eq!(r.push(&short), Err(FragmentError::BadCrc));
+    seal_fragment(&mut short);
     assert_eq!(r.push(&short), Err(FragmentError::Malformed));
+    // A flipped bit anywhere, header or payload: refused on arrival.
+    let mut flipped = out[..n].to_vec();
+    flipped[5] ^= 0x02;
+    assert_eq!(r.push(&flipped), Err(FragmentError::BadCrc));
+    assert_eq!(r.duplicates(), 1);
     let n = fragment(&small, 9, 1, 32, 1, &mut out).unwrap();
     assert_eq!(r.push(&out[..n]).unwrap(), Some(&small[..]));
     // A late duplicate of a completed frame is ignored.

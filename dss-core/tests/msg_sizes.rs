@@ -112,7 +112,8 @@ fn bytes_on_the_air() {
     // The unicycle's consensus plan, fixed here so that a size regression shows.
     assert_eq!(sizes(3, 2, false), [615, 268, 25]);
     assert_eq!(sizes(3, 2, true), [323, 150, 23]);
-    // Fragment overhead: 8 bytes per fragment, even split.
+    // Fragment overhead: 10 bytes per fragment (8 of header, 2 of CRC-16), even split.
+    assert_eq!(FRAGMENT_HEADER_LEN, 10);
     assert_eq!(
         fragment_count(615, 32),
         Ok(615usize.div_ceil(32 - FRAGMENT_HEADER_LEN))

@@ -143,6 +143,8 @@ pub enum FragmentError {
     IndexOutOfRange,
     /// The output buffer is too small for the fragment.
     BufferTooSmall,
+    /// A received fragment's CRC-16 does not match its bytes (it was corrupted on the way).
+    BadCrc,
     /// A received fragment is malformed (too short, zero count or length, wrong payload length).
     Malformed,
     /// A received fragment disagrees with earlier fragments of its message (count or length).
@@ -173,6 +175,7 @@ impl fmt::Display for FragmentError {
             }
             FragmentError::IndexOutOfRange => f.write_str("fragment index out of range"),
             FragmentError::BufferTooSmall => f.write_str("output buffer too small for fragment"),
+            FragmentError::BadCrc => f.write_str("fragment CRC-16 mismatch"),
             FragmentError::Malformed => f.write_str("malformed fragment"),
             FragmentError::Conflict => {
                 f.write_str("fragment conflicts with earlier fragments of its message")

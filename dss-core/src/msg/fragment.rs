@@ -2,7 +2,7 @@
 //!
 //! # Fragment layout
 //!
-//! Every fragment is an 8-byte header followed by a slice of the frame (the
+//! Every fragment is a 10-byte header followed by a slice of the frame (the
 //! [`encode`](super::encode) output, CRC included):
 //!
 //! ```text
@@ -12,19 +12,44 @@
 //! 4       1     index       u8: 0..count
 //! 5       1     count       u8: fragments of this frame, 1..=255
 //! 6       2     frame_len   u16 little-endian: length of the whole frame, 1..=65535
-//! 8       ..    payload     frame[index * chunk .. min((index + 1) * chunk, frame_len)]
+//! 8       2     check       u16 little-endian: CRC-16/IBM-SDLC of bytes 0..8 and the payload
+//! 10      ..    payload     frame[index * chunk .. min((index + 1) * chunk, frame_len)]
 //! ```
 //!
 //! with `chunk = ceil(frame_len / count)`. The sender picks the smallest `count` whose fragments
-//! fit the MTU (`count = ceil(frame_len / (mtu - 8))`) and splits the frame evenly, so the
-//! receiver can place and check every fragment from its header alone, in any order. Fragments
-//! carry no checksum of their own: the frame's CRC-32 catches a corrupted payload once the frame
-//! is reassembled.
+//! fit the MTU (`count = ceil(frame_len / (mtu - 10))`) and splits the frame evenly, so the
+//! receiver can place and check every fragment from its header alone, in any order.
+//!
+//! **Every fragment is checked on arrival.** The `check` field is the CRC-16/IBM-SDLC (X.25,
+//! HDLC: polynomial 0x1021 reflected, init and final XOR 0xFFFF) over the first 8 header bytes
+//! followed by the payload. [`Reassembler::push`] verifies it before it reads any other field,
+//! so a corrupted fragment is refused at once with [`FragmentError::BadCrc`], whether or not
+//! its frame would ever have completed, and never enters a slot. The CRC detects every error of
+//! up to 3 bits and every burst of up to 16 bits in fragments of up to 4 KiB (Hamming distance 4
+//! up to 32,751 bits); anything that still slipped through would meet the frame's own CRC-32
+//! after reassembly. (The layout before the check field had an 8-byte header and left the
+//! payload to the frame's CRC-32: a corrupted fragment of a frame that never completed was then
+//! dropped unseen. An 8-byte-header fragment fails the check with probability 1 - 2^-16.)
 
 use super::FragmentError;
+use crc::{Crc, CRC_16_IBM_SDLC};
 
-/// Bytes of the fragment header.
-pub const FRAGMENT_HEADER_LEN: usize = 8;
+/// Bytes of the fragment header (check field included).
+pub const FRAGMENT_HEADER_LEN: usize = 10;
+
+/// Bytes of the header covered by the check (all but the check field itself).
+const CHECKED_HEADER_LEN: usize = 8;
+
+/// The CRC-16/IBM-SDLC (X.25) of every fragment.
+const CRC16: Crc<u16> = Crc::<u16>::new(&CRC_16_IBM_SDLC);
+
+/// The check of a fragment: CRC-16 over the first 8 header bytes and the payload.
+fn check_of(header: &[u8], payload: &[u8]) -> u16 {
+    let mut digest = CRC16.digest();
+    digest.update(&header[..CHECKED_HEADER_LEN]);
+    digest.update(payload);
+    digest.finalize()
+}
 
 /// At most this many fragments per frame (the count is a `u8`).
 pub const MAX_FRAGMENTS: usize = 255;
@@ -50,7 +75,7 @@ fn range(len: usize, count: usize, index: usize) -> (usize, usize) {
 
 /// Fragments needed for a frame of `len` bytes at `mtu`.
 ///
-/// Errors: `mtu <= 8` ([`FragmentError::MtuTooSmall`]), an empty frame, a frame over 65535
+/// Errors: `mtu <= 10` ([`FragmentError::MtuTooSmall`]), an empty frame, a frame over 65535
 /// bytes, or more than 255 fragments.
 pub fn fragment_count(len: usize, mtu: usize) -> Result<usize, FragmentError> {
     if mtu <= FRAGMENT_HEADER_LEN {
@@ -97,6 +122,8 @@ pub fn fragment(
     out[5] = count as u8;
     out[6..8].copy_from_slice(&(frame.len() as u16).to_le_bytes());
     out[FRAGMENT_HEADER_LEN..].copy_from_slice(&frame[start..end]);
+    let check = check_of(out, &frame[start..end]);
+    out[CHECKED_HEADER_LEN..FRAGMENT_HEADER_LEN].copy_from_slice(&check.to_le_bytes());
     Ok(n)
 }
 
@@ -154,11 +181,16 @@ impl<'a> Fragmenter<'a> {
     }
 }
 
+/// Checks the CRC first (a corrupted fragment is [`FragmentError::BadCrc`], whatever field the
+/// damage hit), then the header's consistency.
 fn parse_header(fragment: &[u8]) -> Result<(FragHeader, &[u8]), FragmentError> {
     if fragment.len() < FRAGMENT_HEADER_LEN {
         return Err(FragmentError::Malformed);
     }
     let (h, payload) = fragment.split_at(FRAGMENT_HEADER_LEN);
+    if check_of(h, payload) != u16::from_le_bytes([h[8], h[9]]) {
+        return Err(FragmentError::BadCrc);
+    }
     let header = FragHeader {
         sender: u16::from_le_bytes([h[0], h[1]]),
         msg_id: u16::from_le_bytes([h[2], h[3]]),
@@ -227,9 +259,11 @@ impl<const MAX: usize> Slot<MAX> {
 /// Reassembles frames from fragments with fixed buffers: up to `SLOTS` frames in flight at once,
 /// each of at most `MAX` bytes (`MAX = max_encoded_len(N)` takes any `Message<N>`).
 ///
-/// Fragments of different senders and message ids interleave and arrive in any order. A
-/// duplicate fragment is ignored, also after its frame is complete (a completed frame's slot
-/// remembers its sender and id until the slot is reused). A fragment that disagrees with the
+/// Fragments of different senders and message ids interleave and arrive in any order. Every
+/// fragment's CRC-16 is checked first: a corrupted one is [`FragmentError::BadCrc`] and changes
+/// nothing. A duplicate fragment is ignored (and counted, [`Reassembler::duplicates`]), also
+/// after its frame is complete (a completed frame's slot remembers its sender and id until the
+/// slot is reused). A fragment that disagrees with the
 /// count or frame length of its slot is [`FragmentError::Conflict`]; one that is malformed is
 /// [`FragmentError::Malformed`]; one announcing more than `MAX` bytes is
 /// [`FragmentError::TooLarge`].
@@ -245,6 +279,7 @@ pub struct Reassembler<const SLOTS: usize, const MAX: usize> {
     slots: [Slot<MAX>; SLOTS],
     clock: u32,
     evictions: u32,
+    duplicates: u32,
 }
 
 impl<const SLOTS: usize, const MAX: usize> Default for Reassembler<SLOTS, MAX> {
@@ -260,12 +295,19 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
             slots: [Slot::EMPTY; SLOTS],
             clock: 0,
             evictions: 0,
+            duplicates: 0,
         }
     }
 
     /// Incomplete frames evicted so far to make room for new ones.
     pub fn evictions(&self) -> u32 {
         self.evictions
+    }
+
+    /// Duplicate fragments ignored so far (of a frame in flight, or of one already complete
+    /// whose slot was not yet reused); wraps.
+    pub fn duplicates(&self) -> u32 {
+        self.duplicates
     }
 
     /// Incomplete frames currently held.
@@ -276,7 +318,7 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
             .count()
     }
 
-    /// Forgets every frame (the eviction count is kept).
+    /// Forgets every frame (the eviction and duplicate counts are kept).
     pub fn clear(&mut self) {
         for s in self.slots.iter_mut() {
             s.state = SlotState::Free;
@@ -284,7 +326,8 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
     }
 
     /// Takes one fragment; returns the complete frame when this fragment was the last one
-    /// missing, `Ok(None)` otherwise (also for a duplicate).
+    /// missing, `Ok(None)` otherwise (also for a duplicate). A fragment whose CRC-16 fails is
+    /// [`FragmentError::BadCrc`] and leaves every slot as it was.
     pub fn push(&mut self, fragment: &[u8]) -> Result<Option<&[u8]>, FragmentError> {
         if SLOTS == 0 {
             return Err(FragmentError::NoSlots);
@@ -305,7 +348,10 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
                 let same = s.count == h.count && s.len == h.len;
                 match (s.state, same) {
                     (SlotState::Partial, false) => return Err(FragmentError::Conflict),
-                    (SlotState::Done, true) => return Ok(None),
+                    (SlotState::Done, true) => {
+                        self.duplicates = self.duplicates.wrapping_add(1);
+                        return Ok(None);
+                    }
                     (SlotState::Partial, true) => i,
                     // A new frame reusing the id of a completed one.
                     _ => self.start(i, &h),
@@ -318,6 +364,7 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
         };
         let s = &mut self.slots[i];
         if s.has(h.index) {
+            self.duplicates = self.duplicates.wrapping_add(1);
             return Ok(None);
         }
         let (start, end) = range(h.len as usize, h.count as usize, h.index as usize);
@@ -377,7 +424,7 @@ mod tests {
     #[test]
     fn even_split_covers_the_frame() {
         for len in 1..600usize {
-            for mtu in [9usize, 10, 16, 32, 127, 251] {
+            for mtu in [11usize, 12, 16, 32, 127, 251] {
                 let Ok(count) = fragment_count(len, mtu) else {
                     continue;
                 };
@@ -414,5 +461,48 @@ mod tests {
         let n = fragment(&frame, 1, 0, 32, 1, &mut out).unwrap();
         assert_eq!(r.push(&out[..n]), Ok(None));
         assert_eq!(r.evictions(), 1);
+    }
+
+    #[test]
+    fn every_single_bit_flip_is_refused_on_arrival() {
+        let frame: [u8; 50] = core::array::from_fn(|i| (i * 37 + 5) as u8);
+        let mut out = [0u8; 32];
+        let mut r = Reassembler::<2, 64>::new();
+        let count = fragment_count(frame.len(), 32).unwrap();
+        for index in 0..count {
+            let n = fragment(&frame, 3, 9, 32, index, &mut out).unwrap();
+            for bit in 0..n * 8 {
+                let mut f = out;
+                f[bit / 8] ^= 1 << (bit % 8);
+                assert_eq!(r.push(&f[..n]), Err(FragmentError::BadCrc), "bit {bit}");
+            }
+            // Nothing of the corrupted copies entered a slot.
+            assert_eq!(r.in_flight(), 0);
+        }
+        assert_eq!(r.duplicates(), 0);
+        // The genuine fragments still reassemble the frame.
+        let mut done = None;
+        for index in 0..count {
+            let n = fragment(&frame, 3, 9, 32, index, &mut out).unwrap();
+            if let Some(f) = r.push(&out[..n]).unwrap() {
+                done = Some(f.len());
+            }
+        }
+        assert_eq!(done, Some(frame.len()));
+    }
+
+    #[test]
+    fn duplicates_are_counted() {
+        let frame = [7u8; 40];
+        let mut r = Reassembler::<2, 64>::new();
+        let mut out = [0u8; 32];
+        let n = fragment(&frame, 1, 0, 32, 0, &mut out).unwrap();
+        assert_eq!(r.push(&out[..n]), Ok(None));
+        assert_eq!(r.push(&out[..n]), Ok(None));
+        assert_eq!(r.duplicates(), 1);
+        let n = fragment(&frame, 1, 0, 32, 1, &mut out).unwrap();
+        assert!(r.push(&out[..n]).unwrap().is_some());
+        assert_eq!(r.push(&out[..n]), Ok(None));
+        assert_eq!(r.duplicates(), 2);
     }
 }

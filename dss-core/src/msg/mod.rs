@@ -12,7 +12,8 @@
 //! 2. [`encode_cobs`] / [`decode_cobs`] / [`CobsAccumulator`]: the frame COBS-stuffed and
 //!    followed by one `0x00` delimiter, for UARTs.
 //! 3. [`fragment()`] / [`Fragmenter`] / [`Reassembler`]: the frame cut into fragments of at most
-//!    `mtu` bytes, each with an 8-byte header (see [`fragment`](mod@fragment)), for radios.
+//!    `mtu` bytes, each with a 10-byte header holding its own CRC-16 (see
+//!    [`fragment`](mod@fragment)), for radios.
 //!
 //! # Wire format of a message (version 1)
 //!
