@@ -119,6 +119,30 @@ pub enum InboxError {
         /// Steps received.
         got: usize,
     },
+    /// Not newer than what the [`ReplayGuard`](crate::ReplayGuard) already admitted from this
+    /// sender: an earlier tick, or a sequence number older than the guard's window (a replay).
+    Replayed {
+        /// The claimed sender.
+        sender: u16,
+        /// The frame's tick.
+        tick: u32,
+        /// The frame's sequence number.
+        seq: u32,
+    },
+    /// The same tick and sequence number as a frame already admitted from this sender: a
+    /// duplicate (or an immediate replay, which looks the same).
+    Duplicate {
+        /// The claimed sender.
+        sender: u16,
+        /// The frame's sequence number.
+        seq: u32,
+    },
+    /// The [`ReplayGuard`](crate::ReplayGuard)'s table is full of senders heard in this tick;
+    /// this sender's frames are refused until a later tick frees an entry.
+    GuardFull {
+        /// The sender refused.
+        sender: u16,
+    },
 }
 
 impl fmt::Display for InboxError {
@@ -133,6 +157,17 @@ impl fmt::Display for InboxError {
             InboxError::WrongLength { expected, got } => {
                 write!(f, "trajectory of {got} steps, expected {expected}")
             }
+            InboxError::Replayed { sender, tick, seq } => write!(
+                f,
+                "replayed frame of agent {sender} (tick {tick}, seq {seq}): not newer than one admitted"
+            ),
+            InboxError::Duplicate { sender, seq } => {
+                write!(f, "duplicate frame of agent {sender} (seq {seq})")
+            }
+            InboxError::GuardFull { sender } => write!(
+                f,
+                "replay guard full of senders heard this tick; agent {sender} refused"
+            ),
         }
     }
 }

@@ -20,7 +20,8 @@
 //! - [`admm`]: the ADMM agent core ([`Agent`]): neighbour copies, globals, duals, the three
 //!   phases of a round as a step API driven by the caller, and the fallbacks for lost messages.
 //! - [`msg`]: the wire messages (serde + postcard into caller buffers, CRC-32, COBS, MTU
-//!   fragmentation and reassembly, `i16` quantisation), and [`wire`]: the agent's messages.
+//!   fragmentation and reassembly, `i16` quantisation), and [`wire`]: the agent's messages;
+//!   [`replay`]: the [`ReplayGuard`] that drops replayed and duplicate frames.
 //!
 //! The core never allocates, never panics on the data or configuration it is given (it returns
 //! [`ConfigError`] or [`SolveError`]), and never calls out: time, seeds and measurements are
@@ -50,6 +51,7 @@ pub mod mpc;
 pub mod msg;
 pub mod noise;
 mod noise_table;
+pub mod replay;
 pub mod scalar;
 pub mod shape;
 pub mod ss;
@@ -62,6 +64,7 @@ pub use error::{ConfigError, InboxError, SolveError};
 pub use fixed::{Fix32, Fix64};
 pub use mpc::{Mpc, SingleAgent, Solution};
 pub use noise::{NoiseKey, NoiseStream};
+pub use replay::ReplayGuard;
 pub use scalar::Scalar;
 pub use shape::Shape;
 pub use ss::{LaneScores, Rollout, Solver, SsConfig, SsStatus, Workspace, LANES};

@@ -13,11 +13,13 @@
 //! [`Agent::receive`] refuses, with an [`InboxError`] and no change of state, a message from
 //! another tick, one that claims this agent's id, one whose lengths do not fit the agent's
 //! dimensions and horizon, and a copy meant for another agent.
+//! [`Agent::receive_guarded`] adds replay and duplicate protection with a [`ReplayGuard`].
 
 use crate::admm::{Agent, Trajectory};
 use crate::dynamics::Dynamics;
 use crate::error::InboxError;
 use crate::msg::{Body, CapacityError, Header, Message, QuantiseError, Values};
+use crate::replay::ReplayGuard;
 use crate::scalar::Scalar;
 use core::fmt;
 use heapless::Vec;
@@ -188,6 +190,30 @@ where
             header: self.header(),
             body: Body::Global { states, controls },
         })
+    }
+
+    /// [`Agent::receive`] behind a [`ReplayGuard`]: refuses a message with this agent's id
+    /// ([`InboxError::OwnId`]) or of another tick ([`InboxError::Stale`]), then asks the guard
+    /// ([`InboxError::Replayed`], [`InboxError::Duplicate`], [`InboxError::GuardFull`]), then
+    /// feeds the inbox. A message the guard admits is recorded there even if the inbox then
+    /// refuses it (a copy meant for another agent, say): the guard tracks frames heard, not
+    /// their use, so a replay of it is still a replay. Call it with messages that passed their
+    /// CRC (and MAC, when the swarm authenticates frames).
+    pub fn receive_guarded<const N: usize, const SENDERS: usize>(
+        &mut self,
+        msg: &Message<N>,
+        guard: &mut ReplayGuard<SENDERS>,
+    ) -> Result<(), InboxError> {
+        if msg.header.sender == self.id() {
+            return Err(InboxError::OwnId);
+        }
+        if msg.header.tick != self.tick() {
+            return Err(InboxError::Stale {
+                tick: msg.header.tick,
+            });
+        }
+        guard.admit(&msg.header)?;
+        self.receive(msg)
     }
 
     /// Feeds a received message into the inbox of its phase.

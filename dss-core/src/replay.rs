@@ -1,0 +1,359 @@
+//! Replay and duplicate protection: a fixed-capacity table of the newest frame accepted from
+//! each sender.
+//!
+//! Every [`Header`] carries the sender's tick, ADMM round and per-sender sequence number `seq`
+//! (one per message, incremented by [`Agent::next_seq`](crate::Agent::next_seq)). A
+//! [`ReplayGuard`] admits a frame only if its `(tick, seq)` was not admitted before from that
+//! sender: it orders frames by tick first (the host or the firmware loop passes time in), then
+//! by `seq`. The round needs no place in the key: within a tick a sender's rounds only grow with
+//! its `seq`.
+//!
+//! # Rule, per sender
+//!
+//! The guard keeps the newest admitted tick `T`, the largest `seq` `S` admitted in it, and a
+//! bitmap of the [`REPLAY_WINDOW`] sequence numbers `S - 63 ..= S` admitted in tick `T`. A frame
+//! `(t, q)` is
+//!
+//! - admitted if `t > T`: a later tick. The window restarts at `q`, whatever `q` is, so a sender
+//!   that **rebooted** (its state reset, its `seq` back at 0) is heard again from its next tick
+//!   on: its new frames carry the tick the host or firmware gives it, later than its old ones;
+//! - [`InboxError::Replayed`] if `t < T`;
+//! - in tick `T`: admitted if `q > S` (serial-number order, so `seq` may wrap) or if `q` is in
+//!   the window and not yet admitted (the radio may reorder frames); [`InboxError::Duplicate`]
+//!   if `q` is in the window and was admitted; [`InboxError::Replayed`] if it is older than the
+//!   window.
+//!
+//! A rebooted sender that transmits again *within the tick it rebooted in* restarts below `S`
+//! and is refused ([`InboxError::Replayed`]) until its next tick: the guard cannot tell its new
+//! frames from replays of its old ones there (there is no session id on the wire), and it errs
+//! on the side of refusing.
+//!
+//! A duplicate and an immediate replay of a frame look the same on the air: both are
+//! [`InboxError::Duplicate`]. A replay of anything older is [`InboxError::Replayed`] (or, for a
+//! frame of an earlier tick handed to [`Agent::receive_guarded`](crate::Agent::receive_guarded),
+//! already [`InboxError::Stale`]).
+//!
+//! # Capacity and eviction
+//!
+//! The table holds `SENDERS` senders. A frame of a sender not in a full table evicts the entry
+//! whose newest tick is the oldest (the lowest index among ties), **if that tick is older than the
+//! frame's**; otherwise (every sender in the table was heard in the frame's tick or later) the
+//! frame is refused with [`InboxError::GuardFull`] and the table is unchanged. Safety is never
+//! traded for room:
+//!
+//! - The guard keeps a *floor*: the newest tick of any evicted entry. A frame of a sender not in
+//!   the table is admitted only if its tick is above the floor. An evicted sender's admitted
+//!   frames all have ticks at or below the floor, so none of them can be replayed; its fresh
+//!   frames (a later tick, since it was evicted for being older than the frame that took its
+//!   place) are admitted and give it a new entry.
+//! - A sender heard in the current tick is never evicted, so the window of the current tick,
+//!   where replays matter, is always complete.
+//!
+//! Size `SENDERS` to the number of distinct senders a receiver hears in one tick (all agents in
+//! radio range): a table smaller than that refuses the excess senders' frames until the next
+//! tick ([`InboxError::GuardFull`], counted by the caller), which degrades the plan like a lost
+//! message but never admits a replay.
+//!
+//! # Use
+//!
+//! Admit only frames that passed every check of their bytes (CRC, and the MAC when the swarm
+//! authenticates its frames: without a MAC anyone can forge a fresh header, and a forged frame
+//! with a far-future tick would shut a sender out). [`Agent::receive_guarded`] also refuses
+//! frames of another tick ([`InboxError::Stale`]) before it asks the guard, so that the guard
+//! only ever records ticks the receiver has reached.
+//!
+//! [`Agent::receive_guarded`]: crate::Agent::receive_guarded
+
+use crate::error::InboxError;
+use crate::msg::Header;
+
+/// Sequence numbers per sender remembered below the newest one (the window of reordering that
+/// is still admitted).
+pub const REPLAY_WINDOW: u32 = 64;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Entry {
+    sender: u16,
+    /// Newest tick admitted.
+    tick: u32,
+    /// Largest seq admitted in `tick`.
+    seq: u32,
+    /// Bit `k`: `seq - k` was admitted in `tick`.
+    window: u64,
+}
+
+impl Entry {
+    const EMPTY: Self = Entry {
+        sender: 0,
+        tick: 0,
+        seq: 0,
+        window: 0,
+    };
+}
+
+/// Per-sender replay and duplicate protection with a fixed table of `SENDERS` senders (about
+/// 24 bytes each); see the [module documentation](self) for the rule and the eviction.
+#[derive(Clone, Debug)]
+pub struct ReplayGuard<const SENDERS: usize> {
+    entries: [Entry; SENDERS],
+    len: usize,
+    /// Frames of senders not in the table must have a tick above this (the newest tick of any
+    /// evicted entry), `None` before the first eviction.
+    floor: Option<u32>,
+    evictions: u32,
+}
+
+impl<const SENDERS: usize> Default for ReplayGuard<SENDERS> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const SENDERS: usize> ReplayGuard<SENDERS> {
+    /// An empty guard.
+    pub const fn new() -> Self {
+        const { assert!(SENDERS >= 1, "a replay guard needs room for one sender") };
+        ReplayGuard {
+            entries: [Entry::EMPTY; SENDERS],
+            len: 0,
+            floor: None,
+            evictions: 0,
+        }
+    }
+
+    /// Admits the frame of `header` and records it, or refuses it with
+    /// [`InboxError::Replayed`], [`InboxError::Duplicate`] or [`InboxError::GuardFull`]
+    /// (nothing is recorded then).
+    pub fn admit(&mut self, header: &Header) -> Result<(), InboxError> {
+        let (sender, tick, seq) = (header.sender, header.tick, header.seq);
+        let replayed = InboxError::Replayed { sender, tick, seq };
+        let found = self.entries[..self.len]
+            .iter()
+            .position(|e| e.sender == sender);
+        let Some(i) = found else {
+            if self.floor.is_some_and(|floor| tick <= floor) {
+                return Err(replayed);
+            }
+            let entry = Entry {
+                sender,
+                tick,
+                seq,
+                window: 1,
+            };
+            if self.len < SENDERS {
+                self.entries[self.len] = entry;
+                self.len += 1;
+                return Ok(());
+            }
+            // Full: the entry with the oldest newest tick, if older than this frame.
+            let mut oldest = 0;
+            for (k, e) in self.entries.iter().enumerate() {
+                if e.tick < self.entries[oldest].tick {
+                    oldest = k;
+                }
+            }
+            let evicted = self.entries[oldest].tick;
+            if evicted >= tick {
+                return Err(InboxError::GuardFull { sender });
+            }
+            self.floor = Some(self.floor.map_or(evicted, |f| f.max(evicted)));
+            self.evictions = self.evictions.wrapping_add(1);
+            self.entries[oldest] = entry;
+            return Ok(());
+        };
+        let e = &mut self.entries[i];
+        if tick > e.tick {
+            // A later tick (also a rebooted sender whose seq restarted): the window restarts.
+            *e = Entry {
+                sender,
+                tick,
+                seq,
+                window: 1,
+            };
+            return Ok(());
+        }
+        if tick < e.tick {
+            return Err(replayed);
+        }
+        let ahead = seq.wrapping_sub(e.seq);
+        if ahead == 0 {
+            return Err(InboxError::Duplicate { sender, seq });
+        }
+        if ahead < 1 << 31 {
+            e.window = if ahead >= REPLAY_WINDOW {
+                1
+            } else {
+                (e.window << ahead) | 1
+            };
+            e.seq = seq;
+            return Ok(());
+        }
+        let behind = e.seq.wrapping_sub(seq);
+        if behind >= REPLAY_WINDOW {
+            return Err(replayed);
+        }
+        let bit = 1u64 << behind;
+        if e.window & bit != 0 {
+            return Err(InboxError::Duplicate { sender, seq });
+        }
+        e.window |= bit;
+        Ok(())
+    }
+
+    /// The newest `(tick, seq)` admitted from `sender`, if it is in the table.
+    pub fn newest(&self, sender: u16) -> Option<(u32, u32)> {
+        self.entries[..self.len]
+            .iter()
+            .find(|e| e.sender == sender)
+            .map(|e| (e.tick, e.seq))
+    }
+
+    /// Senders in the table.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True when no sender is in the table.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Entries evicted so far to make room (wraps).
+    pub fn evictions(&self) -> u32 {
+        self.evictions
+    }
+
+    /// Forgets every sender and the floor (a receiver that reboots starts from this state; it
+    /// may then admit again a frame of the current tick that it admitted before the reboot,
+    /// which its reset inbox has not seen either).
+    pub fn clear(&mut self) {
+        self.len = 0;
+        self.floor = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn h(sender: u16, tick: u32, seq: u32) -> Header {
+        Header::new(sender, tick, 0, seq)
+    }
+
+    #[test]
+    fn in_order_reordered_duplicate_and_replayed() {
+        let mut g = ReplayGuard::<4>::new();
+        for seq in 0..10 {
+            assert_eq!(g.admit(&h(1, 5, seq)), Ok(()));
+        }
+        assert_eq!(
+            g.admit(&h(1, 5, 9)),
+            Err(InboxError::Duplicate { sender: 1, seq: 9 })
+        );
+        assert_eq!(
+            g.admit(&h(1, 5, 3)),
+            Err(InboxError::Duplicate { sender: 1, seq: 3 })
+        );
+        // Reordered: 12 before 11, both admitted once.
+        assert_eq!(g.admit(&h(1, 5, 12)), Ok(()));
+        assert_eq!(g.admit(&h(1, 5, 11)), Ok(()));
+        assert!(g.admit(&h(1, 5, 11)).is_err());
+        // Older than the window.
+        assert_eq!(g.admit(&h(1, 5, 12 + REPLAY_WINDOW)), Ok(()));
+        assert_eq!(
+            g.admit(&h(1, 5, 12)),
+            Err(InboxError::Replayed {
+                sender: 1,
+                tick: 5,
+                seq: 12
+            })
+        );
+        // An earlier tick, whatever its seq.
+        assert_eq!(
+            g.admit(&h(1, 4, 1000)),
+            Err(InboxError::Replayed {
+                sender: 1,
+                tick: 4,
+                seq: 1000
+            })
+        );
+        // Other senders are independent.
+        assert_eq!(g.admit(&h(2, 5, 3)), Ok(()));
+        assert_eq!(g.newest(1), Some((5, 12 + REPLAY_WINDOW)));
+    }
+
+    #[test]
+    fn a_rebooted_sender_is_heard_from_its_next_tick() {
+        let mut g = ReplayGuard::<2>::new();
+        for seq in 100..110 {
+            assert_eq!(g.admit(&h(7, 20, seq)), Ok(()));
+        }
+        // Rebooted within tick 20: seq 0 again, refused until tick 21.
+        assert!(matches!(
+            g.admit(&h(7, 20, 0)),
+            Err(InboxError::Replayed { .. })
+        ));
+        assert_eq!(g.admit(&h(7, 21, 0)), Ok(()));
+        assert_eq!(g.admit(&h(7, 21, 1)), Ok(()));
+        // Its frames from before the reboot are replays now.
+        assert!(matches!(
+            g.admit(&h(7, 20, 109)),
+            Err(InboxError::Replayed { .. })
+        ));
+        assert!(matches!(
+            g.admit(&h(7, 21, 1)),
+            Err(InboxError::Duplicate { .. })
+        ));
+    }
+
+    #[test]
+    fn seq_may_wrap_within_a_tick() {
+        let mut g = ReplayGuard::<1>::new();
+        assert_eq!(g.admit(&h(1, 0, u32::MAX - 1)), Ok(()));
+        assert_eq!(g.admit(&h(1, 0, u32::MAX)), Ok(()));
+        assert_eq!(g.admit(&h(1, 0, 0)), Ok(()));
+        assert_eq!(g.admit(&h(1, 0, 1)), Ok(()));
+        assert!(g.admit(&h(1, 0, u32::MAX)).is_err());
+        assert_eq!(g.newest(1), Some((0, 1)));
+    }
+
+    #[test]
+    fn a_full_table_never_admits_a_replay() {
+        let mut g = ReplayGuard::<2>::new();
+        assert_eq!(g.admit(&h(1, 10, 0)), Ok(()));
+        assert_eq!(g.admit(&h(2, 11, 0)), Ok(()));
+        // Sender 3 at tick 11: sender 1 (tick 10) is evicted, the floor becomes 10.
+        assert_eq!(g.admit(&h(3, 11, 0)), Ok(()));
+        assert_eq!(g.evictions(), 1);
+        assert_eq!(g.newest(1), None);
+        // Sender 1's old frame cannot come back in.
+        assert!(matches!(
+            g.admit(&h(1, 10, 0)),
+            Err(InboxError::Replayed { .. })
+        ));
+        // Sender 4 at tick 11: both entries were heard in tick 11, nobody is evicted.
+        assert_eq!(
+            g.admit(&h(4, 11, 0)),
+            Err(InboxError::GuardFull { sender: 4 })
+        );
+        assert_eq!(g.evictions(), 1);
+        // Replays of the senders kept are still caught.
+        assert!(g.admit(&h(2, 11, 0)).is_err());
+        assert!(g.admit(&h(3, 11, 0)).is_err());
+        // Next tick: sender 1 is heard again (evicting sender 2 or 3, tick 11: floor 11).
+        assert_eq!(g.admit(&h(1, 12, 5)), Ok(()));
+        assert!(g.admit(&h(1, 12, 5)).is_err());
+        assert_eq!(g.evictions(), 2);
+    }
+
+    #[test]
+    fn clear_forgets_everything() {
+        let mut g = ReplayGuard::<1>::new();
+        assert_eq!(g.admit(&h(1, 3, 0)), Ok(()));
+        assert_eq!(g.admit(&h(2, 4, 0)), Ok(()));
+        assert_eq!(g.len(), 1);
+        g.clear();
+        assert!(g.is_empty());
+        assert_eq!(g.admit(&h(1, 3, 0)), Ok(()));
+    }
+}

@@ -1,0 +1,189 @@
+//! Replay and duplicate protection with real agents: `Agent::receive_guarded` and a
+//! `ReplayGuard`, including a sender that reboots (its state and sequence numbers reset).
+
+use dss_core::msg::Message;
+use dss_core::{
+    Agent, AgentConfig, ControlBounds, Encoding, InboxError, ReplayGuard, Shape, SsConfig,
+    TrackingCost, Unicycle,
+};
+
+const H: usize = 10;
+const M: usize = 16;
+const B: usize = 3;
+const N: usize = 32;
+
+type SmallAgent = Agent<f32, Unicycle, 3, 2, 0, B, H, M>;
+
+fn agent(id: u16, goal: [f32; 2]) -> SmallAgent {
+    let mut ss = SsConfig::new(M, H, 1, [0.8, 0.8]);
+    ss.shape = Shape::tsallis_default();
+    ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
+    let cost = TrackingCost::new(
+        [0.8, 0.8, 0.0],
+        [10.0, 10.0, 0.0],
+        [0.1, 0.05],
+        [goal[0], goal[1], 0.0],
+    );
+    let mut config = AgentConfig::new(id, ss, 0.02);
+    config.rounds = 2;
+    Agent::new(Unicycle, cost, config).unwrap()
+}
+
+/// One tick of two agents: every message of `a` goes to `b` through the guard, and back.
+/// Returns the messages `a` sent, in order.
+fn tick(
+    t: u32,
+    a: &mut SmallAgent,
+    b: &mut SmallAgent,
+    ga: &mut ReplayGuard<4>,
+    gb: &mut ReplayGuard<4>,
+) -> Vec<Message<N>> {
+    let mut sent = Vec::new();
+    a.begin_tick(t, &[0.0, 0.0, 0.0]).unwrap();
+    b.begin_tick(t, &[0.5, 0.0, 0.0]).unwrap();
+    let (sa, sb) = (
+        a.state_message::<N>(Encoding::Plain).unwrap(),
+        b.state_message::<N>(Encoding::Plain).unwrap(),
+    );
+    assert_eq!(b.receive_guarded(&sa, gb), Ok(()));
+    assert_eq!(a.receive_guarded(&sb, ga), Ok(()));
+    sent.push(sa);
+    a.select_neighbours();
+    b.select_neighbours();
+    for round in 0..2u16 {
+        let _ = a.local_update(round, 1);
+        let _ = b.local_update(round, 1);
+        let ca = a.copy_message::<N>(1, Encoding::Plain).unwrap().unwrap();
+        let cb = b.copy_message::<N>(0, Encoding::Plain).unwrap().unwrap();
+        assert_eq!(b.receive_guarded(&ca, gb), Ok(()));
+        assert_eq!(a.receive_guarded(&cb, ga), Ok(()));
+        sent.push(ca);
+        a.global_update();
+        b.global_update();
+        let (ya, yb) = (
+            a.global_message::<N>(Encoding::Plain).unwrap(),
+            b.global_message::<N>(Encoding::Plain).unwrap(),
+        );
+        assert_eq!(b.receive_guarded(&ya, gb), Ok(()));
+        assert_eq!(a.receive_guarded(&yb, ga), Ok(()));
+        sent.push(ya);
+        a.dual_update();
+        b.dual_update();
+    }
+    sent
+}
+
+#[test]
+fn duplicates_and_replays_are_refused_and_fresh_frames_admitted() {
+    let (mut a, mut b) = (agent(0, [1.0, 0.0]), agent(1, [-1.0, 0.0]));
+    let (mut ga, mut gb) = (ReplayGuard::<4>::new(), ReplayGuard::<4>::new());
+    let first = tick(0, &mut a, &mut b, &mut ga, &mut gb);
+    let second = tick(1, &mut a, &mut b, &mut ga, &mut gb);
+    // Every message of this tick, again: duplicates.
+    for m in &second {
+        assert!(
+            matches!(
+                b.receive_guarded(m, &mut gb),
+                Err(InboxError::Duplicate { sender: 0, .. })
+            ),
+            "{:?}",
+            m.header
+        );
+    }
+    // The previous tick's messages: stale before the guard is even asked ...
+    for m in &first {
+        assert!(matches!(
+            b.receive_guarded(m, &mut gb),
+            Err(InboxError::Stale { tick: 0 })
+        ));
+    }
+    // ... and replays for the guard on its own.
+    for m in &first {
+        assert!(matches!(
+            gb.admit(&m.header),
+            Err(InboxError::Replayed { sender: 0, .. })
+        ));
+    }
+    // Sequence numbers grow across the ticks.
+    let seqs: Vec<u32> = first.iter().chain(&second).map(|m| m.header.seq).collect();
+    assert!(seqs.windows(2).all(|w| w[0] < w[1]), "{seqs:?}");
+}
+
+#[test]
+fn a_rebooted_sender_is_heard_again_and_its_old_frames_stay_refused() {
+    let (mut a, mut b) = (agent(0, [1.0, 0.0]), agent(1, [-1.0, 0.0]));
+    let (mut ga, mut gb) = (ReplayGuard::<4>::new(), ReplayGuard::<4>::new());
+    let mut before = Vec::new();
+    for t in 0..5 {
+        before.extend(tick(t, &mut a, &mut b, &mut ga, &mut gb));
+    }
+    let last_seq = before.last().unwrap().header.seq;
+    assert!(last_seq > 20);
+    // Agent 0 reboots: a new agent, sequence numbers from 0, time from the host (tick 5).
+    let mut a = agent(0, [1.0, 0.0]);
+    let mut ga = ReplayGuard::<4>::new();
+    let after = tick(5, &mut a, &mut b, &mut ga, &mut gb);
+    assert_eq!(after[0].header.seq, 0);
+    assert_eq!(gb.newest(0), Some((5, after.last().unwrap().header.seq)));
+    // The old frames, replayed at tick 5, are refused: by tick (stale) in the agent, and by
+    // the guard on its own even though their seqs are above the new ones.
+    for m in &before {
+        assert!(matches!(
+            b.receive_guarded(m, &mut gb),
+            Err(InboxError::Stale { .. })
+        ));
+        assert!(matches!(
+            gb.admit(&m.header),
+            Err(InboxError::Replayed { .. })
+        ));
+    }
+    // A reboot within a tick: agent 0 restarts at tick 5 again (its seq at 0); refused as a
+    // replay for the rest of tick 5, heard again at tick 6.
+    let mut a = agent(0, [1.0, 0.0]);
+    a.begin_tick(5, &[0.0, 0.0, 0.0]).unwrap();
+    let again = a.state_message::<N>(Encoding::Plain).unwrap();
+    assert_eq!(again.header.seq, 0);
+    // (seq 0 of tick 5 was admitted from the first life: a duplicate to the guard.)
+    assert!(matches!(
+        b.receive_guarded(&again, &mut gb),
+        Err(InboxError::Duplicate { .. } | InboxError::Replayed { .. })
+    ));
+    let older = Message {
+        header: dss_core::msg::Header::new(0, 5, 0, 3),
+        ..again.clone()
+    };
+    assert!(b.receive_guarded(&older, &mut gb).is_err());
+    let mut ga = ReplayGuard::<4>::new();
+    let next = tick(6, &mut a, &mut b, &mut ga, &mut gb);
+    assert_eq!(next[0].header.seq, 1);
+}
+
+#[test]
+fn guard_full_refuses_newcomers_of_the_same_tick_only() {
+    let mut b = agent(9, [0.0, 0.0]);
+    let mut gb = ReplayGuard::<2>::new();
+    b.begin_tick(3, &[0.0, 0.0, 0.0]).unwrap();
+    let mut senders: Vec<SmallAgent> = (0..3).map(|i| agent(i, [1.0, 0.0])).collect();
+    let mut msgs = Vec::new();
+    for s in senders.iter_mut() {
+        s.begin_tick(3, &[1.0, 0.0, 0.0]).unwrap();
+        msgs.push(s.state_message::<N>(Encoding::Plain).unwrap());
+    }
+    assert_eq!(b.receive_guarded(&msgs[0], &mut gb), Ok(()));
+    assert_eq!(b.receive_guarded(&msgs[1], &mut gb), Ok(()));
+    assert_eq!(
+        b.receive_guarded(&msgs[2], &mut gb),
+        Err(InboxError::GuardFull { sender: 2 })
+    );
+    // Next tick the oldest entry makes room.
+    b.begin_tick(4, &[0.0, 0.0, 0.0]).unwrap();
+    senders[2].begin_tick(4, &[1.0, 0.0, 0.0]).unwrap();
+    let m = senders[2].state_message::<N>(Encoding::Plain).unwrap();
+    assert_eq!(b.receive_guarded(&m, &mut gb), Ok(()));
+    assert_eq!(gb.evictions(), 1);
+    // The evicted sender's tick-3 frame stays refused by the guard (floor 3).
+    assert!(matches!(
+        gb.admit(&msgs[0].header),
+        Err(InboxError::Replayed { .. })
+    ));
+}
