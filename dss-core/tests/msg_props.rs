@@ -632,3 +632,62 @@ fn largest_message_fits_max_encoded_len() {
     check_largest::<480>();
     check_largest::<5000>();
 }
+
+#[cfg(feature = "auth")]
+mod auth {
+    use super::*;
+    use dss_core::msg::{
+        decode_auth, decode_cobs_auth, encode_auth, encode_cobs_auth, max_encoded_auth_len,
+        max_encoded_cobs_auth_len, SwarmKey,
+    };
+
+    const AMAX: usize = max_encoded_auth_len(N);
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        #[test]
+        fn authenticated_frames_through_fragments_and_cobs(
+            msg in message(),
+            key in any::<[u8; 32]>(),
+            other in any::<[u8; 32]>(),
+            mtu in 16usize..=255,
+            seed in any::<u64>(),
+            bit in any::<prop::sample::Index>(),
+        ) {
+            let k = SwarmKey::new(&key);
+            let mut buf = [0u8; AMAX];
+            let n = encode_auth(&msg, &k, &mut buf).unwrap();
+            let frame = buf[..n].to_vec();
+            // Fragmented, shuffled, reassembled: the same authenticated frame.
+            let mut frags = fragments(&frame, 5, 1, mtu);
+            shuffle(&mut frags, seed);
+            let mut r = Reassembler::<1, AMAX>::new();
+            let mut got = None;
+            for f in &frags {
+                if let Some(done) = r.push(f).unwrap() {
+                    got = Some(done.to_vec());
+                }
+            }
+            let got = got.unwrap();
+            prop_assert_eq!(decode_auth::<N>(&got, &k).unwrap(), msg.clone());
+            if other != key {
+                prop_assert_eq!(
+                    decode_auth::<N>(&got, &SwarmKey::new(&other)),
+                    Err(DecodeError::BadMac)
+                );
+            }
+            // A plain frame of the same message is refused by an authenticating receiver.
+            prop_assert_eq!(decode_auth::<N>(&frame_of(&msg), &k), Err(DecodeError::BadMac));
+            // One bit flipped: never accepted.
+            let mut f = frame.clone();
+            let b = bit.index(f.len() * 8);
+            f[b / 8] ^= 1 << (b % 8);
+            prop_assert_eq!(decode_auth::<N>(&f, &k), Err(DecodeError::BadCrc));
+            // COBS.
+            let mut cobs = [0u8; max_encoded_cobs_auth_len(N)];
+            let c = encode_cobs_auth(&msg, &k, &mut cobs).unwrap();
+            prop_assert_eq!(decode_cobs_auth::<N>(&cobs[..c], &k).unwrap(), msg);
+        }
+    }
+}

@@ -35,7 +35,7 @@ pub fn encode_cobs<const N: usize>(msg: &Message<N>, buf: &mut [u8]) -> Result<u
 
 /// Streams the decoded bytes of a COBS encoding (no delimiter inside).
 #[derive(Clone)]
-struct CobsBytes<'a> {
+pub(super) struct CobsBytes<'a> {
     src: &'a [u8],
     pos: usize,
     /// Data bytes left in the current block.
@@ -47,7 +47,7 @@ struct CobsBytes<'a> {
 }
 
 impl<'a> CobsBytes<'a> {
-    fn new(src: &'a [u8]) -> Self {
+    pub(super) fn new(src: &'a [u8]) -> Self {
         CobsBytes {
             src,
             pos: 0,
@@ -140,13 +140,22 @@ fn decode_in_place(buf: &mut [u8]) -> Result<usize, DecodeError> {
 
 /// A postcard input flavor over [`CobsBytes`], limited to `left` bytes (the message without its
 /// CRC).
-struct CobsFlavor<'a> {
+pub(super) struct CobsFlavor<'a> {
     bytes: CobsBytes<'a>,
     left: usize,
     tmp: [u8; 8],
 }
 
 impl<'a> CobsFlavor<'a> {
+    /// The first `left` decoded bytes of `bytes`.
+    pub(super) fn new(bytes: CobsBytes<'a>, left: usize) -> Self {
+        CobsFlavor {
+            bytes,
+            left,
+            tmp: [0; 8],
+        }
+    }
+
     fn byte(&mut self) -> postcard::Result<u8> {
         if self.left == 0 {
             return Err(postcard::Error::DeserializeUnexpectedEnd);
@@ -225,11 +234,7 @@ pub fn decode_cobs<const N: usize>(frame: &[u8]) -> Result<Message<N>, DecodeErr
     }
     check_version(first)?;
     // Pass 2: parse the message bytes.
-    let flavor = CobsFlavor {
-        bytes: CobsBytes::new(frame),
-        left: len - CRC_LEN,
-        tmp: [0; 8],
-    };
+    let flavor = CobsFlavor::new(CobsBytes::new(frame), len - CRC_LEN);
     let mut de = postcard::Deserializer::from_flavor(flavor);
     let msg = Message::<N>::deserialize(&mut de).map_err(|_| DecodeError::Malformed)?;
     if de.finalize().map_err(|_| DecodeError::Malformed)? != 0 {

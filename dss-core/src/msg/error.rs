@@ -86,6 +86,9 @@ pub enum DecodeError {
         /// The version byte found.
         found: u8,
     },
+    /// The frame arrived intact (its CRC holds) but its MAC does not match under the swarm key:
+    /// a foreign transmitter, a wrong key, or a frame without a MAC (feature `auth`).
+    BadMac,
     /// The bytes are not a message (postcard refused them, or bytes follow the message).
     Malformed,
     /// The message holds a NaN or an infinity.
@@ -108,6 +111,7 @@ impl fmt::Display for DecodeError {
                 "protocol version {found}, expected {}",
                 super::PROTOCOL_VERSION
             ),
+            DecodeError::BadMac => f.write_str("MAC mismatch: not from a holder of the swarm key"),
             DecodeError::Malformed => f.write_str("malformed message"),
             DecodeError::NonFinite => f.write_str("message holds a non-finite number"),
             DecodeError::BadScale => f.write_str("quantisation scale must be positive"),

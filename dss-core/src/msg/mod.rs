@@ -15,6 +15,12 @@
 //!    `mtu` bytes, each with a 10-byte header holding its own CRC-16 (see
 //!    [`fragment`](mod@fragment)), for radios.
 //!
+//! With the feature `auth`, `encode_auth` / `decode_auth` (and their COBS forms) write and check
+//! *authenticated frames* instead: the message, a 16-byte HMAC-SHA256 tag under a pre-shared
+//! `SwarmKey`, then the CRC-32 (see the `auth` module). They go through COBS and fragments
+//! unchanged. A receiver drops replayed and duplicate frames with a
+//! [`ReplayGuard`](crate::ReplayGuard).
+//!
 //! # Wire format of a message (version 1)
 //!
 //! postcard: integers other than `u8` are LEB128 varints (signed ones zigzag first), `f32` is
@@ -62,12 +68,19 @@
 //!
 //! [postcard]: https://docs.rs/postcard
 
+#[cfg(feature = "auth")]
+pub mod auth;
 mod cobs;
 mod codec;
 mod error;
 pub mod fragment;
 
 pub use self::cobs::{decode_cobs, encode_cobs, max_cobs_len, CobsAccumulator, CobsFeed};
+#[cfg(feature = "auth")]
+pub use auth::{
+    decode_auth, decode_cobs_auth, encode_auth, encode_cobs_auth, max_encoded_auth_len,
+    max_encoded_cobs_auth_len, wire_size_auth, SwarmKey, KEY_LEN, TAG_LEN,
+};
 pub use codec::{decode, encode, max_encoded_cobs_len, max_encoded_len, wire_size, CRC_LEN};
 pub use error::{CapacityError, DecodeError, EncodeError, FragmentError, QuantiseError};
 pub use fragment::{fragment, fragment_count, Fragmenter, Reassembler, FRAGMENT_HEADER_LEN};
