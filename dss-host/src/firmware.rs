@@ -42,6 +42,8 @@ const FW_SAMPLES: usize = 256;
 const FW_HORIZON: usize = 30;
 const FW_NEIGHBOURS: usize = 4;
 const FW_OBSTACLES: usize = 4;
+/// firmware-sim's `SWARM_GUARD`: senders its replay guard holds.
+const FW_GUARD: usize = 16;
 /// Largest frame the host accepts from a firmware agent.
 const MAX_FRAME: usize = 2048;
 
@@ -150,6 +152,15 @@ pub fn unsupported(scenario: &Scenario, options: &RunOptions) -> Option<String> 
     }
     if scenario.obstacles.iter().any(|o| o.z.is_some()) {
         return Some("the firmware agent takes discs, not cylinders".into());
+    }
+    if scenario.agents.len() > FW_GUARD + 1 {
+        return Some(format!(
+            "the firmware agent's replay guard holds {FW_GUARD} senders: at most {} agents",
+            FW_GUARD + 1
+        ));
+    }
+    if scenario.radio.auth || scenario.radio.attack.is_some() {
+        return Some("the firmware swarm agent sends plain frames (no auth, no attack)".into());
     }
     None
 }

@@ -62,13 +62,75 @@ pub struct RunResult {
     pub threads: usize,
     /// Radio counters.
     pub radio: RadioCounters,
-    /// Received messages refused by decoding or by an agent's inbox.
+    /// Received messages refused by decoding, by the replay guard or by an agent's inbox
+    /// (the total of `inbox`'s `rejected_*` and `guard_full`).
     pub rejected_messages: u64,
+    /// What became of the messages received, per reception (thread swarm; the firmware swarm
+    /// reports only the total, `rejected_messages`).
+    pub inbox: Option<InboxCounters>,
     /// Per agent.
     pub per_agent: Vec<AgentOutcome>,
     /// Executed positions `[x, y, z]`, per tick (the start first), per agent.
     #[serde(skip)]
     pub trajectories: Vec<Vec<[f64; 3]>>,
+}
+
+/// Per reception (one complete message, one receiver): what became of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct InboxCounters {
+    /// Taken by the receiving agent.
+    pub accepted: u64,
+    /// A copy meant for another agent (every agent hears every copy in range).
+    pub not_for_me: u64,
+    /// From another tick (late with latency, or replayed from an earlier tick): ignored, not
+    /// counted as rejected.
+    pub stale: u64,
+    /// Refused for its MAC (a foreign transmitter: another key, or no MAC).
+    pub rejected_auth: u64,
+    /// Refused by the replay guard: older than what it admitted from that sender.
+    pub rejected_replay: u64,
+    /// Refused by the replay guard: the same tick and seq as a frame already admitted (a
+    /// duplicate message, or a replay of one from this tick).
+    pub rejected_duplicate: u64,
+    /// Refused because the replay guard's table was full of senders of this tick.
+    pub guard_full: u64,
+    /// Refused for the frame's CRC-32 after reassembly. Over the radio this stays 0: every
+    /// corrupted fragment is refused for its own CRC-16 before reassembly, so nothing corrupted
+    /// is ever delivered.
+    pub rejected_crc: u64,
+    /// Refused on decoding otherwise (version, parse, numbers; also a frame with a MAC tag at
+    /// a receiver that expects none).
+    pub rejected_malformed: u64,
+    /// Refused by the agent's inbox (its own id, e.g. a replay of its own message; wrong
+    /// length; non-finite).
+    pub rejected_inbox: u64,
+}
+
+impl InboxCounters {
+    /// Every refusal: what `rejected_messages` counts.
+    pub fn rejected(&self) -> u64 {
+        self.rejected_auth
+            + self.rejected_replay
+            + self.rejected_duplicate
+            + self.guard_full
+            + self.rejected_crc
+            + self.rejected_malformed
+            + self.rejected_inbox
+    }
+
+    /// Adds `other` to these counts.
+    pub fn add(&mut self, other: &InboxCounters) {
+        self.accepted += other.accepted;
+        self.not_for_me += other.not_for_me;
+        self.stale += other.stale;
+        self.rejected_auth += other.rejected_auth;
+        self.rejected_replay += other.rejected_replay;
+        self.rejected_duplicate += other.rejected_duplicate;
+        self.guard_full += other.guard_full;
+        self.rejected_crc += other.rejected_crc;
+        self.rejected_malformed += other.rejected_malformed;
+        self.rejected_inbox += other.rejected_inbox;
+    }
 }
 
 /// Accumulates metrics while a run goes.
@@ -186,6 +248,7 @@ impl Metrics {
             threads: options.threads,
             radio,
             rejected_messages,
+            inbox: None,
             per_agent,
             trajectories: self.trajectories,
         }

@@ -1,24 +1,57 @@
 //! The simulated radio: the only path between agents in the simulator.
 //!
-//! Every message an agent sends is one encoded frame (postcard + CRC-32, see `dss_core::msg`),
-//! cut into fragments of at most `mtu` bytes. Each fragment is a radio frame, broadcast: every
-//! other agent within `range` may hear it. Per frame and receiver, in this order: the sender's
-//! per-phase byte budget (`bandwidth`, excess frames are not sent), loss (iid `loss`, or a
-//! Gilbert-Elliott two-state channel per link), corruption (one random bit flipped; the frame CRC
-//! must catch it), duplication (delivered twice). Delivered frames wait `latency` exchange phases,
-//! may be shuffled per receiver (`reorder`), and are reassembled per receiver into frames in fixed
-//! slots. All randomness comes from one seeded PCG stream drawn in a fixed order, so a run is the
-//! same whatever the thread count.
+//! Every message an agent sends is one encoded frame (postcard + CRC-32, see `dss_core::msg`;
+//! with `auth`, a 16-byte HMAC tag before the CRC), cut into fragments of at most `mtu` bytes,
+//! each with its own CRC-16. Each fragment is a radio frame, broadcast: every other agent within
+//! `range` may hear it. Per frame and receiver, in this order: the sender's per-phase byte budget
+//! (`bandwidth`, excess frames are not sent), loss (iid `loss`, or a Gilbert-Elliott two-state
+//! channel per link), duplication (delivered twice), and for each copy delivered, corruption (one
+//! random bit flipped). Delivered frames wait `latency` exchange phases, may be shuffled per
+//! receiver (`reorder`), and are reassembled per receiver into frames in fixed slots, where every
+//! fragment's CRC-16 is checked on arrival: each corrupted reception is refused and counted
+//! (`rejected_corrupt == corrupted`, both counted when the frame reaches its receiver). All
+//! randomness comes from one seeded PCG stream drawn in a fixed order, so a run is the same
+//! whatever the thread count.
+//!
+//! An optional foreign transmitter (`attack`) listens to every message and, in each exchange
+//! phase, injects forged messages (a captured message with its plan changed and its `seq`
+//! advanced, sealed under the attacker's own key, or with no MAC) and verbatim replays of
+//! captured genuine messages. It draws from a stream of its own and transmits after the genuine
+//! frames of the phase, from its own radio id (it does not spoof fragment headers: that would be
+//! jamming, which no MAC prevents), so when every injected frame is refused the swarm's run is
+//! exactly the run without it.
 
-use dss_core::msg::{fragment, fragment_count, Reassembler};
+use crate::swarm::MSG_CAPACITY;
+use dss_core::msg::{
+    decode, encode, encode_auth, fragment, fragment_count, max_encoded_auth_len, Body,
+    FragmentError, Message, Reassembler, SwarmKey, Values, CRC_LEN, TAG_LEN,
+};
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::Serialize;
+use std::collections::VecDeque;
 
 /// Largest encoded frame the receivers reassemble (a quadcopter global is under 2 KiB).
 pub const MAX_FRAME: usize = 4096;
 /// Messages in flight per receiver.
 const SLOTS: usize = 64;
+/// Messages the attacker remembers for replays.
+const CAPTURED: usize = 256;
+
+/// The swarm key of the simulations when a scenario names none (public: a demonstration).
+pub const DEFAULT_SWARM_KEY: [u8; 32] = *b"dss simulation swarm key (public";
+
+/// A foreign transmitter on the channel (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Attack {
+    /// Forged messages injected per exchange phase (alternately under the attacker's key and
+    /// with no MAC), each a captured message of the phase with its numbers changed and its
+    /// `seq` advanced by 2^20.
+    pub forged: usize,
+    /// Captured genuine messages re-transmitted verbatim per exchange phase, drawn uniformly
+    /// from the last 256 captured (this phase, earlier phases and earlier ticks).
+    pub replayed: usize,
+}
 
 /// Gilbert-Elliott bursty loss: a two-state Markov chain per link, stepped once per frame.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -62,6 +95,14 @@ pub struct RadioConfig {
     pub mtu: usize,
     /// Bytes a sender may put on the air per exchange phase (`None`: unlimited).
     pub bandwidth: Option<usize>,
+    /// Authenticated frames: every message carries an HMAC-SHA256 tag under `key`, and
+    /// receivers refuse frames whose tag does not verify.
+    pub auth: bool,
+    /// The pre-shared swarm key (used with `auth`; not written to results).
+    #[serde(skip)]
+    pub key: [u8; 32],
+    /// A foreign transmitter injecting forged and replayed messages.
+    pub attack: Option<Attack>,
 }
 
 impl Default for RadioConfig {
@@ -76,11 +117,15 @@ impl Default for RadioConfig {
             corruption: 0.0,
             mtu: 251,
             bandwidth: None,
+            auth: false,
+            key: DEFAULT_SWARM_KEY,
+            attack: None,
         }
     }
 }
 
-/// Per-run radio counters (radio frames unless said otherwise).
+/// Per-run radio counters (radio frames, i.e. fragments, unless said otherwise). The
+/// attacker's frames are counted only in `injected_*`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct RadioCounters {
     /// Messages handed to the radio.
@@ -91,20 +136,33 @@ pub struct RadioCounters {
     pub bytes_sent: u64,
     /// Frames not sent because the sender's per-phase budget was spent.
     pub frames_over_budget: u64,
-    /// Frame receptions (one frame, one receiver) delivered.
+    /// Frame receptions (one frame, one receiver) delivered to the receiver's reassembler,
+    /// duplicates and corrupted ones included.
     pub delivered: u64,
     /// Frame receptions lost.
     pub lost: u64,
     /// Frame receptions skipped because the receiver was out of range.
     pub out_of_range: u64,
-    /// Extra copies delivered by duplication.
+    /// Extra copies made by duplication.
     pub duplicated: u64,
-    /// Frame receptions with a bit flipped.
+    /// Delivered frame receptions with a bit flipped.
     pub corrupted: u64,
-    /// Frames the reassembler refused (malformed or conflicting headers).
+    /// Delivered frame receptions refused for their CRC-16 (every corrupted one: the test
+    /// suites hold `rejected_corrupt == corrupted`).
+    pub rejected_corrupt: u64,
+    /// Duplicate frame receptions dropped by the reassembler.
+    pub duplicate_fragments: u64,
+    /// Frame receptions the reassembler refused otherwise (malformed or conflicting headers).
     pub rejected_fragments: u64,
     /// Complete messages reassembled and handed to the receiver.
     pub messages_delivered: u64,
+    /// Forged messages the attacker put on the air.
+    pub injected_forged: u64,
+    /// Replayed messages the attacker put on the air.
+    pub injected_replayed: u64,
+    /// The attacker's messages reassembled and handed to a receiver (each goes to every
+    /// agent, without loss).
+    pub injected_delivered: u64,
 }
 
 /// How frames travel between agents: the radio model here, later UDP sockets or firmware UARTs.
@@ -119,6 +177,28 @@ pub trait Transport {
     fn counters(&self) -> RadioCounters;
 }
 
+/// A frame on its way to one receiver.
+struct InFlight {
+    due: u64,
+    to: usize,
+    bytes: Vec<u8>,
+    corrupt: bool,
+}
+
+/// The foreign transmitter's state.
+struct Attacker {
+    attack: Attack,
+    rng: Pcg64,
+    /// Its own key (never the swarm's).
+    key: SwarmKey,
+    /// The last messages heard, for replays.
+    captured: VecDeque<Vec<u8>>,
+    /// The messages heard in this phase, to forge from.
+    this_phase: Vec<Vec<u8>>,
+    msg_id: u16,
+    forged: u64,
+}
+
 /// The seeded radio model.
 pub struct Radio {
     config: RadioConfig,
@@ -126,18 +206,35 @@ pub struct Radio {
     agents: usize,
     /// Gilbert-Elliott state per (sender, receiver) link: true = bad.
     link_bad: Vec<bool>,
-    /// Frames in flight: (due phase, receiver, bytes).
-    queue: Vec<(u64, usize, Vec<u8>)>,
+    /// Frames in flight.
+    queue: Vec<InFlight>,
     receivers: Vec<Box<Reassembler<SLOTS, MAX_FRAME>>>,
     phase: u64,
     budget_used: Vec<usize>,
     msg_ids: Vec<u16>,
+    attacker: Option<Attacker>,
     counters: RadioCounters,
 }
 
 impl Radio {
     /// A radio for `agents` agents.
     pub fn new(config: RadioConfig, agents: usize, seed: u64) -> Self {
+        let attacker = config.attack.map(|attack| {
+            let own = if config.key == [0xA5; 32] {
+                [0x5A; 32]
+            } else {
+                [0xA5; 32]
+            };
+            Attacker {
+                attack,
+                rng: Pcg64::seed_from_u64(seed ^ 0x6174_7461_636b_0000),
+                key: SwarmKey::new(&own),
+                captured: VecDeque::new(),
+                this_phase: Vec::new(),
+                msg_id: 0,
+                forged: 0,
+            }
+        });
         Self {
             config,
             rng: Pcg64::seed_from_u64(seed ^ 0x7261_6469_6f00_0000),
@@ -148,6 +245,7 @@ impl Radio {
             phase: 0,
             budget_used: vec![0; agents],
             msg_ids: vec![0; agents],
+            attacker,
             counters: RadioCounters::default(),
         }
     }
@@ -169,11 +267,133 @@ impl Radio {
             }
         }
     }
+
+    /// The attacker's messages of this phase, fragmented from its own radio id, for every
+    /// agent (no loss, no corruption), due now.
+    fn inject(&mut self) -> Vec<InFlight> {
+        let Some(a) = self.attacker.as_mut() else {
+            return Vec::new();
+        };
+        let mut messages = Vec::new();
+        for _ in 0..a.attack.forged {
+            if a.this_phase.is_empty() {
+                break;
+            }
+            let pick = (a.rng.next_u64() % a.this_phase.len() as u64) as usize;
+            let with_key = a.forged % 2 == 0;
+            if let Some(f) = forge(
+                &a.this_phase[pick],
+                self.config.auth,
+                with_key.then_some(&a.key),
+            ) {
+                a.forged += 1;
+                self.counters.injected_forged += 1;
+                messages.push(f);
+            }
+        }
+        for _ in 0..a.attack.replayed {
+            if a.captured.is_empty() {
+                break;
+            }
+            let pick = (a.rng.next_u64() % a.captured.len() as u64) as usize;
+            self.counters.injected_replayed += 1;
+            messages.push(a.captured[pick].clone());
+        }
+        a.this_phase.clear();
+        let from = self.agents as u16; // the attacker's own radio id
+        let mut out = Vec::new();
+        let mut air = vec![0u8; self.config.mtu];
+        for frame in messages {
+            let id = a.msg_id;
+            a.msg_id = a.msg_id.wrapping_add(1);
+            let Ok(count) = fragment_count(frame.len(), self.config.mtu) else {
+                continue;
+            };
+            for index in 0..count {
+                let Ok(n) = fragment(&frame, from, id, self.config.mtu, index, &mut air) else {
+                    continue;
+                };
+                for to in 0..self.agents {
+                    out.push(InFlight {
+                        due: self.phase,
+                        to,
+                        bytes: air[..n].to_vec(),
+                        corrupt: false,
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A forged message from a captured frame `genuine`: every number changed, `seq` advanced by
+/// 2^20 (so that a replay guard would take it as new), sealed under `key` or, with `None`,
+/// sent as a plain frame without a MAC. `None` if the capture does not decode.
+fn forge(genuine: &[u8], auth: bool, key: Option<&SwarmKey>) -> Option<Vec<u8>> {
+    // Anyone can read a frame: strip the tag and re-seal the CRC to parse it.
+    let mut plain = genuine.to_vec();
+    if auth {
+        plain.truncate(plain.len().checked_sub(TAG_LEN + CRC_LEN)?);
+        let crc = crc32(&plain);
+        plain.extend_from_slice(&crc.to_le_bytes());
+    }
+    let mut msg = decode::<MSG_CAPACITY>(&plain).ok()?;
+    msg.header.seq = msg.header.seq.wrapping_add(1 << 20);
+    let shift = |v: &mut Values<MSG_CAPACITY>| match v {
+        Values::Plain(x) => x.iter_mut().for_each(|a| *a += 0.5),
+        Values::Quantised { scale, .. } => *scale *= 2.0,
+    };
+    match &mut msg.body {
+        Body::State { state } => shift(state),
+        Body::Copy { x0, controls, .. } => {
+            shift(x0);
+            shift(controls);
+        }
+        Body::Global { states, controls } => {
+            shift(states);
+            shift(controls);
+        }
+    }
+    seal(&msg, key)
+}
+
+fn seal(msg: &Message<MSG_CAPACITY>, key: Option<&SwarmKey>) -> Option<Vec<u8>> {
+    let mut buf = vec![0u8; max_encoded_auth_len(MSG_CAPACITY)];
+    let n = match key {
+        Some(k) => encode_auth(msg, k, &mut buf).ok()?,
+        None => encode(msg, &mut buf).ok()?,
+    };
+    buf.truncate(n);
+    Some(buf)
+}
+
+fn crc32(bytes: &[u8]) -> u32 {
+    // CRC-32/ISO-HDLC, as the frames use (reflected, polynomial 0xEDB88320).
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
 }
 
 impl Transport for Radio {
     fn send(&mut self, from: usize, frame: &[u8], positions: &[[f64; 3]]) {
         self.counters.messages_sent += 1;
+        if let Some(a) = self.attacker.as_mut() {
+            if a.captured.len() == CAPTURED {
+                a.captured.pop_front();
+            }
+            a.captured.push_back(frame.to_vec());
+            a.this_phase.push(frame.to_vec());
+        }
         let id = self.msg_ids[from];
         self.msg_ids[from] = id.wrapping_add(1);
         let Ok(count) = fragment_count(frame.len(), self.config.mtu) else {
@@ -206,28 +426,37 @@ impl Transport for Radio {
                     self.counters.lost += 1;
                     continue;
                 }
-                let mut bytes = air[..n].to_vec();
-                if self.config.corruption > 0.0 && self.uniform() < self.config.corruption {
-                    let bit = (self.rng.next_u64() % (n as u64 * 8)) as usize;
-                    bytes[bit / 8] ^= 1 << (bit % 8);
-                    self.counters.corrupted += 1;
-                }
+                let copies =
+                    if self.config.duplication > 0.0 && self.uniform() < self.config.duplication {
+                        self.counters.duplicated += 1;
+                        2
+                    } else {
+                        1
+                    };
                 let due = self.phase + self.config.latency as u64;
-                if self.config.duplication > 0.0 && self.uniform() < self.config.duplication {
-                    self.counters.duplicated += 1;
-                    self.queue.push((due, to, bytes.clone()));
+                for _ in 0..copies {
+                    let mut bytes = air[..n].to_vec();
+                    let corrupt =
+                        self.config.corruption > 0.0 && self.uniform() < self.config.corruption;
+                    if corrupt {
+                        let bit = (self.rng.next_u64() % (n as u64 * 8)) as usize;
+                        bytes[bit / 8] ^= 1 << (bit % 8);
+                    }
+                    self.queue.push(InFlight {
+                        due,
+                        to,
+                        bytes,
+                        corrupt,
+                    });
                 }
-                self.queue.push((due, to, bytes));
             }
         }
     }
 
     fn deliver(&mut self) -> Vec<(usize, Vec<u8>)> {
         let phase = self.phase;
-        self.phase += 1;
         self.budget_used.iter_mut().for_each(|b| *b = 0);
-        let (mut due, later): (Vec<_>, Vec<_>) =
-            self.queue.drain(..).partition(|(p, _, _)| *p <= phase);
+        let (mut due, later): (Vec<_>, Vec<_>) = self.queue.drain(..).partition(|f| f.due <= phase);
         self.queue = later;
         if self.config.reorder {
             // Fisher-Yates with the radio's stream: deterministic for a seed.
@@ -236,15 +465,32 @@ impl Transport for Radio {
                 due.swap(i, j);
             }
         }
+        let genuine = due.len();
+        due.extend(self.inject());
+        self.phase += 1;
         let mut out = Vec::new();
-        for (_, to, bytes) in due {
-            self.counters.delivered += 1;
-            match self.receivers[to].push(&bytes) {
+        for (k, f) in due.into_iter().enumerate() {
+            let injected = k >= genuine;
+            if !injected {
+                self.counters.delivered += 1;
+                self.counters.corrupted += f.corrupt as u64;
+            }
+            let rx = &mut self.receivers[f.to];
+            let duplicates = rx.duplicates();
+            match rx.push(&f.bytes) {
                 Ok(Some(frame)) => {
-                    self.counters.messages_delivered += 1;
-                    out.push((to, frame.to_vec()));
+                    if injected {
+                        self.counters.injected_delivered += 1;
+                    } else {
+                        self.counters.messages_delivered += 1;
+                    }
+                    out.push((f.to, frame.to_vec()));
                 }
-                Ok(None) => {}
+                Ok(None) => {
+                    self.counters.duplicate_fragments +=
+                        rx.duplicates().wrapping_sub(duplicates) as u64;
+                }
+                Err(FragmentError::BadCrc) => self.counters.rejected_corrupt += 1,
                 Err(_) => self.counters.rejected_fragments += 1,
             }
         }
@@ -263,7 +509,7 @@ fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dss_core::msg::{decode, encode, max_encoded_len, Body, Header, Message, Values};
+    use dss_core::msg::{max_encoded_len, Header};
 
     fn frame() -> Vec<u8> {
         let msg = Message::<64> {
@@ -387,5 +633,125 @@ mod tests {
             "the frame does not fit the budget"
         );
         assert!(radio.counters().frames_over_budget > 0);
+    }
+
+    #[test]
+    fn crc32_is_iso_hdlc() {
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+    }
+
+    /// Frames of several senders and sizes, sent and delivered for `phases` exchange phases,
+    /// then flushed; returns the radio and every delivered frame with its receiver.
+    fn traffic(
+        config: RadioConfig,
+        seed: u64,
+        phases: usize,
+    ) -> (Radio, Vec<Vec<u8>>, Vec<Vec<u8>>) {
+        let agents = 4;
+        let mut radio = Radio::new(config, agents, seed);
+        let pos = [[0.0; 3]; 4];
+        let mut sent = Vec::new();
+        let mut got = Vec::new();
+        for p in 0..phases {
+            for from in 0..agents {
+                let len = 1 + (p * 7 + from * 13) % 60;
+                let msg = Message::<64> {
+                    header: Header::new(from as u16, p as u32, 0, p as u32),
+                    body: Body::State {
+                        state: Values::plain(&vec![p as f32 * 0.5; len]).unwrap(),
+                    },
+                };
+                let mut buf = [0u8; max_encoded_len(64)];
+                let n = encode(&msg, &mut buf).unwrap();
+                radio.send(from, &buf[..n], &pos);
+                sent.push(buf[..n].to_vec());
+            }
+            got.extend(radio.deliver().into_iter().map(|(_, f)| f));
+        }
+        for _ in 0..=config.latency {
+            got.extend(radio.deliver().into_iter().map(|(_, f)| f));
+        }
+        (radio, sent, got)
+    }
+
+    #[test]
+    fn every_corrupted_reception_is_rejected_and_nothing_corrupted_is_delivered() {
+        for (k, corruption) in [0.01, 0.05, 0.1, 0.2, 0.5].into_iter().enumerate() {
+            for seed in 0..4u64 {
+                let config = RadioConfig {
+                    loss: 0.1,
+                    corruption,
+                    duplication: 0.1,
+                    reorder: true,
+                    latency: (seed % 2) as u32,
+                    mtu: 32,
+                    ..RadioConfig::default()
+                };
+                let (radio, sent, got) = traffic(config, seed * 10 + k as u64, 60);
+                let c = radio.counters();
+                assert!(c.corrupted > 0, "{c:?}");
+                assert_eq!(
+                    c.corrupted, c.rejected_corrupt,
+                    "{corruption} {seed}: {c:?}"
+                );
+                assert_eq!(c.rejected_fragments, 0, "{c:?}");
+                for f in &got {
+                    assert!(
+                        sent.contains(f),
+                        "a delivered frame differs from every sent one"
+                    );
+                    assert!(decode::<64>(f).is_ok());
+                }
+                assert!(c.duplicate_fragments > 0 && c.duplicate_fragments <= c.duplicated);
+            }
+        }
+    }
+
+    #[test]
+    fn the_attacker_forges_and_replays_from_its_own_radio_id() {
+        let key = SwarmKey::new(&DEFAULT_SWARM_KEY);
+        let config = RadioConfig {
+            auth: true,
+            attack: Some(Attack {
+                forged: 2,
+                replayed: 3,
+            }),
+            ..RadioConfig::default()
+        };
+        let mut radio = Radio::new(config, 3, 1);
+        let pos = [[0.0; 3]; 3];
+        let mut sent = Vec::new();
+        let mut forged = 0;
+        let mut replayed = 0;
+        for p in 0..20u32 {
+            let msg = Message::<64> {
+                header: Header::new(0, p, 0, p),
+                body: Body::State {
+                    state: Values::plain(&[1.0, 2.0, 3.0]).unwrap(),
+                },
+            };
+            let mut buf = [0u8; max_encoded_auth_len(64)];
+            let n = encode_auth(&msg, &key, &mut buf).unwrap();
+            radio.send(0, &buf[..n], &pos);
+            sent.push(buf[..n].to_vec());
+            for (_, f) in radio.deliver() {
+                match dss_core::msg::decode_auth::<64>(&f, &key) {
+                    Ok(_) => {
+                        assert!(sent.contains(&f));
+                        replayed += 1;
+                    }
+                    Err(dss_core::msg::DecodeError::BadMac) => forged += 1,
+                    Err(e) => panic!("{e}"),
+                }
+            }
+        }
+        let c = radio.counters();
+        assert_eq!(c.injected_forged, 40);
+        assert_eq!(c.injected_replayed, 60);
+        assert_eq!(c.injected_delivered, 3 * 100);
+        // Every agent hears every injected message; the genuine ones reach agents 1 and 2.
+        assert_eq!(forged, 3 * 40);
+        assert_eq!(replayed, 3 * 60 + 2 * 20);
+        assert_eq!(c.messages_delivered, 2 * 20);
     }
 }

@@ -4,7 +4,7 @@
 //! that names the file, the key and the line. See `scenarios/*.toml` and the README for the
 //! layouts.
 
-use crate::radio::{GilbertElliott, RadioConfig};
+use crate::radio::{Attack, GilbertElliott, RadioConfig};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::ops::Range;
@@ -202,6 +202,21 @@ struct RadioFile {
     bandwidth: Option<Spanned<i64>>,
     #[serde(default)]
     quantised: Option<bool>,
+    #[serde(default)]
+    auth: Option<bool>,
+    #[serde(default)]
+    key: Option<Spanned<String>>,
+    #[serde(default)]
+    attack: Option<AttackFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AttackFile {
+    #[serde(default)]
+    forged: Option<Spanned<i64>>,
+    #[serde(default)]
+    replayed: Option<Spanned<i64>>,
 }
 
 #[derive(Deserialize)]
@@ -581,6 +596,26 @@ impl Scenario {
         if let Some(v) = &rf.bandwidth {
             radio.bandwidth = Some(c.count("radio.bandwidth", v, 16, i64::MAX)?);
         }
+        radio.auth = rf.auth.unwrap_or(false);
+        if let Some(k) = &rf.key {
+            radio.key = parse_key(k.get_ref()).ok_or_else(|| {
+                c.err(
+                    "radio.key",
+                    k.span(),
+                    "must be 64 hexadecimal digits (32 bytes)",
+                )
+            })?;
+        }
+        if let Some(a) = &rf.attack {
+            let count = |key: &str, v: &Option<Spanned<i64>>| match v {
+                Some(v) => c.count(key, v, 0, 1000),
+                None => Ok(0),
+            };
+            radio.attack = Some(Attack {
+                forged: count("radio.attack.forged", &a.forged)?,
+                replayed: count("radio.attack.replayed", &a.replayed)?,
+            });
+        }
         Ok(Scenario {
             name: raw.name,
             description: raw.description,
@@ -622,6 +657,20 @@ impl Scenario {
         Self::parse("scenarios/quick-swap-4.toml (built in)", QUICK_DEFAULT)
             .expect("the built-in scenario is valid")
     }
+}
+
+/// 64 hexadecimal digits as 32 bytes.
+fn parse_key(hex: &str) -> Option<[u8; 32]> {
+    let digits = hex.as_bytes();
+    if digits.len() != 64 || !digits.iter().all(u8::is_ascii_hexdigit) {
+        return None;
+    }
+    let mut key = [0u8; 32];
+    for (k, pair) in digits.chunks(2).enumerate() {
+        let text = std::str::from_utf8(pair).ok()?;
+        key[k] = u8::from_str_radix(text, 16).ok()?;
+    }
+    Some(key)
 }
 
 #[cfg(test)]
@@ -668,5 +717,32 @@ mod tests {
         assert_eq!(e.key, "search.sigma");
         let e = with("elite = ", "elite = 1.5 #").unwrap_err();
         assert_eq!(e.key, "search.elite");
+    }
+
+    #[test]
+    fn radio_security_options() {
+        let base = Scenario::quick_default();
+        assert!(!base.radio.auth && base.radio.attack.is_none());
+        let text = format!(
+            "{QUICK_DEFAULT}\n[radio]\nauth = true\nkey = \"{}\"\nattack = {{ forged = 2, replayed = 3 }}\n",
+            "0f".repeat(32)
+        );
+        let s = Scenario::parse("t.toml", &text).unwrap();
+        assert!(s.radio.auth);
+        assert_eq!(s.radio.key, [0x0f; 32]);
+        assert_eq!(
+            s.radio.attack,
+            Some(Attack {
+                forged: 2,
+                replayed: 3
+            })
+        );
+        let bad = format!(
+            "{QUICK_DEFAULT}\n[radio]\nauth = true\nkey = \"+f{}\"\n",
+            "0".repeat(62)
+        );
+        let e = Scenario::parse("t.toml", &bad).unwrap_err();
+        assert_eq!(e.key, "radio.key");
+        assert!(e.line.is_some(), "{e}");
     }
 }

@@ -7,17 +7,19 @@
 //! order, with its own seeded stream, so a run is the same whatever the thread count.
 //! Centralised mode runs one stochastic search over the joint controls of all agents.
 
-use crate::metrics::{Metrics, RunResult};
+use crate::metrics::{InboxCounters, Metrics, RunResult};
 use crate::radio::{Radio, RadioCounters, Transport};
 use crate::scenario::{
     Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES, MAX_SAMPLES,
 };
 use dss_core::cost::agents_meet_lanes;
-use dss_core::msg::{decode, encode, max_encoded_len, Message};
+use dss_core::msg::{
+    decode, decode_auth, encode, encode_auth, max_encoded_auth_len, DecodeError, Message, SwarmKey,
+};
 use dss_core::{
     Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, InboxError, LaneScores,
-    NoiseKey, Obstacle, Quadcopter, Rollout, Shape, SolveError, Solver, SsConfig, TrackingCost,
-    Unicycle, LANES,
+    NoiseKey, Obstacle, Quadcopter, ReplayGuard, Rollout, Shape, SolveError, Solver, SsConfig,
+    TrackingCost, Unicycle, LANES,
 };
 use rayon::prelude::*;
 use std::time::Instant;
@@ -28,7 +30,11 @@ const H: usize = crate::scenario::MAX_HORIZON;
 const B: usize = crate::scenario::MAX_NEIGHBOURS + 1;
 /// Message capacity: the largest block is H x NX = 360 values (quadcopter).
 pub const MSG_CAPACITY: usize = 360;
-const FRAME: usize = max_encoded_len(MSG_CAPACITY);
+/// Largest frame: a message of capacity MSG_CAPACITY with a MAC tag.
+const FRAME: usize = max_encoded_auth_len(MSG_CAPACITY);
+/// Senders each agent's replay guard holds: at least every agent it can hear in one tick
+/// (more, and the excess are refused as `GuardFull` until the next tick).
+pub const GUARD_SENDERS: usize = 128;
 
 type SwarmAgent<D, const NX: usize, const NU: usize> =
     Agent<f32, D, NX, NU, MAX_OBSTACLES, B, H, MAX_SAMPLES>;
@@ -148,7 +154,7 @@ where
             .collect::<Vec<_>>(),
     );
     let radio_counters;
-    let mut inbox_rejects = 0u64;
+    let mut inbox = InboxCounters::default();
     match options.mode {
         Mode::Distributed => {
             let mut agents: Vec<Box<SwarmAgent<D, NX, NU>>> = scenario
@@ -179,6 +185,13 @@ where
             } else {
                 Encoding::Plain
             };
+            let mut guards: Vec<Box<ReplayGuard<GUARD_SENDERS>>> =
+                (0..agents.len()).map(|_| Box::default()).collect();
+            let key = scenario
+                .radio
+                .auth
+                .then(|| SwarmKey::new(&scenario.radio.key));
+            let key = key.as_ref();
             let mut radio = Radio::new(scenario.radio, agents.len(), options.seed);
             for tick in 0..scenario.ticks {
                 let positions: Vec<[f64; 3]> =
@@ -190,10 +203,18 @@ where
                         agent.begin_tick(tick, x).expect("true states are finite");
                         vec![frame(
                             &agent.state_message::<MSG_CAPACITY>(encoding).expect("fits"),
+                            key,
                         )]
                     })
                     .collect();
-                inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
+                inbox.add(&exchange(
+                    &mut radio,
+                    &mut agents,
+                    &mut guards,
+                    key,
+                    outboxes,
+                    &positions,
+                ));
                 agents.par_iter_mut().for_each(|a| a.select_neighbours());
                 for round in 0..scenario.admm_rounds as u16 {
                     let outboxes: Vec<Vec<Vec<u8>>> = agents
@@ -209,11 +230,18 @@ where
                                         .copy_message::<MSG_CAPACITY>(j, encoding)
                                         .expect("fits")
                                 })
-                                .map(|m| frame(&m))
+                                .map(|m| frame(&m, key))
                                 .collect()
                         })
                         .collect();
-                    inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
+                    inbox.add(&exchange(
+                        &mut radio,
+                        &mut agents,
+                        &mut guards,
+                        key,
+                        outboxes,
+                        &positions,
+                    ));
                     let outboxes: Vec<Vec<Vec<u8>>> = agents
                         .par_iter_mut()
                         .map(|agent| {
@@ -222,10 +250,18 @@ where
                                 &agent
                                     .global_message::<MSG_CAPACITY>(encoding)
                                     .expect("fits"),
+                                key,
                             )]
                         })
                         .collect();
-                    inbox_rejects += exchange(&mut radio, &mut agents, outboxes, &positions);
+                    inbox.add(&exchange(
+                        &mut radio,
+                        &mut agents,
+                        &mut guards,
+                        key,
+                        outboxes,
+                        &positions,
+                    ));
                     agents.par_iter_mut().for_each(|a| {
                         a.dual_update();
                     });
@@ -280,19 +316,28 @@ where
         .zip(&scenario.agents)
         .map(|(x, a)| paper_cost::<NX, NU, 0>(scenario, &a.goal).terminal(x) as f64)
         .sum();
-    metrics.finish(
+    let mut result = metrics.finish(
         scenario,
         options,
         started.elapsed().as_secs_f64(),
         radio_counters,
-        inbox_rejects,
+        inbox.rejected(),
         terminal,
-    )
+    );
+    if options.mode == Mode::Distributed {
+        result.inbox = Some(inbox);
+    }
+    result
 }
 
-fn frame<const N: usize>(msg: &Message<N>) -> Vec<u8> {
+/// The frame of `msg`: plain, or authenticated under `key`.
+fn frame<const N: usize>(msg: &Message<N>, key: Option<&SwarmKey>) -> Vec<u8> {
     let mut buf = [0u8; FRAME];
-    let n = encode(msg, &mut buf).expect("a message of capacity MSG_CAPACITY fits FRAME");
+    let n = match key {
+        None => encode(msg, &mut buf),
+        Some(k) => encode_auth(msg, k, &mut buf),
+    }
+    .expect("a message of capacity MSG_CAPACITY fits FRAME");
     buf[..n].to_vec()
 }
 
@@ -304,13 +349,16 @@ fn position<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
 }
 
 /// Sends every agent's outbox through the transport (in agent order) and feeds what arrives
-/// to the receivers (in parallel). Returns the frames refused on decoding or by an inbox.
+/// to the receivers (in parallel): decoded (and authenticated, with `key`), through the
+/// receiver's replay guard into its inbox. Returns what became of the messages.
 fn exchange<D, const NX: usize, const NU: usize>(
     transport: &mut dyn Transport,
     agents: &mut [Box<SwarmAgent<D, NX, NU>>],
+    guards: &mut [Box<ReplayGuard<GUARD_SENDERS>>],
+    key: Option<&SwarmKey>,
     outboxes: Vec<Vec<Vec<u8>>>,
     positions: &[[f64; 3]],
-) -> u64
+) -> InboxCounters
 where
     D: Dynamics<f32, NX, NU> + Send + Sync,
 {
@@ -325,23 +373,37 @@ where
     }
     agents
         .par_iter_mut()
+        .zip(guards.par_iter_mut())
         .zip(inboxes.into_par_iter())
-        .map(|(agent, frames)| {
-            let mut rejected = 0u64;
+        .map(|((agent, guard), frames)| {
+            let mut c = InboxCounters::default();
             for f in frames {
-                match decode::<MSG_CAPACITY>(&f) {
-                    Ok(msg) => match agent.receive(&msg) {
-                        Ok(()) | Err(InboxError::NotForMe { .. }) => {}
+                let decoded = match key {
+                    None => decode::<MSG_CAPACITY>(&f),
+                    Some(k) => decode_auth::<MSG_CAPACITY>(&f, k),
+                };
+                match decoded {
+                    Ok(msg) => match agent.receive_guarded(&msg, guard) {
+                        Ok(()) => c.accepted += 1,
+                        Err(InboxError::NotForMe { .. }) => c.not_for_me += 1,
                         // A late message from an earlier tick is normal with latency.
-                        Err(InboxError::Stale { .. }) => {}
-                        Err(_) => rejected += 1,
+                        Err(InboxError::Stale { .. }) => c.stale += 1,
+                        Err(InboxError::Replayed { .. }) => c.rejected_replay += 1,
+                        Err(InboxError::Duplicate { .. }) => c.rejected_duplicate += 1,
+                        Err(InboxError::GuardFull { .. }) => c.guard_full += 1,
+                        Err(_) => c.rejected_inbox += 1,
                     },
-                    Err(_) => rejected += 1,
+                    Err(DecodeError::BadMac) => c.rejected_auth += 1,
+                    Err(DecodeError::BadCrc) => c.rejected_crc += 1,
+                    Err(_) => c.rejected_malformed += 1,
                 }
             }
-            rejected
+            c
         })
-        .sum()
+        .reduce(InboxCounters::default, |mut a, b| {
+            a.add(&b);
+            a
+        })
 }
 
 fn step_all<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(

@@ -20,8 +20,10 @@
 //! | `Q` quit | | prints its counters, exits 0 | `D` |
 //!
 //! `M` from the firmware is one outgoing encoded message (the host puts it on its radio model);
-//! `E` + text is an error (the firmware then exits 1). A refused frame counts like the host
-//! swarm counts it: a decode error or an inbox refusal other than `NotForMe` and `Stale`.
+//! `E` + text is an error (the firmware then exits 1). Received messages go through a
+//! [`ReplayGuard`] of [`SWARM_GUARD`] senders (`Agent::receive_guarded`), as in the host swarm.
+//! A refused frame counts like the host swarm counts it: a decode error, a replay guard refusal
+//! (replay, duplicate, full table) or an inbox refusal other than `NotForMe` and `Stale`.
 //!
 //! The agent is [`SwarmAgent`]: `f32`, unicycle, at most [`SWARM_OBSTACLES`] obstacles,
 //! [`SWARM_B`] blocks, horizon [`SWARM_H`], [`SWARM_M`] samples; the host's thread swarm uses
@@ -30,8 +32,8 @@
 use crate::Board;
 use dss_core::msg::{self, CobsAccumulator, CobsFeed};
 use dss_core::{
-    AgentConfig, ControlBounds, Encoding, InboxError, Obstacle, Shape, SsConfig, TrackingCost,
-    Unicycle,
+    AgentConfig, ControlBounds, Encoding, InboxError, Obstacle, ReplayGuard, Shape, SsConfig,
+    TrackingCost, Unicycle,
 };
 
 /// Obstacle capacity of the swarm agent.
@@ -44,6 +46,9 @@ pub const SWARM_H: usize = 30;
 pub const SWARM_M: usize = 256;
 /// Message capacity: H x NX = 90 values.
 pub const SWARM_MSG_N: usize = 96;
+/// Senders the replay guard holds (about 24 bytes each): the swarm agent hears at most this
+/// many agents per tick.
+pub const SWARM_GUARD: usize = 16;
 /// The swarm agent.
 pub type SwarmAgent =
     dss_core::Agent<f32, Unicycle, 3, 2, SWARM_OBSTACLES, SWARM_B, SWARM_H, SWARM_M>;
@@ -302,6 +307,7 @@ pub fn run_swarm<B: Board>(board: &mut B, target: &str, machine: &str) -> i32 {
     };
     io.send(board, b'D', &[]);
     let (seed, encoding) = (config.seed, config.encoding);
+    let mut guard = ReplayGuard::<SWARM_GUARD>::new();
     let mut rejected = 0u32;
     let mut ticks = 0u32;
     loop {
@@ -326,7 +332,7 @@ pub fn run_swarm<B: Board>(board: &mut B, target: &str, machine: &str) -> i32 {
             }
             b'M' => {
                 match msg::decode::<SWARM_MSG_N>(payload) {
-                    Ok(m) => match agent.receive(&m) {
+                    Ok(m) => match agent.receive_guarded(&m, &mut guard) {
                         Ok(())
                         | Err(InboxError::NotForMe { .. })
                         | Err(InboxError::Stale { .. }) => {}
