@@ -3,8 +3,10 @@
 //! Host runs of the dss agent core: the swarm simulator ([`swarm`]), whose agents are joined
 //! only by a seeded radio model ([`radio`]); scenario files ([`scenario`]); metrics and outputs
 //! ([`metrics`], [`plot`]); the single-agent MPC tasks ([`single`]); and the firmware swarm,
-//! agents as QEMU instances joined to the same radio over loopback TCP ([`firmware`]).
+//! agents as QEMU instances joined to the same radio over loopback TCP ([`firmware`]); the
+//! radio fault campaign ([`faults`]).
 
+pub mod faults;
 pub mod firmware;
 pub mod metrics;
 pub mod plot;

@@ -36,6 +36,11 @@ enum Command {
         /// Radio frame loss probability (overrides the scenario's radio loss).
         #[arg(long)]
         loss: Option<f64>,
+        /// Authenticated frames: every message carries an HMAC-SHA256 tag under the swarm key
+        /// (the scenario's `radio.key`, else a public demonstration key), and receivers refuse
+        /// frames without a valid one (as `radio.auth = true` in the scenario).
+        #[arg(long)]
+        auth: bool,
         /// Seed of the noise and of the radio.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -45,6 +50,25 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out/run")]
         out: PathBuf,
+    },
+    /// Radio fault campaign: runs a scenario (default: scenarios/quick-formation-8.toml) under
+    /// iid and bursty loss, duplication, reordering, corruption, and with the MAC on under
+    /// injected forged and replayed frames; checks every run (no stall, every corrupted
+    /// fragment refused, nothing corrupted or forged delivered) and prints a markdown table.
+    /// Exit code 1 if a check fails.
+    Faults {
+        /// Scenario file (TOML).
+        #[arg(default_value = "scenarios/quick-formation-8.toml")]
+        scenario: PathBuf,
+        /// Ticks per run (default: the scenario's).
+        #[arg(long)]
+        ticks: Option<u32>,
+        /// Seed of the noise and of the radio.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (results do not depend on it).
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
     },
     /// Runs scenarios x optimizers x modes and prints a markdown table in the layout of the
     /// paper's Table I.
@@ -157,6 +181,7 @@ fn main() -> ExitCode {
             optimizer,
             mode,
             loss,
+            auth,
             seed,
             threads,
             out,
@@ -168,6 +193,7 @@ fn main() -> ExitCode {
             if let Err(code) = override_loss(&mut scn, loss) {
                 return code;
             }
+            scn.radio.auth |= auth;
             let options = RunOptions {
                 mode,
                 optimizer: optimizer.unwrap_or(scn.optimizer),
@@ -276,6 +302,12 @@ fn main() -> ExitCode {
             compare,
             out,
         }),
+        Command::Faults {
+            scenario,
+            ticks,
+            seed,
+            threads,
+        } => faults(&scenario, ticks, seed, threads),
         Command::Bench { agents, ticks } => {
             bench(&agents, ticks);
             ExitCode::SUCCESS
@@ -402,6 +434,54 @@ fn firmware(a: FirmwareArgs) -> ExitCode {
     ExitCode::SUCCESS
 }
 
+fn faults(path: &Path, ticks: Option<u32>, seed: u64, threads: usize) -> ExitCode {
+    let scn = match load(Some(path)) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let options = RunOptions {
+        mode: Mode::Distributed,
+        optimizer: scn.optimizer,
+        seed,
+        threads: threads.max(1),
+    };
+    let shown = ticks.unwrap_or(scn.ticks);
+    let started = Instant::now();
+    let all = dss_host::faults::faults(&scn.radio).len();
+    let done = std::cell::Cell::new(0);
+    let rows = dss_host::faults::campaign(&scn, &options, ticks, &|f| {
+        done.set(done.get() + 1);
+        eprintln!(
+            "[{}/{all}] {} ({:.0} s so far)",
+            done.get(),
+            f.name,
+            started.elapsed().as_secs_f64()
+        );
+    });
+    println!(
+        "Radio fault campaign: {} ({} agents, {} ticks), distributed {}, seed {seed}, MTU {}",
+        scn.name,
+        scn.agents.len(),
+        shown,
+        options.optimizer.name(),
+        scn.radio.mtu
+    );
+    println!();
+    print!("{}", dss_host::faults::markdown(&rows));
+    let failed = rows.iter().filter(|r| !r.problems().is_empty()).count();
+    println!();
+    println!(
+        "{} runs, {failed} with a failed check, {:.0} s",
+        rows.len(),
+        started.elapsed().as_secs_f64()
+    );
+    if failed == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
 fn load(path: Option<&Path>) -> Result<Scenario, ExitCode> {
     match path {
         None => Ok(Scenario::quick_default()),
@@ -455,16 +535,35 @@ fn print_summary(r: &dss_host::metrics::RunResult) {
     );
     let c = &r.radio;
     println!(
-        "radio: {} messages, {} frames ({} bytes) sent, {} delivered, {} lost, {} duplicated, {} corrupted, {} rejected",
+        "radio: {} messages, {} frames ({} bytes) sent, {} delivered, {} lost, {} duplicated ({} duplicate frames dropped), {} corrupted ({} rejected), {} other frames rejected, {} messages rejected",
         c.messages_sent,
         c.frames_sent,
         c.bytes_sent,
         c.delivered,
         c.lost,
         c.duplicated,
+        c.duplicate_fragments,
         c.corrupted,
-        c.rejected_fragments + r.rejected_messages
+        c.rejected_corrupt,
+        c.rejected_fragments,
+        r.rejected_messages
     );
+    if let Some(i) = &r.inbox {
+        if i.rejected_auth + i.rejected_replay + i.rejected_duplicate + i.guard_full > 0
+            || c.injected_forged + c.injected_replayed > 0
+        {
+            println!(
+                "security: {} forged and {} replayed messages injected; refused {} for their MAC, {} as replays, {} as duplicates, {} for a full replay guard; {} stale",
+                c.injected_forged,
+                c.injected_replayed,
+                i.rejected_auth,
+                i.rejected_replay,
+                i.rejected_duplicate,
+                i.guard_full,
+                i.stale
+            );
+        }
+    }
 }
 
 /// Agents on a ring swapping to the antipodes, sized to `n`, for the scaling benchmark.

@@ -1,0 +1,185 @@
+//! Radio fault campaign, shortened: the quick formation under every fault of `dss faults`, a
+//! corruption sweep, forged and replayed frames against the MAC and the replay guard, and the
+//! `dss faults` command. Full-length runs are the command's (README, "Radio fault campaign").
+
+use dss_host::faults::{campaign, faults, FaultRow, ATTACK};
+use dss_host::radio::{Attack, RadioConfig};
+use dss_host::scenario::{Mode, Scenario};
+use dss_host::swarm::{run, RunOptions};
+use std::path::Path;
+use std::process::Command;
+
+fn scenario(name: &str) -> Scenario {
+    Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../scenarios")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn options(scn: &Scenario, seed: u64) -> RunOptions {
+    RunOptions {
+        mode: Mode::Distributed,
+        optimizer: scn.optimizer,
+        seed,
+        threads: 2,
+    }
+}
+
+fn row<'a>(rows: &'a [FaultRow], name: &str) -> &'a FaultRow {
+    rows.iter()
+        .find(|r| r.fault.name == name)
+        .unwrap_or_else(|| panic!("no row {name}"))
+}
+
+#[test]
+fn the_quick_formation_passes_every_check_of_the_campaign() {
+    let scn = scenario("quick-formation-8.toml");
+    let rows = campaign(&scn, &options(&scn, 1), Some(12), &|_| {});
+    assert_eq!(rows.len(), faults(&scn.radio).len());
+    for r in &rows {
+        assert!(
+            r.problems().is_empty(),
+            "{}: {:?}",
+            r.fault.name,
+            r.problems()
+        );
+        assert_eq!(r.result.trajectories[0].len(), 13, "{}", r.fault.name);
+    }
+    let none = row(&rows, "none");
+    assert_eq!(none.result.rejected_messages, 0);
+    assert!(none.inbox().accepted > 0);
+    // Duplicates are all dropped (by the reassembler, or the replay guard for a message that
+    // slipped through) and change nothing.
+    let dup = row(&rows, "duplication 20 %");
+    let (c, i) = (&dup.result.radio, dup.inbox());
+    assert!(c.duplicated > 0);
+    assert_eq!(c.duplicate_fragments + i.rejected_duplicate, c.duplicated);
+    assert_eq!(i.accepted, none.inbox().accepted);
+    assert_eq!(dup.result.trajectories, none.result.trajectories);
+    // The MAC costs bytes, not outcome.
+    let mac = row(&rows, "MAC on");
+    assert!(mac.result.radio.bytes_sent > none.result.radio.bytes_sent);
+    assert_eq!(mac.result.trajectories, none.result.trajectories);
+    // Corruption rows: every corrupted reception refused, none reached an agent.
+    for r in rows.iter().filter(|r| r.fault.radio.corruption > 0.0) {
+        let c = &r.result.radio;
+        assert!(c.corrupted > 0, "{}", r.fault.name);
+        assert_eq!(c.corrupted, c.rejected_corrupt, "{}", r.fault.name);
+        assert_eq!(r.inbox().rejected_crc, 0, "{}", r.fault.name);
+    }
+    // The attacker under the MAC: every forged reception refused for its MAC, every replay
+    // refused (the original was heard first: no loss), and the run is the run without it.
+    let attacked = row(
+        &rows,
+        &format!(
+            "MAC on, attacker: {} forged + {} replayed per phase",
+            ATTACK.forged, ATTACK.replayed
+        ),
+    );
+    let (c, i) = (&attacked.result.radio, attacked.inbox());
+    let agents = attacked.result.agents as u64;
+    assert!(c.injected_forged > 0 && c.injected_replayed > 0);
+    assert_eq!(i.rejected_auth, c.injected_forged * agents);
+    assert_eq!(
+        i.rejected_replay + i.rejected_duplicate + i.stale + i.rejected_inbox,
+        c.injected_replayed * agents,
+        "{i:?}"
+    );
+    assert_eq!(i.accepted, mac.inbox().accepted);
+    assert_eq!(attacked.result.trajectories, mac.result.trajectories);
+    // The same attacker without the MAC gets forged plans in (and its advanced seq numbers
+    // shut genuine senders out of the replay guard for the rest of the tick).
+    let open = row(&rows, "MAC off, same attacker");
+    assert_eq!(open.inbox().rejected_auth, 0);
+    assert_ne!(open.inbox().accepted, none.inbox().accepted);
+    assert!(open.inbox().rejected_replay > 0);
+}
+
+#[test]
+fn corruption_sweep_every_corrupted_fragment_is_rejected_and_none_delivered() {
+    let mut scn = Scenario::quick_default();
+    scn.ticks = 12;
+    scn.samples = 32;
+    scn.admm_rounds = 3;
+    let mut checked = 0;
+    for (k, corruption) in [0.01, 0.05, 0.2, 0.5].into_iter().enumerate() {
+        for seed in 1..=2u64 {
+            let bursty = (k + seed as usize).is_multiple_of(2);
+            scn.radio = RadioConfig {
+                loss: if bursty { 0.0 } else { 0.1 },
+                burst: bursty.then(|| dss_host::faults::bursty(0.2)),
+                duplication: 0.1,
+                reorder: true,
+                corruption,
+                mtu: if seed == 1 { 32 } else { 127 },
+                auth: !k.is_multiple_of(2),
+                ..RadioConfig::default()
+            };
+            let r = run(&scn, &options(&scn, seed), &|_, _| {});
+            let c = &r.radio;
+            let i = r.inbox.unwrap();
+            assert!(c.corrupted > 0 && c.lost > 0 && c.duplicated > 0, "{c:?}");
+            assert_eq!(
+                c.corrupted, c.rejected_corrupt,
+                "{corruption} {seed}: {c:?}"
+            );
+            assert_eq!(i.rejected_crc + i.rejected_malformed, 0, "{i:?}");
+            assert_eq!(i.rejected_auth, 0, "{i:?}");
+            assert!(r.trajectories.iter().all(|t| t.len() == 13));
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 8);
+}
+
+#[test]
+fn replays_of_any_age_and_forgeries_are_refused_through_loss_and_reordering() {
+    // With loss a replay may be the first copy a receiver hears of a genuine frame: then it is
+    // admitted (it is genuine and fresh) and counted nowhere else. Everything else is refused.
+    let mut scn = Scenario::quick_default();
+    scn.ticks = 12;
+    scn.samples = 32;
+    scn.admm_rounds = 3;
+    scn.radio = RadioConfig {
+        loss: 0.2,
+        reorder: true,
+        mtu: 64,
+        auth: true,
+        attack: Some(Attack {
+            forged: 3,
+            replayed: 6,
+        }),
+        ..RadioConfig::default()
+    };
+    let r = run(&scn, &options(&scn, 5), &|_, _| {});
+    let (c, i) = (&r.radio, r.inbox.unwrap());
+    let agents = r.agents as u64;
+    assert_eq!(i.rejected_auth, c.injected_forged * agents);
+    let refused = i.rejected_replay + i.rejected_duplicate + i.stale + i.rejected_inbox;
+    assert!(refused <= c.injected_replayed * agents);
+    assert!(
+        refused >= c.injected_replayed * agents * 9 / 10,
+        "{i:?} {c:?}"
+    );
+    assert_eq!(i.rejected_crc + i.rejected_malformed + i.guard_full, 0);
+}
+
+#[test]
+fn dss_faults_prints_the_table() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/quick-swap-4.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
+        .args(["faults", path.to_str().unwrap(), "--ticks", "2"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    let rows = text.lines().filter(|l| l.starts_with("| ")).count();
+    assert_eq!(rows, 1 + faults(&RadioConfig::default()).len(), "{text}");
+    assert!(text.contains("| loss 20 % bursty |"), "{text}");
+    assert!(text
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| radio fault"))
+        .all(|l| l.ends_with("| ok |")));
+}
