@@ -95,6 +95,24 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
         }
     }
 
+    /// The all-zero configuration of an unconfigured agent ([`Agent::unconfigured`]). Not
+    /// valid: no rounds, no horizon, no samples.
+    const fn unset() -> Self {
+        Self {
+            id: 0,
+            ss: SsConfig::unset(),
+            rounds: 0,
+            rho: S::ZERO,
+            mu: S::ZERO,
+            neighbour_radius: S::ZERO,
+            max_neighbours: 0,
+            agent_radius: S::ZERO,
+            safety_margin: S::ZERO,
+            max_age: 0,
+            dt: S::ZERO,
+        }
+    }
+
     fn validate(&self) -> Result<(), ConfigError> {
         if self.rounds == 0 {
             return Err(ConfigError::NotPositive { field: "rounds" });
@@ -312,22 +330,50 @@ where
     S: Scalar,
     D: Dynamics<S, NX, NU>,
 {
-    /// Validates everything; the plan starts at the robot's rest control.
+    /// Validates everything; the plan starts at the robot's rest control. The same as
+    /// [`Agent::unconfigured`] followed by [`Agent::reset`]; to keep a large agent off the stack
+    /// (a microcontroller), put an unconfigured one in a `static` and reset it there.
     pub fn new(
         dynamics: D,
         cost: TrackingCost<S, NX, NU, NO>,
         config: AgentConfig<S, NU>,
     ) -> Result<Self, ConfigError> {
+        let mut agent = Self::unconfigured(dynamics);
+        agent.reset(cost, config)?;
+        Ok(agent)
+    }
+
+    /// An agent that is not configured yet, built at compile time: every field zero (besides
+    /// `dynamics`, a unit struct for the models of this crate), so that a `static` of it lands
+    /// in `.bss` and costs no flash, and no part of it is ever built on the stack. On a
+    /// microcontroller the agent is such a `static` (firmware-sim takes its one `&mut` at
+    /// start-up), configured in place with [`Agent::reset`]:
+    ///
+    /// ```
+    /// use dss_core::{Agent, AgentConfig, SsConfig, TrackingCost, Unicycle};
+    ///
+    /// type Robot = Agent<f32, Unicycle, 3, 2, 0, 9, 30, 1024>; // about 33 KiB
+    /// static IDLE: Robot = Robot::unconfigured(Unicycle); // a constant
+    /// assert!(IDLE.plan().is_empty());
+    ///
+    /// let mut agent = Box::new(Robot::unconfigured(Unicycle));
+    /// let cost = TrackingCost::new([0.8, 0.8, 0.0], [10.0, 10.0, 0.0], [0.1, 0.05], [3.0, 0.0, 0.0]);
+    /// let config = AgentConfig::new(1, SsConfig::new(1024, 30, 2, [0.8, 0.8]), 0.02);
+    /// agent.reset(cost, config).unwrap();
+    /// assert_eq!(agent.plan().len(), 30);
+    /// ```
+    ///
+    /// Until [`Agent::reset`] configures it, it is an idle agent with id 0, horizon 0, no
+    /// samples and no neighbours: every method may be called and none panics, but it plans
+    /// nothing (its plan is empty, its control zero) and refuses every copy or global that
+    /// carries a trajectory.
+    pub const fn unconfigured(dynamics: D) -> Self {
         const { assert!(B >= 1, "B = 1 + the number of neighbours, at least 1") };
-        config.validate()?;
-        cost.validate()?;
-        let mut solver = Solver::new(config.ss)?;
-        solver.reset(dynamics.rest_control());
-        Ok(Self {
-            config,
+        Self {
+            config: AgentConfig::unset(),
             dynamics,
-            cost,
-            solver,
+            cost: TrackingCost::new([S::ZERO; NX], [S::ZERO; NX], [S::ZERO; NU], [S::ZERO; NX]),
+            solver: Solver::unconfigured(),
             tick: 0,
             x0: [S::ZERO; NX],
             heard: Vec::new(),
@@ -339,7 +385,42 @@ where
             dropped_copies: 0,
             round: 0,
             seq: 0,
-        })
+        }
+    }
+
+    /// Reboots the agent in place: validates `cost` and `config` as [`Agent::new`] does (the
+    /// same checks in the same order, the same [`ConfigError`]), then sets every field as
+    /// [`Agent::new`] would: the plan at the robot's rest control, no neighbours, no copies,
+    /// globals or duals, tick 0, sequence numbers from 0. The dynamics are kept. On error the
+    /// agent is unchanged.
+    ///
+    /// This is the whole state of an agent, so `reset` followed by the same calls gives the
+    /// same bits as a new agent; it is how a robot restarts after a crash or a reboot
+    /// without rebuilding (or moving) the agent, and how an [`Agent::unconfigured`] agent in
+    /// a `static` is first configured. Nothing large passes through the stack.
+    pub fn reset(
+        &mut self,
+        cost: TrackingCost<S, NX, NU, NO>,
+        config: AgentConfig<S, NU>,
+    ) -> Result<(), ConfigError> {
+        config.validate()?;
+        cost.validate()?;
+        self.solver.configure(config.ss)?;
+        self.solver.reset(self.dynamics.rest_control());
+        self.config = config;
+        self.cost = cost;
+        self.tick = 0;
+        self.x0 = [S::ZERO; NX];
+        self.heard.clear();
+        self.neighbours.clear();
+        zero_trajectory(&mut self.global);
+        self.has_global = false;
+        zero_trajectory(&mut self.dual);
+        self.held.clear();
+        self.dropped_copies = 0;
+        self.round = 0;
+        self.seq = 0;
+        Ok(())
     }
 
     /// This agent's id.
@@ -776,6 +857,14 @@ where
     pub fn dropped_copies(&self) -> u32 {
         self.dropped_copies
     }
+}
+
+/// Sets every state and control of `traj` to zero, in place.
+fn zero_trajectory<S: Scalar, const NX: usize, const NU: usize, const H: usize>(
+    traj: &mut Trajectory<S, NX, NU, H>,
+) {
+    traj.x.fill([S::ZERO; NX]);
+    traj.u.fill([S::ZERO; NU]);
 }
 
 /// `dual += (rho (x - y), mu (u - z))`; returns `(sum |x - y|^2, sum |u - z|^2)`.

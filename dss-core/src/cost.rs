@@ -295,7 +295,7 @@ pub struct TrackingCost<S, const NX: usize, const NU: usize, const NO: usize> {
 impl<S: Scalar, const NX: usize, const NU: usize, const NO: usize> TrackingCost<S, NX, NU, NO> {
     /// A cost with the given weights and goal, zero reference control, zero agent radius and no
     /// obstacles.
-    pub fn new(q: [S; NX], qf: [S; NX], r: [S; NU], x_ref: [S; NX]) -> Self {
+    pub const fn new(q: [S; NX], qf: [S; NX], r: [S; NU], x_ref: [S; NX]) -> Self {
         Self {
             q,
             qf,

@@ -138,6 +138,22 @@ impl<S: Scalar, const NU: usize> SsConfig<S, NU> {
         }
     }
 
+    /// The all-zero configuration of an unconfigured solver ([`Solver::unconfigured`]): no
+    /// samples, no horizon, no iterations. Not valid: a solve with it does nothing.
+    pub(crate) const fn unset() -> Self {
+        Self {
+            samples: 0,
+            horizon: 0,
+            iterations: 0,
+            sigma: [S::ZERO; NU],
+            alpha: S::ZERO,
+            shape: Shape::Mppi { eta: S::ZERO },
+            collision_penalty: S::ZERO,
+            bounds: None,
+            include_mean: false,
+        }
+    }
+
     /// Checks every field against the capacities `M` (samples) and `H` (horizon).
     pub fn validate<const H: usize, const M: usize>(&self) -> Result<(), ConfigError> {
         check_count("samples", self.samples, M)?;
@@ -221,8 +237,18 @@ pub struct Solver<S, const NU: usize, const B: usize, const H: usize, const M: u
 impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
     Solver<S, NU, B, H, M>
 {
-    /// A solver with a zero plan, or the field that is wrong.
+    /// A solver with a zero plan, or the field that is wrong. The same as
+    /// [`Solver::unconfigured`] followed by [`Solver::configure`].
     pub fn new(config: SsConfig<S, NU>) -> Result<Self, ConfigError> {
+        let mut solver = Self::unconfigured();
+        solver.configure(config)?;
+        Ok(solver)
+    }
+
+    /// A solver that is not configured yet: every field zero (a `static` of it costs no flash),
+    /// no samples and no horizon, so that a solve does nothing and every plan is empty.
+    /// [`Solver::configure`] makes it usable, in place.
+    pub const fn unconfigured() -> Self {
         const {
             assert!(
                 NU > 0 && B > 0 && H > 0 && M > 0,
@@ -230,9 +256,8 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             );
             assert!(M <= u32::MAX as usize, "sample indices are u32");
         }
-        config.validate::<H, M>()?;
-        Ok(Self {
-            config,
+        Self {
+            config: SsConfig::unset(),
             ws: Workspace {
                 plan: [[[S::ZERO; NU]; H]; B],
                 step_sum: [[[S::ZERO; NU]; H]; B],
@@ -240,7 +265,23 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
                 collisions: [0; M],
                 shifted: [S::ZERO; M],
             },
-        })
+        }
+    }
+
+    /// (Re)configures the solver in place, as [`Solver::new`] builds it: validates `config`,
+    /// then zeros the plan and the workspace. On error nothing changes. No part of the
+    /// workspace passes through the stack, so a solver in a `static` (or inside an agent in
+    /// one) can be set up on a small stack.
+    pub fn configure(&mut self, config: SsConfig<S, NU>) -> Result<(), ConfigError> {
+        config.validate::<H, M>()?;
+        self.config = config;
+        let ws = &mut self.ws;
+        ws.plan.as_flattened_mut().fill([S::ZERO; NU]);
+        ws.step_sum.as_flattened_mut().fill([S::ZERO; NU]);
+        ws.costs.fill(S::ZERO);
+        ws.collisions.fill(0);
+        ws.shifted.fill(S::ZERO);
+        Ok(())
     }
 
     /// The configuration.
@@ -307,7 +348,8 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
 
     /// Warm start for the next tick: every block drops its first step and repeats its last.
     pub fn shift(&mut self) {
-        let horizon = self.config.horizon;
+        // `max(1)`: an unconfigured solver (horizon 0) has nothing to shift.
+        let horizon = self.config.horizon.max(1);
         for block in self.ws.plan.iter_mut() {
             block.copy_within(1..horizon, 0);
         }

@@ -238,10 +238,13 @@ where
                 }
                 read_block(states, traj.x[..horizon].as_flattened_mut())?;
                 read_block(controls, traj.u[..horizon].as_flattened_mut())?;
-                // Steps beyond the horizon repeat the last one (never used, kept finite).
-                for t in horizon..H {
-                    traj.x[t] = traj.x[horizon - 1];
-                    traj.u[t] = traj.u[horizon - 1];
+                // Steps beyond the horizon repeat the last one (never used, kept finite); an
+                // unconfigured agent (horizon 0) has none.
+                if let Some(last) = horizon.checked_sub(1) {
+                    for t in horizon..H {
+                        traj.x[t] = traj.x[last];
+                        traj.u[t] = traj.u[last];
+                    }
                 }
                 self.hear_global(sender, &traj)
             }
