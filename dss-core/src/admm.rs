@@ -565,44 +565,57 @@ where
             }
         }
         heard.sort_unstable_by_key(|h| h.id);
-        let mut next: Vec<Neighbour<S, NX, NU, H>, B> = Vec::new();
-        let mut plans = [[[S::ZERO; NU]; H]; B];
-        let horizon = self.config.ss.horizon;
         let rest = self.dynamics.rest_control();
+        // The list is rearranged in place, each neighbour with its copy's plan (solver block
+        // k + 1): a neighbour is over 1 KiB at H = 30, and a second list on the stack would be
+        // the largest frame of a microcontroller's tick. First the neighbours that leave go
+        // (the order does not matter yet).
+        let mut k = 0;
+        while k < self.neighbours.len() {
+            if heard.iter().any(|h| h.id == self.neighbours[k].id) {
+                k += 1;
+            } else {
+                let last = self.neighbours.len() - 1;
+                self.neighbours.swap(k, last);
+                self.solver.swap_blocks(k + 1, last + 1);
+                self.neighbours.truncate(last);
+            }
+        }
+        // Then slot k gets the k-th heard agent: a neighbour that stays keeps its copy plan,
+        // global and duals; a new neighbour's copy starts at rest, with zero duals and no
+        // global. Slots before k hold other ids, so a staying neighbour is found at k or later.
         for (k, h) in heard.iter().enumerate() {
             let previous = self.neighbours.iter().position(|n| n.id == h.id);
-            let neighbour = match previous {
+            match previous {
                 Some(p) => {
-                    let mut n = self.neighbours[p];
+                    self.neighbours.swap(k, p);
+                    self.solver.swap_blocks(k + 1, p + 1);
+                    let n = &mut self.neighbours[k];
                     n.x0 = h.x0;
                     n.heard_tick = h.tick;
-                    plans[k + 1][..horizon].copy_from_slice(self.solver.plan(p + 1));
-                    n
                 }
                 None => {
-                    // New neighbour: its copy starts at rest, with zero duals and no global.
-                    for t in 0..horizon {
-                        plans[k + 1][t] = rest;
-                    }
-                    Neighbour {
+                    let neighbour = Neighbour {
                         id: h.id,
                         x0: h.x0,
                         heard_tick: h.tick,
                         global: None,
                         dual: Trajectory::zero(),
                         seeded: false,
+                    };
+                    // At most B - 1 neighbours stay and at most B - 1 are heard: this fits.
+                    if self.neighbours.push(neighbour).is_ok() {
+                        let last = self.neighbours.len() - 1;
+                        self.neighbours.swap(k, last);
+                        self.solver.swap_blocks(k + 1, last + 1);
                     }
+                    self.solver.plan_mut(k + 1).fill(rest);
                 }
-            };
-            let _ = next.push(neighbour); // heard holds at most B - 1
+            }
         }
-        for (k, plan) in plans.iter().enumerate().skip(1).take(next.len()) {
-            self.solver.plan_mut(k)[..horizon].copy_from_slice(&plan[..horizon]);
-        }
-        for k in next.len() + 1..B {
+        for k in self.neighbours.len() + 1..B {
             self.solver.reset_block(k, rest);
         }
-        self.neighbours = next;
         // Copies from agents that no longer hold one are aged out in `global_update`.
     }
 

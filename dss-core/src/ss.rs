@@ -316,6 +316,13 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         }
     }
 
+    /// Swaps the plans of blocks `a` and `b` (nothing if either is `>= B`).
+    pub(crate) fn swap_blocks(&mut self, a: usize, b: usize) {
+        if a < B && b < B {
+            self.ws.plan.swap(a, b);
+        }
+    }
+
     fn clamped(&self, mut u: [S; NU]) -> [S; NU] {
         if let Some(bounds) = &self.config.bounds {
             bounds.clamp(&mut u);
