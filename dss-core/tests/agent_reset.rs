@@ -262,3 +262,109 @@ fn solver_configure_is_new() {
     };
     assert_eq!(bits(&solver), bits(&new));
 }
+
+/// `select_neighbours` rearranges the neighbours in place: over a churning swarm (agents
+/// crossing, states lost), a neighbour that stays keeps its copy plan and a new one starts at
+/// rest, whatever the slots they move between.
+#[test]
+fn select_neighbours_keeps_each_copy_plan() {
+    type Small = Agent<f32, Unicycle, 3, 2, 0, 4, 15, 32>;
+    let n = 8;
+    let angle = |i: usize| i as f32 * std::f32::consts::TAU / n as f32;
+    let mut agents: Vec<Small> = (0..n)
+        .map(|i| {
+            let mut ss = SsConfig::new(32, 15, 2, [0.8, 0.8]);
+            ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
+            let mut c = AgentConfig::new(i as u16 + 1, ss, 0.05);
+            c.rounds = 2;
+            c.neighbour_radius = 1.6;
+            c.max_neighbours = 3;
+            let a = angle(i);
+            let goal = [-1.5 * a.cos(), -1.5 * a.sin(), 0.0];
+            let cost = TrackingCost::new([0.8, 0.8, 0.0], [10.0, 10.0, 0.0], [0.1, 0.05], goal);
+            Agent::new(Unicycle, cost, c).unwrap()
+        })
+        .collect();
+    let mut x: Vec<[f32; 3]> = (0..n)
+        .map(|i| [1.5 * angle(i).cos(), 1.5 * angle(i).sin(), angle(i) + 3.0])
+        .collect();
+    let lost = |t: u32, i: usize, j: usize| (t as usize * 7 + i * 3 + j * 5).is_multiple_of(4);
+    let (mut stayed, mut moved, mut joined, mut left) = (0, 0, 0, 0);
+    for t in 0..80u32 {
+        let mut states: Vec<Message<N>> = Vec::new();
+        for (i, a) in agents.iter_mut().enumerate() {
+            a.begin_tick(t, &x[i]).unwrap();
+            states.push(a.state_message(Encoding::Plain).unwrap());
+        }
+        for i in 0..n {
+            for j in 0..n {
+                if i != j && !lost(t, i, j) {
+                    agents[j].receive(&states[i]).unwrap();
+                }
+            }
+        }
+        for a in agents.iter_mut() {
+            let before: Vec<(u16, Vec<[f32; 2]>)> = a
+                .neighbours()
+                .collect::<Vec<_>>()
+                .into_iter()
+                .map(|id| (id, a.copy(id).unwrap().1.to_vec()))
+                .collect();
+            a.select_neighbours();
+            let after: Vec<u16> = a.neighbours().collect();
+            assert!(after.windows(2).all(|w| w[0] < w[1]), "ordered by id");
+            for (k, id) in after.iter().enumerate() {
+                let plan = a.copy(*id).unwrap().1;
+                match before.iter().position(|(b, _)| b == id) {
+                    Some(p) => {
+                        assert_eq!(plan, &before[p].1[..], "agent {} copy {id}", a.id());
+                        stayed += 1;
+                        moved += (p != k) as u32;
+                    }
+                    None => {
+                        assert!(plan.iter().all(|u| *u == [0.0, 0.0]));
+                        joined += 1;
+                    }
+                }
+            }
+            left += before.iter().filter(|(id, _)| !after.contains(id)).count();
+        }
+        for round in 0..2u16 {
+            let mut copies = Vec::new();
+            for a in agents.iter_mut() {
+                a.local_update(round, 3).unwrap();
+                for j in a.neighbours().collect::<Vec<_>>() {
+                    copies.extend(a.copy_message::<N>(j, Encoding::Plain).unwrap());
+                }
+            }
+            for m in &copies {
+                for a in agents.iter_mut() {
+                    let _ = a.receive(m);
+                }
+            }
+            let mut globals = Vec::new();
+            for a in agents.iter_mut() {
+                a.global_update();
+                globals.push(a.global_message::<N>(Encoding::Plain).unwrap());
+            }
+            for (i, m) in globals.iter().enumerate() {
+                for (j, a) in agents.iter_mut().enumerate() {
+                    if i != j && !lost(t + 1, i, j) {
+                        let _ = a.receive(m);
+                    }
+                }
+            }
+            for a in agents.iter_mut() {
+                a.dual_update();
+            }
+        }
+        for (i, a) in agents.iter().enumerate() {
+            x[i] = dss_core::Dynamics::step(&Unicycle, &x[i], &a.control(), 0.05);
+        }
+    }
+    // The swarm churned: neighbours stayed (some in another slot), joined and left.
+    assert!(
+        stayed > 100 && moved > 10 && joined > 20 && left > 20,
+        "stayed {stayed} moved {moved} joined {joined} left {left}"
+    );
+}
