@@ -225,6 +225,28 @@ pub struct Workspace<S, const NU: usize, const B: usize, const H: usize, const M
     shifted: [S; M],
 }
 
+impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
+    Workspace<S, NU, B, H, M>
+{
+    /// All zero: the workspace of a new solver.
+    const fn zeroed() -> Self {
+        const {
+            assert!(
+                NU > 0 && B > 0 && H > 0 && M > 0,
+                "capacities must be positive"
+            );
+            assert!(M <= u32::MAX as usize, "sample indices are u32");
+        }
+        Self {
+            plan: [[[S::ZERO; NU]; H]; B],
+            step_sum: [[[S::ZERO; NU]; H]; B],
+            costs: [S::ZERO; M],
+            collisions: [0; M],
+            shifted: [S::ZERO; M],
+        }
+    }
+}
+
 /// Stochastic-search solver: a validated [`SsConfig`] and its [`Workspace`].
 ///
 /// Capacities: `NU` controls per block, `B` blocks, horizon `H`, samples `M`.
@@ -238,33 +260,23 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
     Solver<S, NU, B, H, M>
 {
     /// A solver with a zero plan, or the field that is wrong. The same as
-    /// [`Solver::unconfigured`] followed by [`Solver::configure`].
+    /// [`Solver::unconfigured`] followed by [`Solver::configure`], built straight into the
+    /// returned value (a solver is large: 12 KiB at M = 1024, H = 30).
     pub fn new(config: SsConfig<S, NU>) -> Result<Self, ConfigError> {
-        let mut solver = Self::unconfigured();
-        solver.configure(config)?;
-        Ok(solver)
+        config.validate::<H, M>()?;
+        Ok(Self {
+            config,
+            ws: Workspace::zeroed(),
+        })
     }
 
     /// A solver that is not configured yet: every field zero (a `static` of it costs no flash),
     /// no samples and no horizon, so that a solve does nothing and every plan is empty.
     /// [`Solver::configure`] makes it usable, in place.
     pub const fn unconfigured() -> Self {
-        const {
-            assert!(
-                NU > 0 && B > 0 && H > 0 && M > 0,
-                "capacities must be positive"
-            );
-            assert!(M <= u32::MAX as usize, "sample indices are u32");
-        }
         Self {
             config: SsConfig::unset(),
-            ws: Workspace {
-                plan: [[[S::ZERO; NU]; H]; B],
-                step_sum: [[[S::ZERO; NU]; H]; B],
-                costs: [S::ZERO; M],
-                collisions: [0; M],
-                shifted: [S::ZERO; M],
-            },
+            ws: Workspace::zeroed(),
         }
     }
 
