@@ -11,11 +11,13 @@
 //! per tick. The board (console, UART, instruction counter, stack paint) is the [`Board`]
 //! trait; the drivers live in the binary (`src/main.rs`), one per QEMU machine.
 //!
-//! Two builds: the default one runs the reference solve and [`reference_agent`] (M = 64,
-//! H = 20, up to K = 4 neighbours); feature `paper-size` runs [`paper_agent`] (M = 1024,
+//! Two builds: the default one runs the reference solve and a [`ReferenceAgent`] (M = 64,
+//! H = 20, up to K = 4 neighbours); feature `paper-size` runs a [`PaperAgent`] (M = 1024,
 //! H = 30, K = 8) for the footprint and cost figures. Both end with a tick against K phantom
 //! neighbours, whose messages enter through the same receive path as UART bytes, so that the
-//! measured tick optimises B = K + 1 blocks.
+//! measured tick optimises B = K + 1 blocks. The agent is the caller's: [`run`] configures it
+//! in place ([`configure_agent`], [`Agent::reset`](dss_core::Agent::reset)), so that the
+//! firmware keeps it in a `static` (`.bss`), never built or moved on the stack.
 //!
 //! # Number type
 //!
@@ -198,26 +200,26 @@ pub const DT: f32 = 0.02;
 /// Seed of the agents' noise streams.
 pub const AGENT_SEED: u64 = 7;
 
-fn unicycle_agent<S: Scalar, const B: usize, const H: usize, const M: usize>(
-) -> Result<dss_core::Agent<S, Unicycle, 3, 2, 1, B, H, M>, dss_core::ConfigError> {
+/// The firmware agents' configuration (id 1): [`ROUNDS`] ADMM round of [`SS_ITERATIONS`] SS
+/// iterations per tick, Tsallis, M samples and horizon H, v in [-1.5, 1.5] m/s and omega in
+/// [-3, 3] rad/s.
+pub fn unicycle_config<S: Scalar, const H: usize, const M: usize>() -> dss_core::AgentConfig<S, 2> {
     let mut ss = SsConfig::new(M, H, SS_ITERATIONS, [c(0.8), c(0.8)]);
     ss.shape = Shape::tsallis_default();
     ss.bounds = Some(ControlBounds::symmetric([c(1.5), c(3.0)]));
     let mut config = dss_core::AgentConfig::new(1, ss, c(DT as f64));
     config.rounds = ROUNDS;
-    dss_core::Agent::new(Unicycle, unicycle_cost(), config)
+    config
 }
 
-/// A reference agent (id 1) at the origin heading for (3, 0): [`ROUNDS`] ADMM round of
-/// [`SS_ITERATIONS`] SS iterations per tick, Tsallis, the paper's unicycle weights, v in
-/// [-1.5, 1.5] m/s and omega in [-3, 3] rad/s.
-pub fn reference_agent<S: Scalar>() -> Result<ReferenceAgent<S>, dss_core::ConfigError> {
-    unicycle_agent()
-}
-
-/// The paper-size agent, configured like [`reference_agent`].
-pub fn paper_agent<S: Scalar>() -> Result<PaperAgent<S>, dss_core::ConfigError> {
-    unicycle_agent()
+/// Configures (or reboots) a firmware agent in place ([`dss_core::Agent::reset`]): id 1 at the
+/// origin heading for (3, 0), the paper's unicycle weights, [`unicycle_config`]. The agent
+/// itself is never built on the stack: the firmware keeps an
+/// [`Agent::unconfigured`](dss_core::Agent::unconfigured) one in a `static`.
+pub fn configure_agent<S: Scalar, const B: usize, const H: usize, const M: usize>(
+    agent: &mut dss_core::Agent<S, Unicycle, 3, 2, 1, B, H, M>,
+) -> Result<(), dss_core::ConfigError> {
+    agent.reset(unicycle_cost(), unicycle_config::<S, H, M>())
 }
 
 /// The agent of this build: [`ReferenceAgent`], or [`PaperAgent`] with feature `paper-size`.
@@ -237,10 +239,6 @@ pub mod variant {
     pub const LONE_TICKS: u32 = 5;
     /// The agent of this build.
     pub type FirmwareAgent<S> = super::ReferenceAgent<S>;
-    /// Builds it.
-    pub fn agent<S: dss_core::Scalar>() -> Result<FirmwareAgent<S>, dss_core::ConfigError> {
-        super::reference_agent()
-    }
 }
 
 /// The agent of this build: [`ReferenceAgent`], or [`PaperAgent`] with feature `paper-size`.
@@ -260,13 +258,10 @@ pub mod variant {
     pub const LONE_TICKS: u32 = 2;
     /// The agent of this build.
     pub type FirmwareAgent<S> = super::PaperAgent<S>;
-    /// Builds it.
-    pub fn agent<S: dss_core::Scalar>() -> Result<FirmwareAgent<S>, dss_core::ConfigError> {
-        super::paper_agent()
-    }
 }
 
-use variant::{FirmwareAgent, MSG_N};
+pub use variant::FirmwareAgent;
+use variant::MSG_N;
 
 /// Neighbours of the measured tick: K = B - 1 phantom agents.
 pub const PHANTOMS: usize = variant::B - 1;
@@ -674,11 +669,12 @@ fn control_tick<S: FwScalar, B: Board>(
 #[cfg(not(feature = "paper-size"))]
 #[inline(never)]
 fn reference_solve<S: FwScalar, B: Board>(board: &mut B) -> Result<(), Failure> {
-    // Used in place (see `control_loop`).
-    let mut made = ReferenceSolver::<S>::new(reference_config());
-    let Ok(solver) = made.as_mut() else {
-        return Err(Failure("config"));
-    };
+    // Built once, where it is used (10.8 KB), and configured in place.
+    let mut solver = ReferenceSolver::<S>::unconfigured();
+    solver
+        .configure(reference_config())
+        .map_err(|_| Failure("config"))?;
+    let solver = &mut solver;
     let mut meter = Meter::default();
     meter.start(board);
     solve_reference(solver).map_err(|_| Failure("solve"))?;
@@ -701,18 +697,17 @@ fn reference_solve<S: FwScalar, B: Board>(board: &mut B) -> Result<(), Failure> 
     Ok(())
 }
 
-/// The control loop: [`variant::LONE_TICKS`] ticks alone, then one with [`PHANTOMS`] phantom
-/// neighbours.
+/// The control loop: configures `agent` in place, runs [`variant::LONE_TICKS`] ticks alone,
+/// then one with [`PHANTOMS`] phantom neighbours.
 #[inline(never)]
-fn control_loop<S: FwScalar, B: Board>(board: &mut B, peak: &mut StackPeak) -> Result<(), Failure> {
-    // Used where Agent::new put it, inside the Result: moving it out would copy it (33 KiB at
-    // paper size) to a second stack slot. Agent::new builds its solver in a temporary and
-    // copies it in, so construction is the deepest point of the stack; the loop is measured
-    // apart.
-    let mut made = variant::agent::<S>();
-    let Ok(agent) = made.as_mut() else {
-        return Err(Failure("agent config"));
-    };
+fn control_loop<S: FwScalar, B: Board>(
+    board: &mut B,
+    agent: &mut FirmwareAgent<S>,
+    peak: &mut StackPeak,
+) -> Result<(), Failure> {
+    // In place: the agent (33 KiB at paper size) lives in the caller's storage (a `static` in
+    // the firmware) and never passes through the stack.
+    configure_agent(agent).map_err(|_| Failure("agent config"))?;
     peak.phase(board, "agent-setup");
     let mut link = Link::new();
     let mut x = [S::ZERO; 3];
@@ -762,13 +757,20 @@ fn control_loop<S: FwScalar, B: Board>(board: &mut B, peak: &mut StackPeak) -> R
 }
 
 /// The whole firmware program in number type `S` (a firmware binary passes
-/// [`FirmwareScalar`]); returns the exit code (0: every step succeeded).
+/// [`FirmwareScalar`]) with `agent` as the agent's storage (the firmware passes its `static`
+/// [`Agent::unconfigured`](dss_core::Agent::unconfigured) agent; whatever it holds, it is
+/// reset first); returns the exit code (0: every step succeeded).
 ///
 /// Output, one line each: a banner; `plan <hex>` (default build); `tick N ...` per control tick
 /// (fixed decimals); the UART counters; `done`. Lines starting `measure ` are measurements
 /// (instructions, stack per phase and at its peak) that depend on the compiler and QEMU, not on
 /// the algorithm; they are printed only when the board can measure them.
-pub fn run<S: FwScalar, B: Board>(board: &mut B, target: &str, machine: &str) -> i32 {
+pub fn run<S: FwScalar, B: Board>(
+    board: &mut B,
+    agent: &mut FirmwareAgent<S>,
+    target: &str,
+    machine: &str,
+) -> i32 {
     say(
         board,
         format_args!(
@@ -789,7 +791,7 @@ pub fn run<S: FwScalar, B: Board>(board: &mut B, target: &str, machine: &str) ->
         }
         peak.phase(board, "reference-solve");
     }
-    if let Err(Failure(what)) = control_loop::<S, B>(board, &mut peak) {
+    if let Err(Failure(what)) = control_loop::<S, B>(board, agent, &mut peak) {
         say(board, format_args!("error {what}\n"));
         return 1;
     }

@@ -54,7 +54,11 @@ fn main() {
 
     fn firmware<S: FwScalar>(uart: Option<&str>) -> i32 {
         let mut board = HostBoard::default();
-        let code = firmware_sim::run::<S, _>(&mut board, "host", "host");
+        // On the heap, as the firmware keeps it in a static.
+        let mut agent = Box::new(firmware_sim::FirmwareAgent::<S>::unconfigured(
+            dss_core::Unicycle,
+        ));
+        let code = firmware_sim::run::<S, _>(&mut board, &mut agent, "host", "host");
         std::io::stdout().flush().expect("stdout");
         if let Some(path) = uart {
             std::fs::write(path, &board.uart).expect("write the UART bytes");

@@ -263,8 +263,15 @@ impl Io {
     }
 }
 
-/// Runs the swarm agent until the host sends `Q`; returns the exit code.
-pub fn run_swarm<B: Board>(board: &mut B, target: &str, machine: &str) -> i32 {
+/// Runs the swarm agent until the host sends `Q`; returns the exit code. `agent` is the
+/// agent's storage (the firmware's `static` [`SwarmAgent::unconfigured`] agent): the init
+/// command configures it in place ([`dss_core::Agent::reset`]).
+pub fn run_swarm<B: Board>(
+    board: &mut B,
+    agent: &mut SwarmAgent,
+    target: &str,
+    machine: &str,
+) -> i32 {
     crate::say(
         board,
         format_args!(
@@ -294,12 +301,11 @@ pub fn run_swarm<B: Board>(board: &mut B, target: &str, machine: &str) -> i32 {
             }
         }
     };
-    // Used where it was built (see `control_loop` in lib.rs).
-    let mut made = SwarmAgent::new(Unicycle, config.cost.clone(), config.agent);
-    let Ok(agent) = made.as_mut() else {
+    // In place (see `control_loop` in lib.rs).
+    if agent.reset(config.cost.clone(), config.agent).is_err() {
         io.send(board, b'E', b"agent config");
         return 1;
-    };
+    }
     io.send(board, b'D', &[]);
     let (seed, encoding) = (config.seed, config.encoding);
     let mut rejected = 0u32;

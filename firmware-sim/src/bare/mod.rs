@@ -54,14 +54,28 @@ pub fn paint_stack(lo: usize) {
     }
 }
 
+/// The agent of this build.
+#[cfg(feature = "swarm")]
+type StoredAgent = firmware_sim::swarm::SwarmAgent;
+/// The agent of this build.
+#[cfg(not(feature = "swarm"))]
+type StoredAgent = firmware_sim::FirmwareAgent<firmware_sim::FirmwareScalar>;
+
+/// The agent, unconfigured until the firmware resets it in place: all zero, so it sits in
+/// `.bss` (static RAM, no flash) and is never built or moved on the stack.
+static mut AGENT: StoredAgent = StoredAgent::unconfigured(dss_core::Unicycle);
+
 fn firmware() -> ! {
+    // SAFETY: `firmware` runs once, from the reset entry, and never returns; no interrupt
+    // handler touches AGENT: this is the only reference to it, ever.
+    let agent = unsafe { &mut *core::ptr::addr_of_mut!(AGENT) };
     let mut b = board::Fw::init();
     #[cfg(feature = "swarm")]
-    let code = firmware_sim::swarm::run_swarm(&mut b, TARGET, MACHINE);
+    let code = firmware_sim::swarm::run_swarm(&mut b, agent, TARGET, MACHINE);
     #[cfg(not(feature = "swarm"))]
     let code = {
         counter_check(&mut b);
-        firmware_sim::run::<firmware_sim::FirmwareScalar, _>(&mut b, TARGET, MACHINE)
+        firmware_sim::run::<firmware_sim::FirmwareScalar, _>(&mut b, agent, TARGET, MACHINE)
     };
     semihosting::exit(code)
 }
