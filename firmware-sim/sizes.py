@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
 """Footprint and cost of the firmware builds, checked against firmware-sim/sizes.toml.
 
-Usage: sizes.py [--bless] SIZES_TOML RUN...
+Usage: sizes.py [--bless] [--limit BYTES] [--build TEXT] SIZES_TOML RUN...
   RUN is TARGET:VARIANT:MACHINE:ELF:STDOUT (one QEMU run of one build).
+  --limit BYTES: flash and RAM (static + stack high-water) of every run must each be at most
+  BYTES (a hard target, checked with --bless too). --build TEXT: what the runs are (the build
+  profile), written into SIZES_TOML's header by --bless.
 
 Flash is every allocated section with contents (vector table or boot code, .text, .rodata, and
 the initial values of .data); static RAM is .data + .bss + .uninit. The stack figures are the
@@ -16,6 +19,7 @@ it: instructions per SS iteration, per tick, for the reference solve, and their 
 
 import struct
 import sys
+import textwrap
 import tomllib
 
 SHF_WRITE, SHF_ALLOC = 0x1, 0x2
@@ -82,6 +86,13 @@ def main():
     args = sys.argv[1:]
     bless = "--bless" in args
     args = [a for a in args if a != "--bless"]
+    limit, build = None, None
+    while args and args[0] in ("--limit", "--build"):
+        if args[0] == "--limit":
+            limit = int(args[1])
+        else:
+            build = args[1]
+        args = args[2:]
     toml_path, runs = args[0], args[1:]
     try:
         recorded = tomllib.load(open(toml_path, "rb"))
@@ -126,10 +137,24 @@ def main():
                     print(f"  note: {target} {variant} {key} {v} vs {old[key]} recorded (+"
                           f"{100 * (v / old[key] - 1):.0f} %)")
     compare(now)
+    over = []
+    if limit is not None:
+        for target, variants in now.items():
+            for variant, fig in variants.items():
+                for key in ("flash", "ram"):
+                    ok = fig[key] <= limit
+                    print(f"{target} {variant}: {key} {fig[key]} B, "
+                          f"{'within' if ok else 'OVER'} the {limit} B target")
+                    if not ok:
+                        over.append(f"{target} {variant}: {key} {fig[key]} B is over the"
+                                    f" {limit} B target")
     if bless:
-        write(toml_path, now)
+        write(toml_path, now, build)
         print(f"wrote {toml_path}")
-        return 0
+        for f in over:
+            print("FAIL:", f, file=sys.stderr)
+        return 1 if over else 0
+    failures += over
     for f in failures:
         print("FAIL:", f, file=sys.stderr)
     return 1 if failures else 0
@@ -150,20 +175,24 @@ def compare(now):
                       f"  Fix32 {b:>12} ({b / (MHZ * 1e3):>9.2f} ms)  ratio {a / b:.2f}")
 
 
-def write(path, now):
+def write(path, now, build=None):
     lines = [
         "# Footprint and cost of the firmware per target and build, written by",
         "# `scripts/firmware.sh --bless`; scripts/firmware.sh fails when flash, ram_static,",
         "# stack_high_water or ram grows by more than 10 %. Bytes: flash = allocated sections with",
         "# contents (.vector_table/.init, .text, .rodata, .data's initial values); ram_static =",
-        "# .data + .bss + .uninit; stack_* = stack high-water marks (painted at reset, scanned after",
-        "# each phase: reference-solve, agent-setup = Agent::new, agent-loop = the control ticks);",
-        "# ram = ram_static + stack_high_water. instructions_* under QEMU -icount shift=0 for one",
-        "# control tick of 1 ADMM round x 2 SS iterations with K neighbours (k0: alone, k4/k8: phantom",
-        "# neighbours), its round, one SS iteration; compared, not checked. Number types: Fix32 on",
-        "# thumbv6m-none-eabi (the *-f32 builds: soft-float f32, for comparison), f32 elsewhere.",
-        "",
+        "# .data + .bss + .uninit (the agent itself is a static in .bss, configured in place);",
+        "# stack_* = stack high-water marks (painted at reset, scanned and repainted after each",
+        "# phase: reference-solve, agent-setup = Agent::reset of the static agent, agent-loop = the",
+        "# control ticks); ram = ram_static + stack_high_water. instructions_* under QEMU -icount",
+        "# shift=0 for one control tick of 1 ADMM round x 2 SS iterations with K neighbours (k0:",
+        "# alone, k4/k8: phantom neighbours), its round, one SS iteration; compared, not checked.",
+        "# Number types: Fix32 on thumbv6m-none-eabi (the *-f32 builds: soft-float f32, for",
+        "# comparison), f32 elsewhere.",
     ]
+    if build:
+        lines += [f"# {line}" for line in textwrap.wrap(build, 94)]
+    lines.append("")
     for target in sorted(now):
         for variant in sorted(now[target]):
             fig = now[target][variant]

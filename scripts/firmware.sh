@@ -4,7 +4,10 @@
 # starting `measure ` excluded), the reference plan against the host's (bit-identical), the
 # control ticks and the UART bytes against the host run of the same firmware program, each in
 # the build's number type, and flash / RAM / stack against firmware-sim/sizes.toml (fails on
-# > 10 % growth). Number types: f32 on the Cortex-M4F and RISC-V, Fix32 (Q16.16) on the
+# > 10 % growth). These are release builds (opt-level 3: the speed figures). The flashed build
+# is the profile `firmware` (opt-level "s"): the Cortex-M4F is built and checked a second time
+# with it (firmware-sim/sizes-opt-s.toml), and fails when its flash or its RAM (static + stack
+# high-water) is over 64 KiB. Number types: f32 on the Cortex-M4F and RISC-V, Fix32 (Q16.16) on the
 # Cortex-M0; the M0 is built a second time with feature `float` (soft-float f32, builds
 # `reference-f32`, `paper-size-f32`, expected files `*.f32.txt`) to compare the two: sizes.py
 # prints their instruction counts side by side with the ratio. The host binary runs both types.
@@ -202,12 +205,15 @@ fi
 step "footprint and cost (firmware-sim/sizes.toml)"
 bless_arg=()
 ((bless)) && bless_arg=(--bless)
-python3 firmware-sim/sizes.py "${bless_arg[@]}" firmware-sim/sizes.toml "${runs[@]}" || fail=1
+python3 firmware-sim/sizes.py "${bless_arg[@]}" \
+  --build 'Build: release (opt-level 3), the speed figures; the flashed build is profile `firmware`, firmware-sim/sizes-opt-s.toml.' \
+  firmware-sim/sizes.toml "${runs[@]}" || fail=1
 
-step "flash target: Cortex-M4F at opt-level \"s\" (profile firmware) <= 64 KiB, bit-identical"
+step "footprint target: Cortex-M4F at opt-level \"s\" (profile firmware), flash and RAM <= 64 KiB each, bit-identical"
 # The builds above are release (opt-level 3: the speed figures). The profile `firmware` (root
 # Cargo.toml) is the flashed build: same checks of outputs and bits, sizes in
-# firmware-sim/sizes-opt-s.toml (the same 10 % rule), and flash at most 64 KiB.
+# firmware-sim/sizes-opt-s.toml (the same 10 % rule), and flash and RAM (static + stack
+# high-water) at most 64 KiB each, for both builds (paper-size: the target; reference).
 t=thumbv7em-none-eabihf
 os_runs=()
 for v in "${variants[@]}"; do
@@ -238,20 +244,10 @@ for v in "${variants[@]}"; do
   os_runs+=("$t:$v:${machine[$t]}:$base.elf:$base.out")
 done
 if ((${#os_runs[@]})); then
-  python3 firmware-sim/sizes.py "${bless_arg[@]}" firmware-sim/sizes-opt-s.toml "${os_runs[@]}" || fail=1
-  python3 - firmware-sim/sizes-opt-s.toml <<'PY' || fail=1
-import sys, tomllib
-limit = 64 * 1024
-bad = 0
-for target, builds in tomllib.load(open(sys.argv[1], "rb")).items():
-    for variant, v in builds.items():
-        ok = v["flash"] <= limit
-        bad |= not ok
-        print(f"{target} {variant} (opt-level s): flash {v['flash']} B, {'within' if ok else 'OVER'} the 64 KiB target")
-sys.exit(1 if bad else 0)
-PY
+  python3 firmware-sim/sizes.py "${bless_arg[@]}" --limit 65536 \
+    --build 'Build: profile `firmware` (root Cargo.toml: release at opt-level "s"), the flashed build; scripts/firmware.sh also fails when flash or ram is over 65536 B (64 KiB).' \
+    firmware-sim/sizes-opt-s.toml "${os_runs[@]}" || fail=1
 fi
-
 if ((fail)); then
   echo "firmware check FAILED" >&2
   exit 1
