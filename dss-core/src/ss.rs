@@ -261,7 +261,7 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
 {
     /// A solver with a zero plan, or the field that is wrong. The same as
     /// [`Solver::unconfigured`] followed by [`Solver::configure`], built straight into the
-    /// returned value (a solver is large: 12 KiB at M = 1024, H = 30).
+    /// returned value (a solver is large: 10.8 KB at M = 1024, H = 30).
     pub fn new(config: SsConfig<S, NU>) -> Result<Self, ConfigError> {
         config.validate::<H, M>()?;
         Ok(Self {
