@@ -343,11 +343,13 @@ where
         Ok(agent)
     }
 
-    /// An agent that is not configured yet, built at compile time: every field zero (besides
-    /// `dynamics`, a unit struct for the models of this crate), so that a `static` of it lands
-    /// in `.bss` and costs no flash, and no part of it is ever built on the stack. On a
-    /// microcontroller the agent is such a `static` (firmware-sim takes its one `&mut` at
-    /// start-up), configured in place with [`Agent::reset`]:
+    /// An agent that is not configured yet, built at compile time: every field zero besides
+    /// `dynamics`. With a unit-struct model ([`Unicycle`](crate::Unicycle),
+    /// [`Dubins`](crate::Dubins)) a `static` of it is all zero, so it lands in `.bss`, costs no
+    /// flash and is never built on the stack (a model with nonzero parameters, such as a
+    /// [`Quadcopter`](crate::Quadcopter), would make the whole `static` initialised data, a
+    /// copy of it in flash). On a microcontroller the agent is such a `static` (firmware-sim
+    /// takes its one `&mut` at start-up), configured in place with [`Agent::reset`]:
     ///
     /// ```
     /// use dss_core::{Agent, AgentConfig, SsConfig, TrackingCost, Unicycle};
