@@ -102,6 +102,25 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
         }
     }
 
+    /// The all-zero configuration of an unconfigured agent ([`Agent::unconfigured`]). Not
+    /// valid: no rounds, no horizon, no samples.
+    const fn unset() -> Self {
+        Self {
+            id: 0,
+            ss: SsConfig::unset(),
+            rounds: 0,
+            rho: S::ZERO,
+            mu: S::ZERO,
+            neighbour_radius: S::ZERO,
+            max_neighbours: 0,
+            agent_radius: S::ZERO,
+            safety_margin: S::ZERO,
+            max_age: 0,
+            silent_hold: 0,
+            dt: S::ZERO,
+        }
+    }
+
     fn validate(&self) -> Result<(), ConfigError> {
         if self.rounds == 0 {
             return Err(ConfigError::NotPositive { field: "rounds" });
@@ -332,22 +351,52 @@ where
     S: Scalar,
     D: Dynamics<S, NX, NU>,
 {
-    /// Validates everything; the plan starts at the robot's rest control.
+    /// Validates everything; the plan starts at the robot's rest control. The same as
+    /// [`Agent::unconfigured`] followed by [`Agent::reset`]; to keep a large agent off the stack
+    /// (a microcontroller), put an unconfigured one in a `static` and reset it there.
     pub fn new(
         dynamics: D,
         cost: TrackingCost<S, NX, NU, NO>,
         config: AgentConfig<S, NU>,
     ) -> Result<Self, ConfigError> {
+        let mut agent = Self::unconfigured(dynamics);
+        agent.reset(cost, config)?;
+        Ok(agent)
+    }
+
+    /// An agent that is not configured yet, built at compile time: every field zero besides
+    /// `dynamics`. With a unit-struct model ([`Unicycle`](crate::Unicycle),
+    /// [`Dubins`](crate::Dubins)) a `static` of it is all zero, so it lands in `.bss`, costs no
+    /// flash and is never built on the stack (a model with nonzero parameters, such as a
+    /// [`Quadcopter`](crate::Quadcopter), would make the whole `static` initialised data, a
+    /// copy of it in flash). On a microcontroller the agent is such a `static` (firmware-sim
+    /// takes its one `&mut` at start-up), configured in place with [`Agent::reset`]:
+    ///
+    /// ```
+    /// use dss_core::{Agent, AgentConfig, SsConfig, TrackingCost, Unicycle};
+    ///
+    /// type Robot = Agent<f32, Unicycle, 3, 2, 0, 9, 30, 1024>; // about 33 KiB
+    /// static IDLE: Robot = Robot::unconfigured(Unicycle); // a constant
+    /// assert!(IDLE.plan().is_empty());
+    ///
+    /// let mut agent = Box::new(Robot::unconfigured(Unicycle));
+    /// let cost = TrackingCost::new([0.8, 0.8, 0.0], [10.0, 10.0, 0.0], [0.1, 0.05], [3.0, 0.0, 0.0]);
+    /// let config = AgentConfig::new(1, SsConfig::new(1024, 30, 2, [0.8, 0.8]), 0.02);
+    /// agent.reset(cost, config).unwrap();
+    /// assert_eq!(agent.plan().len(), 30);
+    /// ```
+    ///
+    /// Until [`Agent::reset`] configures it, it is an idle agent with id 0, horizon 0, no
+    /// samples and no neighbours: every method may be called and none panics, but it plans
+    /// nothing (its plan is empty, its control zero) and refuses every copy or global that
+    /// carries a trajectory.
+    pub const fn unconfigured(dynamics: D) -> Self {
         const { assert!(B >= 1, "B = 1 + the number of neighbours, at least 1") };
-        config.validate()?;
-        cost.validate()?;
-        let mut solver = Solver::new(config.ss)?;
-        solver.reset(dynamics.rest_control());
-        Ok(Self {
-            config,
+        Self {
+            config: AgentConfig::unset(),
             dynamics,
-            cost,
-            solver,
+            cost: TrackingCost::new([S::ZERO; NX], [S::ZERO; NX], [S::ZERO; NU], [S::ZERO; NX]),
+            solver: Solver::unconfigured(),
             tick: 0,
             x0: [S::ZERO; NX],
             heard: Vec::new(),
@@ -360,7 +409,43 @@ where
             dropped_copies: 0,
             round: 0,
             seq: 0,
-        })
+        }
+    }
+
+    /// Reboots the agent in place: validates `cost` and `config` as [`Agent::new`] does (the
+    /// same checks in the same order, the same [`ConfigError`]), then sets every field as
+    /// [`Agent::new`] would: the plan at the robot's rest control, no neighbours, no copies,
+    /// globals or duals, tick 0, sequence numbers from 0. The dynamics are kept. On error the
+    /// agent is unchanged.
+    ///
+    /// This is the whole state of an agent, so `reset` followed by the same calls gives the
+    /// same bits as a new agent; it is how a robot restarts after a crash or a reboot
+    /// without rebuilding (or moving) the agent, and how an [`Agent::unconfigured`] agent in
+    /// a `static` is first configured. Nothing large passes through the stack.
+    pub fn reset(
+        &mut self,
+        cost: TrackingCost<S, NX, NU, NO>,
+        config: AgentConfig<S, NU>,
+    ) -> Result<(), ConfigError> {
+        config.validate()?;
+        cost.validate()?;
+        self.solver.configure(config.ss)?;
+        self.solver.reset(self.dynamics.rest_control());
+        self.config = config;
+        self.cost = cost;
+        self.tick = 0;
+        self.x0 = [S::ZERO; NX];
+        self.heard.clear();
+        self.neighbours.clear();
+        self.silent.clear();
+        zero_trajectory(&mut self.global);
+        self.has_global = false;
+        zero_trajectory(&mut self.dual);
+        self.held.clear();
+        self.dropped_copies = 0;
+        self.round = 0;
+        self.seq = 0;
+        Ok(())
     }
 
     /// This agent's id.
@@ -500,43 +585,54 @@ where
         self.silent
             .retain(|s| tick.wrapping_sub(s.heard_tick) <= hold);
         for k in 0..self.neighbours.len() {
-            let n = self.neighbours[k];
-            let heard_now = heard.iter().any(|h| h.id == n.id);
-            if heard_now {
+            let n = &self.neighbours[k];
+            let (id, heard_tick, x0) = (n.id, n.heard_tick, n.x0);
+            if heard.iter().any(|h| h.id == id) {
                 continue;
             }
-            if self.tick.wrapping_sub(n.heard_tick) > self.config.max_age {
-                self.fall_silent(&n);
+            if tick.wrapping_sub(heard_tick) > self.config.max_age {
+                self.fall_silent(k);
                 continue;
             }
-            if let Some(entry) = self.candidate(n.id, &n.x0, n.heard_tick) {
+            if let Some(entry) = self.candidate(id, &x0, heard_tick) {
                 offer(&mut heard, entry, self.config.max_neighbours);
             }
         }
         heard.sort_unstable_by_key(|h| h.id);
-        let mut next: Vec<Neighbour<S, NX, NU, H>, B> = Vec::new();
-        let mut plans = [[[S::ZERO; NU]; H]; B];
-        let horizon = self.config.ss.horizon;
         let rest = self.dynamics.rest_control();
+        // The list is rearranged in place, each neighbour with its copy's plan (solver block
+        // k + 1): a neighbour is over 1 KiB at H = 30, and a second list on the stack would be
+        // the largest frame of a microcontroller's tick. First the neighbours that leave go
+        // (the order does not matter yet).
+        let mut k = 0;
+        while k < self.neighbours.len() {
+            if heard.iter().any(|h| h.id == self.neighbours[k].id) {
+                k += 1;
+            } else {
+                let last = self.neighbours.len() - 1;
+                self.neighbours.swap(k, last);
+                self.solver.swap_blocks(k + 1, last + 1);
+                self.neighbours.truncate(last);
+            }
+        }
+        // Then slot k gets the k-th heard agent: a neighbour that stays keeps its copy plan,
+        // global and duals; a new neighbour's copy starts at rest, with zero duals and no
+        // global. Slots before k hold other ids, so a staying neighbour is found at k or later.
         for (k, h) in heard.iter().enumerate() {
             let previous = self.neighbours.iter().position(|n| n.id == h.id);
-            let neighbour = match previous {
+            match previous {
                 Some(p) => {
-                    let mut n = self.neighbours[p];
-                    if h.tick == self.tick {
+                    self.neighbours.swap(k, p);
+                    self.solver.swap_blocks(k + 1, p + 1);
+                    let n = &mut self.neighbours[k];
+                    if h.tick == tick {
                         n.heard_x0 = h.x0;
                     }
                     n.x0 = h.x0;
                     n.heard_tick = h.tick;
-                    plans[k + 1][..horizon].copy_from_slice(self.solver.plan(p + 1));
-                    n
                 }
                 None => {
-                    // New neighbour: its copy starts at rest, with zero duals and no global.
-                    for t in 0..horizon {
-                        plans[k + 1][t] = rest;
-                    }
-                    Neighbour {
+                    let neighbour = Neighbour {
                         id: h.id,
                         x0: h.x0,
                         heard_tick: h.tick,
@@ -544,18 +640,20 @@ where
                         global: None,
                         dual: Trajectory::zero(),
                         seeded: false,
+                    };
+                    // At most B - 1 neighbours stay and at most B - 1 are heard: this fits.
+                    if self.neighbours.push(neighbour).is_ok() {
+                        let last = self.neighbours.len() - 1;
+                        self.neighbours.swap(k, last);
+                        self.solver.swap_blocks(k + 1, last + 1);
                     }
+                    self.solver.plan_mut(k + 1).fill(rest);
                 }
-            };
-            let _ = next.push(neighbour); // heard holds at most B - 1
+            }
         }
-        for (k, plan) in plans.iter().enumerate().skip(1).take(next.len()) {
-            self.solver.plan_mut(k)[..horizon].copy_from_slice(&plan[..horizon]);
-        }
-        for k in next.len() + 1..B {
+        for k in self.neighbours.len() + 1..B {
             self.solver.reset_block(k, rest);
         }
-        self.neighbours = next;
         // Copies from agents that no longer hold one are aged out in `global_update`.
     }
 
@@ -569,9 +667,10 @@ where
         self.silent.iter().map(|s| (s.id, s.position))
     }
 
-    /// Holds neighbour `n`, not heard for more than `max_age` ticks, as an obstacle at its last
-    /// heard position; when the list is full the farthest entry makes room if `n` is nearer.
-    fn fall_silent(&mut self, n: &Neighbour<S, NX, NU, H>) {
+    /// Holds neighbour `k`, not heard for more than `max_age` ticks, as an obstacle at its last
+    /// heard position; when the list is full the farthest entry makes room if it is nearer.
+    fn fall_silent(&mut self, k: usize) {
+        let n = &self.neighbours[k];
         let entry = Silent {
             id: n.id,
             position: self.dynamics.position(&n.heard_x0),
@@ -854,6 +953,14 @@ where
     pub fn dropped_copies(&self) -> u32 {
         self.dropped_copies
     }
+}
+
+/// Sets every state and control of `traj` to zero, in place.
+fn zero_trajectory<S: Scalar, const NX: usize, const NU: usize, const H: usize>(
+    traj: &mut Trajectory<S, NX, NU, H>,
+) {
+    traj.x.fill([S::ZERO; NX]);
+    traj.u.fill([S::ZERO; NU]);
 }
 
 /// `dual += (rho (x - y), mu (u - z))`; returns `(sum |x - y|^2, sum |u - z|^2)`.

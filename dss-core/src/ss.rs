@@ -146,6 +146,22 @@ impl<S: Scalar, const NU: usize> SsConfig<S, NU> {
         }
     }
 
+    /// The all-zero configuration of an unconfigured solver ([`Solver::unconfigured`]): no
+    /// samples, no horizon, no iterations. Not valid: a solve with it does nothing.
+    pub(crate) const fn unset() -> Self {
+        Self {
+            samples: 0,
+            horizon: 0,
+            iterations: 0,
+            sigma: [S::ZERO; NU],
+            alpha: S::ZERO,
+            shape: Shape::Mppi { eta: S::ZERO },
+            collision_penalty: S::ZERO,
+            bounds: None,
+            include_mean: false,
+        }
+    }
+
     /// Checks every field against the capacities `M` (samples) and `H` (horizon).
     pub fn validate<const H: usize, const M: usize>(&self) -> Result<(), ConfigError> {
         check_count("samples", self.samples, M)?;
@@ -217,6 +233,28 @@ pub struct Workspace<S, const NU: usize, const B: usize, const H: usize, const M
     shifted: [S; M],
 }
 
+impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
+    Workspace<S, NU, B, H, M>
+{
+    /// All zero: the workspace of a new solver.
+    const fn zeroed() -> Self {
+        const {
+            assert!(
+                NU > 0 && B > 0 && H > 0 && M > 0,
+                "capacities must be positive"
+            );
+            assert!(M <= u32::MAX as usize, "sample indices are u32");
+        }
+        Self {
+            plan: [[[S::ZERO; NU]; H]; B],
+            step_sum: [[[S::ZERO; NU]; H]; B],
+            costs: [S::ZERO; M],
+            collisions: [0; M],
+            shifted: [S::ZERO; M],
+        }
+    }
+}
+
 /// Stochastic-search solver: a validated [`SsConfig`] and its [`Workspace`].
 ///
 /// Capacities: `NU` controls per block, `B` blocks, horizon `H`, samples `M`.
@@ -229,26 +267,41 @@ pub struct Solver<S, const NU: usize, const B: usize, const H: usize, const M: u
 impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
     Solver<S, NU, B, H, M>
 {
-    /// A solver with a zero plan, or the field that is wrong.
+    /// A solver with a zero plan, or the field that is wrong. The same as
+    /// [`Solver::unconfigured`] followed by [`Solver::configure`], built straight into the
+    /// returned value (a solver is large: 10.8 KB at M = 1024, H = 30).
     pub fn new(config: SsConfig<S, NU>) -> Result<Self, ConfigError> {
-        const {
-            assert!(
-                NU > 0 && B > 0 && H > 0 && M > 0,
-                "capacities must be positive"
-            );
-            assert!(M <= u32::MAX as usize, "sample indices are u32");
-        }
         config.validate::<H, M>()?;
         Ok(Self {
             config,
-            ws: Workspace {
-                plan: [[[S::ZERO; NU]; H]; B],
-                step_sum: [[[S::ZERO; NU]; H]; B],
-                costs: [S::ZERO; M],
-                collisions: [0; M],
-                shifted: [S::ZERO; M],
-            },
+            ws: Workspace::zeroed(),
         })
+    }
+
+    /// A solver that is not configured yet: every field zero (a `static` of it costs no flash),
+    /// no samples and no horizon, so that a solve does nothing and every plan is empty.
+    /// [`Solver::configure`] makes it usable, in place.
+    pub const fn unconfigured() -> Self {
+        Self {
+            config: SsConfig::unset(),
+            ws: Workspace::zeroed(),
+        }
+    }
+
+    /// (Re)configures the solver in place, as [`Solver::new`] builds it: validates `config`,
+    /// then zeros the plan and the workspace. On error nothing changes. No part of the
+    /// workspace passes through the stack, so a solver in a `static` (or inside an agent in
+    /// one) can be set up on a small stack.
+    pub fn configure(&mut self, config: SsConfig<S, NU>) -> Result<(), ConfigError> {
+        config.validate::<H, M>()?;
+        self.config = config;
+        let ws = &mut self.ws;
+        ws.plan.as_flattened_mut().fill([S::ZERO; NU]);
+        ws.step_sum.as_flattened_mut().fill([S::ZERO; NU]);
+        ws.costs.fill(S::ZERO);
+        ws.collisions.fill(0);
+        ws.shifted.fill(S::ZERO);
+        Ok(())
     }
 
     /// The configuration.
@@ -280,6 +333,13 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
                 true
             }
             None => false,
+        }
+    }
+
+    /// Swaps the plans of blocks `a` and `b` (nothing if either is `>= B`).
+    pub(crate) fn swap_blocks(&mut self, a: usize, b: usize) {
+        if a < B && b < B {
+            self.ws.plan.swap(a, b);
         }
     }
 
@@ -315,7 +375,8 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
 
     /// Warm start for the next tick: every block drops its first step and repeats its last.
     pub fn shift(&mut self) {
-        let horizon = self.config.horizon;
+        // `max(1)`: an unconfigured solver (horizon 0) has nothing to shift.
+        let horizon = self.config.horizon.max(1);
         for block in self.ws.plan.iter_mut() {
             block.copy_within(1..horizon, 0);
         }
