@@ -224,98 +224,58 @@ where
                 let running: Vec<bool> = down.iter().map(Option::is_none).collect();
                 let positions: Vec<[f64; 3]> =
                     states.iter().map(|x| position(&dynamics, x)).collect();
-                let outboxes: Vec<Vec<Vec<u8>>> = agents
-                    .par_iter_mut()
-                    .zip(states.par_iter())
-                    .zip(running.par_iter())
-                    .map(|((agent, x), &run)| {
-                        if !run {
-                            return Vec::new();
-                        }
-                        agent.begin_tick(tick, x).expect("true states are finite");
+                // One radio exchange: every running agent's outbox out, the deliveries in.
+                let mut exchange_phase = |agents: &mut [Box<SwarmAgent<D, NX, NU>>], outboxes| {
+                    inbox.add(&exchange(
+                        &mut radio,
+                        agents,
+                        &running,
+                        &mut guards,
+                        key,
+                        outboxes,
+                        &positions,
+                    ))
+                };
+                let outboxes = on_running(&mut agents, &running, |i, agent| {
+                    agent
+                        .begin_tick(tick, &states[i])
+                        .expect("true states are finite");
+                    vec![frame(
+                        &agent.state_message::<MSG_CAPACITY>(encoding).expect("fits"),
+                        key,
+                    )]
+                });
+                exchange_phase(&mut agents, outboxes);
+                on_running(&mut agents, &running, |_, a| a.select_neighbours());
+                for round in 0..scenario.admm_rounds as u16 {
+                    let outboxes = on_running(&mut agents, &running, |_, agent| {
+                        // A non-finite state was refused by begin_tick, so the solve runs.
+                        let _ = agent.local_update(round, options.seed);
+                        let neighbours: Vec<u16> = agent.neighbours().collect();
+                        neighbours
+                            .into_iter()
+                            .filter_map(|j| {
+                                agent
+                                    .copy_message::<MSG_CAPACITY>(j, encoding)
+                                    .expect("fits")
+                            })
+                            .map(|m| frame(&m, key))
+                            .collect()
+                    });
+                    exchange_phase(&mut agents, outboxes);
+                    let outboxes = on_running(&mut agents, &running, |_, agent| {
+                        agent.global_update();
                         vec![frame(
-                            &agent.state_message::<MSG_CAPACITY>(encoding).expect("fits"),
+                            &agent
+                                .global_message::<MSG_CAPACITY>(encoding)
+                                .expect("fits"),
                             key,
                         )]
-                    })
-                    .collect();
-                inbox.add(&exchange(
-                    &mut radio,
-                    &mut agents,
-                    &running,
-                    &mut guards,
-                    key,
-                    outboxes,
-                    &positions,
-                ));
-                agents
-                    .par_iter_mut()
-                    .zip(running.par_iter())
-                    .filter(|(_, &run)| run)
-                    .for_each(|(a, _)| a.select_neighbours());
-                for round in 0..scenario.admm_rounds as u16 {
-                    let outboxes: Vec<Vec<Vec<u8>>> = agents
-                        .par_iter_mut()
-                        .zip(running.par_iter())
-                        .map(|(agent, &run)| {
-                            if !run {
-                                return Vec::new();
-                            }
-                            // A non-finite state was refused by begin_tick, so the solve runs.
-                            let _ = agent.local_update(round, options.seed);
-                            let neighbours: Vec<u16> = agent.neighbours().collect();
-                            neighbours
-                                .into_iter()
-                                .filter_map(|j| {
-                                    agent
-                                        .copy_message::<MSG_CAPACITY>(j, encoding)
-                                        .expect("fits")
-                                })
-                                .map(|m| frame(&m, key))
-                                .collect()
-                        })
-                        .collect();
-                    inbox.add(&exchange(
-                        &mut radio,
-                        &mut agents,
-                        &running,
-                        &mut guards,
-                        key,
-                        outboxes,
-                        &positions,
-                    ));
-                    let outboxes: Vec<Vec<Vec<u8>>> = agents
-                        .par_iter_mut()
-                        .zip(running.par_iter())
-                        .map(|(agent, &run)| {
-                            if !run {
-                                return Vec::new();
-                            }
-                            agent.global_update();
-                            vec![frame(
-                                &agent
-                                    .global_message::<MSG_CAPACITY>(encoding)
-                                    .expect("fits"),
-                                key,
-                            )]
-                        })
-                        .collect();
-                    inbox.add(&exchange(
-                        &mut radio,
-                        &mut agents,
-                        &running,
-                        &mut guards,
-                        key,
-                        outboxes,
-                        &positions,
-                    ));
-                    agents
-                        .par_iter_mut()
-                        .zip(running.par_iter())
-                        .filter(|(_, &run)| run)
-                        .for_each(|(a, _)| {
-                            a.dual_update();
-                        });
+                    });
+                    exchange_phase(&mut agents, outboxes);
+                    on_running(&mut agents, &running, |_, a| {
+                        a.dual_update();
+                    });
                 }
                 let controls: Vec<Option<[f32; NU]>> = agents
                     .iter()
@@ -384,6 +344,25 @@ where
         result.inbox = Some(inbox);
     }
     result
+}
+
+/// `f(index, agent)` for every running agent, in parallel; `T::default()` for the others.
+fn on_running<A: Send, T: Send + Default>(
+    agents: &mut [A],
+    running: &[bool],
+    f: impl Fn(usize, &mut A) -> T + Sync + Send,
+) -> Vec<T> {
+    agents
+        .par_iter_mut()
+        .enumerate()
+        .map(|(i, agent)| {
+            if running[i] {
+                f(i, agent)
+            } else {
+                T::default()
+            }
+        })
+        .collect()
 }
 
 /// The frame of `msg`: plain, or authenticated under `key`.
