@@ -598,6 +598,8 @@ mod tests {
     }
 
     fn check_elementary<S: Scalar>(ulp: f64, slack: f64) {
+        // A sparser sweep under Miri (it interprets every evaluation).
+        let stride = if cfg!(miri) { 41.0 } else { 1.0 };
         let tol = slack * ulp;
         let mut x = -200.0;
         while x < 200.0 {
@@ -606,21 +608,21 @@ mod tests {
             let (s, c) = v.sin_cos();
             close(s, xv.sin(), tol, "sin");
             close(c, xv.cos(), tol, "cos");
-            x += 0.0173;
+            x += 0.0173 * stride;
         }
         let mut x = -30.0;
         while x < 10.0 {
             let v = S::from_f64(x);
             let want = v.to_f64().exp();
             close(v.exp(), want, tol + want * 4e-9, "exp");
-            x += 0.0071;
+            x += 0.0071 * stride;
         }
         let mut x = 1e-4;
         while x < 20000.0 {
             let v = S::from_f64(x);
             close(v.ln(), v.to_f64().ln(), tol, "ln");
             close(v.sqrt(), v.to_f64().sqrt(), tol, "sqrt");
-            x *= 1.013;
+            x *= if cfg!(miri) { 1.6 } else { 1.013 };
         }
     }
 

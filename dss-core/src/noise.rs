@@ -199,6 +199,8 @@ mod tests {
     }
 
     #[test]
+    // Miri: 400,000 draws (the statistics need them), minutes in the interpreter.
+    #[cfg_attr(miri, ignore)]
     fn sampled_moments_and_tails() {
         let mut stream = NoiseKey::new(7).stream(3);
         let n = 400_000;

@@ -279,6 +279,8 @@ mod tests {
 
     #[test]
     fn fast_sin_cos_is_accurate() {
+        // A sparser sweep under Miri (it interprets every evaluation).
+        let stride: f32 = if cfg!(miri) { 101.0 } else { 1.0 };
         let mut worst = 0.0f64;
         let mut x = -8000.0f32;
         while x < 8000.0 {
@@ -287,7 +289,7 @@ mod tests {
             worst = worst
                 .max((s as f64 - xd.sin()).abs())
                 .max((c as f64 - xd.cos()).abs());
-            x += 0.0137;
+            x += 0.0137 * stride;
         }
         assert!(worst < 2e-7 * 8.0, "worst abs error {worst}"); // 2e-7 near 0, a few ulp of x far out
         let mut worst_near = 0.0f64;
@@ -297,7 +299,7 @@ mod tests {
             worst_near = worst_near
                 .max((s as f64 - (x as f64).sin()).abs())
                 .max((c as f64 - (x as f64).cos()).abs());
-            x += 0.000_37;
+            x += 0.000_37 * stride;
         }
         assert!(worst_near < 2e-7, "worst abs error near zero {worst_near}");
         assert!(Scalar::sin_cos(f32::NAN).0.is_nan());

@@ -46,6 +46,8 @@ mod tests {
     }
 
     #[test]
+    // Miri: tens of thousands of Euler steps (minutes in the interpreter); safe arithmetic only.
+    #[cfg_attr(miri, ignore)]
     fn constant_rate_turn_follows_the_circle() {
         let (v, w, dt) = (2.0f64, 0.5, 1e-4);
         let mut x = [0.0f64, 0.0, 0.0, v];

@@ -88,7 +88,8 @@ mod tests {
         x[8] = 0.7; // any yaw hovers
         let start = x;
         let u = quad.rest_control();
-        for _ in 0..500 {
+        // Fewer steps under Miri (it interprets every one of them).
+        for _ in 0..if cfg!(miri) { 25 } else { 500 } {
             x = quad.step(&x, &u, 0.02);
         }
         for (a, b) in x.iter().zip(start.iter()) {

@@ -40,6 +40,8 @@ mod tests {
     }
 
     #[test]
+    // Miri: tens of thousands of Euler steps (minutes in the interpreter); safe arithmetic only.
+    #[cfg_attr(miri, ignore)]
     fn constant_rate_turn_follows_the_circle() {
         // v = 1, omega = 1: a circle of radius 1 about (0, 1). Euler's error is O(dt) per
         // revolution; at dt = 1e-4 a quarter turn stays within 1e-4 of the circle.

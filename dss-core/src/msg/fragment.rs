@@ -376,7 +376,8 @@ mod tests {
 
     #[test]
     fn even_split_covers_the_frame() {
-        for len in 1..600usize {
+        // Every 37th length under Miri (it interprets every split).
+        for len in (1..600usize).step_by(if cfg!(miri) { 37 } else { 1 }) {
             for mtu in [9usize, 10, 16, 32, 127, 251] {
                 let Ok(count) = fragment_count(len, mtu) else {
                     continue;
