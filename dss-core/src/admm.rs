@@ -639,6 +639,11 @@ where
 
     /// Phase 2: the global `y_i, z_i` = the mean of this agent's own trajectory and the copies of
     /// it that are fresh (received within `max_age` ticks). Returns it, to be broadcast.
+    ///
+    /// Every copy is finite, but copies near the largest number (a faulty or hostile neighbour)
+    /// can overflow the sum: then the mean is taken as a sum of scaled terms, and if even that
+    /// is not finite the copies are left out (the global is the own trajectory, as with no
+    /// copies). Inputs whose sum does not overflow take the plain sum, bit for bit as before.
     pub fn global_update(&mut self) -> (&Trajectory<S, NX, NU, H>, u32) {
         let horizon = self.config.ss.horizon;
         let own = self.own_trajectory();
@@ -668,10 +673,41 @@ where
                 self.global.u[t][k] = sum.u[t][k] * scale;
             }
         }
+        if !self.global.is_finite(horizon) {
+            self.global = self.scaled_mean(&own, scale);
+        }
+        if !self.global.is_finite(horizon) {
+            self.global = own;
+            count = 1;
+        }
         // With no copy of this agent anywhere there is nothing to agree on: no consensus term for
         // the own block (it would only hold the plan back towards the previous round's).
         self.has_global = count > 1;
         (&self.global, count - 1)
+    }
+
+    /// The mean of `own` and the held copies as a sum of terms each scaled by `scale` first
+    /// (no overflow of the sum of terms below the largest number; the fallback of
+    /// [`Agent::global_update`]).
+    fn scaled_mean(&self, own: &Trajectory<S, NX, NU, H>, scale: S) -> Trajectory<S, NX, NU, H> {
+        let mut mean = Trajectory::zero();
+        for t in 0..self.config.ss.horizon.min(H) {
+            for k in 0..NX {
+                mean.x[t][k] = own.x[t][k] * scale;
+            }
+            for k in 0..NU {
+                mean.u[t][k] = own.u[t][k] * scale;
+            }
+            for (_, copy) in self.held.iter() {
+                for k in 0..NX {
+                    mean.x[t][k] += copy.value.x[t][k] * scale;
+                }
+                for k in 0..NU {
+                    mean.u[t][k] += copy.value.u[t][k] * scale;
+                }
+            }
+        }
+        mean
     }
 
     /// Phase 3 inbox: neighbour `sender`'s global. Ignored (Ok) if `sender` is not a neighbour

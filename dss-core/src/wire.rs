@@ -41,8 +41,9 @@ pub enum OutboxError {
         /// The capacity `N`.
         capacity: usize,
     },
-    /// A value to send is NaN or infinite (the agent's own numbers are always finite, so this
-    /// points at a bug).
+    /// A value to send is NaN or infinite, or beyond the `f32` range. The agent keeps its
+    /// numbers finite whatever it receives; this happens only when the state given to
+    /// [`Agent::begin_tick`] is itself so large that rolling it out overflows.
     NonFinite,
 }
 
@@ -81,7 +82,8 @@ impl From<QuantiseError> for OutboxError {
     }
 }
 
-/// Writes `values` as one block.
+/// Writes `values` as one block; a value that is not finite as `f32` is
+/// [`OutboxError::NonFinite`] in either encoding (a receiver would refuse it).
 fn block<S: Scalar, const N: usize>(
     values: impl Iterator<Item = S> + Clone,
     encoding: Encoding,
@@ -89,11 +91,14 @@ fn block<S: Scalar, const N: usize>(
     let mut buf: Vec<f32, N> = Vec::new();
     let needed = values.clone().count();
     for v in values {
-        buf.push(v.to_f64() as f32)
-            .map_err(|_| OutboxError::Capacity {
-                needed,
-                capacity: N,
-            })?;
+        let v = v.to_f64() as f32;
+        if !v.is_finite() {
+            return Err(OutboxError::NonFinite);
+        }
+        buf.push(v).map_err(|_| OutboxError::Capacity {
+            needed,
+            capacity: N,
+        })?;
     }
     Ok(match encoding {
         Encoding::Plain => Values::plain(&buf)?,
@@ -245,6 +250,34 @@ where
                 }
                 self.hear_global(sender, &traj)
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_block_refuses_what_a_receiver_would_refuse() {
+        for encoding in [Encoding::Plain, Encoding::Quantised] {
+            let ok: Result<Values<4>, _> = block([1.0f32, -2.0].into_iter(), encoding);
+            assert_eq!(ok.map(|v| v.len()), Ok(2));
+            for bad in [f32::INFINITY, f32::NAN] {
+                let r: Result<Values<4>, _> = block([1.0, bad].into_iter(), encoding);
+                assert_eq!(r, Err(OutboxError::NonFinite), "{encoding:?}");
+            }
+            // An f64 beyond the f32 range becomes an f32 infinity.
+            let r: Result<Values<4>, _> = block([1e300f64].into_iter(), encoding);
+            assert_eq!(r, Err(OutboxError::NonFinite), "{encoding:?}");
+            let r: Result<Values<1>, _> = block([1.0f32, 2.0].into_iter(), encoding);
+            assert_eq!(
+                r,
+                Err(OutboxError::Capacity {
+                    needed: 2,
+                    capacity: 1
+                })
+            );
         }
     }
 }
