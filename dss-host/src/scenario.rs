@@ -317,14 +317,14 @@ pub struct ScenarioError {
 
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.line {
-            Some(line) => write!(
-                f,
-                "{}:{}: `{}`: {}",
-                self.file, line, self.key, self.message
-            ),
-            None => write!(f, "{}: `{}`: {}", self.file, self.key, self.message),
+        write!(f, "{}", self.file)?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
         }
+        if !self.key.is_empty() {
+            write!(f, ": `{}`", self.key)?;
+        }
+        write!(f, ": {}", self.message)
     }
 }
 
@@ -337,12 +337,7 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn err(&self, key: &str, span: Range<usize>, message: impl Into<String>) -> ScenarioError {
-        let line = (span.end > 0).then(|| {
-            self.src[..span.start.min(self.src.len())]
-                .matches('\n')
-                .count()
-                + 1
-        });
+        let line = (span.end > 0).then(|| line_at(self.src, span.start));
         ScenarioError {
             file: self.file.to_string(),
             line,
@@ -369,11 +364,16 @@ impl Checker<'_> {
     ) -> Result<f64, ScenarioError> {
         let x = *v.get_ref();
         let below = if open_lo { x <= lo } else { x < lo };
-        if !x.is_finite() || below || x > hi {
+        if !fits_f32(x) || below || x > hi {
             let range = if open_lo {
                 format!("({lo}, {hi}]")
             } else {
                 format!("[{lo}, {hi}]")
+            };
+            let x = if x.is_finite() && x.abs() >= 1e9 {
+                format!("{x:e}")
+            } else {
+                x.to_string()
             };
             return Err(self.err(
                 key,
@@ -399,19 +399,218 @@ impl Checker<'_> {
                 format!("needs {len} numbers, has {}", x.len()),
             ));
         }
-        if let Some(bad) = x
-            .iter()
-            .find(|e| !e.is_finite() || (non_negative && **e < 0.0))
-        {
-            let what = if non_negative {
-                "finite and >= 0"
+        for &e in x {
+            let why = if !e.is_finite() {
+                format!("{e} is not a finite number")
+            } else if !fits_f32(e) {
+                format!("{e:e} is outside the f32 range of the agents (|x| <= 3.4e38)")
+            } else if non_negative && e < 0.0 {
+                format!("{e} is negative (must be >= 0)")
             } else {
-                "finite"
+                continue;
             };
-            return Err(self.err(key, v.span(), format!("{bad} is not {what}")));
+            return Err(self.err(key, v.span(), why));
         }
         Ok(x.clone())
     }
+}
+
+/// The 1-based line holding byte `at` of `src` (clamped to the text).
+fn line_at(src: &str, at: usize) -> usize {
+    let at = at.min(src.len());
+    src.as_bytes()[..at].iter().filter(|b| **b == b'\n').count() + 1
+}
+
+/// Every number of a scenario goes to the agent core as `f32`: finite there, not only in `f64`.
+fn fits_f32(x: f64) -> bool {
+    x.is_finite() && (x as f32).is_finite()
+}
+
+/// The dotted path of the table a line belongs to: the last `[table]` or `[[array]]` header at
+/// or before line `line` (1-based), an array entry numbered `name[i]`, as the checks name keys.
+fn table_path(src: &str, line: usize) -> String {
+    let mut path = String::new();
+    let mut entries: std::collections::HashMap<String, usize> = Default::default();
+    for text in src.lines().take(line) {
+        let t = text.trim();
+        if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+            let name = name.trim().to_string();
+            let i = entries.entry(name.clone()).or_insert(0);
+            path = format!("{name}[{i}]");
+            *i += 1;
+        } else if let Some(name) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
+            path = name.trim().to_string();
+        }
+    }
+    path
+}
+
+/// A bare key as written (quotes dropped).
+fn bare(key: &str) -> String {
+    key.trim().trim_matches('"').trim_matches('\'').to_string()
+}
+
+/// The key a TOML error at byte `at` is about: the key of its line (with the key inside an inline
+/// table when the error points there), or the table of a header line.
+fn key_at(src: &str, at: usize) -> String {
+    let mut at = at.min(src.len());
+    while !src.is_char_boundary(at) {
+        at -= 1;
+    }
+    let line = line_at(src, at);
+    let start = src[..at].rfind('\n').map_or(0, |i| i + 1);
+    let text = src[start..].lines().next().unwrap_or("");
+    let t = text.trim();
+    if t.starts_with('[') {
+        return bare(t.trim_start_matches('[').split(']').next().unwrap_or(""));
+    }
+    let Some((left, right)) = text.split_once('=') else {
+        return String::new();
+    };
+    let mut key = bare(left);
+    // Inside an inline table `k = { a = 1, b = 2 }`: the key left of the last `=` before `at`.
+    let col = at.saturating_sub(start).min(text.len());
+    let before = text.get(..col).unwrap_or(text);
+    if before.len() > left.len() + 1 && right.trim_start().starts_with('{') {
+        if let Some(eq) = before.rfind('=').filter(|&eq| eq > left.len()) {
+            let inner = before[..eq].rsplit(['{', ',']).next().unwrap_or("");
+            if !inner.trim().is_empty() {
+                key = format!("{key}.{}", bare(inner));
+            }
+        }
+    }
+    let table = table_path(src, line);
+    if table.is_empty() {
+        key
+    } else {
+        format!("{table}.{key}")
+    }
+}
+
+/// Rewords a message of the TOML reader in the terms of the file (keys, integers, numbers).
+fn reword(message: &str) -> String {
+    let mut m = message.trim().replace('\n', "; ");
+    for (from, to) in [
+        ("expected i64", "expected an integer"),
+        ("expected f64", "expected a number"),
+        ("expected a sequence", "expected an array"),
+        ("expected struct", "expected a table"),
+        ("wanted string or table", "invalid type, expected a string"),
+        (", expected nothing", ""),
+    ] {
+        m = m.replace(from, to);
+    }
+    m
+}
+
+/// A TOML reading error (syntax, type, unknown or missing key) as a [`ScenarioError`]: the line
+/// it points at and the dotted key.
+fn toml_error(file: &str, src: &str, e: &toml::de::Error) -> ScenarioError {
+    let message = e.message();
+    let span = e.span().unwrap_or(0..0);
+    let error = |line: usize, key: String, message: String| ScenarioError {
+        file: file.to_string(),
+        line: Some(line),
+        key,
+        message,
+    };
+    if let Some(field) = message
+        .strip_prefix("missing field `")
+        .and_then(|r| r.split('`').next())
+    {
+        // The span is the table that lacks the key.
+        let has_keys = src.lines().any(|l| {
+            let t = l.trim();
+            !t.is_empty() && !t.starts_with('#')
+        });
+        if !has_keys {
+            return error(
+                1,
+                field.to_string(),
+                "required key is missing: the file is empty".into(),
+            );
+        }
+        let line = line_at(src, span.start);
+        let table = table_path(src, line);
+        let key = if table.is_empty() {
+            field.to_string()
+        } else {
+            format!("{table}.{field}")
+        };
+        return error(line, key, "required key is missing".into());
+    }
+    if let Some(rest) = message.strip_prefix("unknown field `") {
+        let (field, expected) = rest.split_once("`, ").unwrap_or((rest, ""));
+        let field = field.trim_end_matches('`');
+        // The key of the line, unless the unknown key sits inside an inline table on it.
+        let mut key = key_at(src, span.start);
+        if key.rsplit('.').next() != Some(field) {
+            key = if key.is_empty() {
+                field.to_string()
+            } else {
+                format!("{key}.{field}")
+            };
+        }
+        return error(
+            line_at(src, span.start),
+            key,
+            format!("unknown key ({})", reword(expected)),
+        );
+    }
+    // A syntax error inside an array or inline table left open on an earlier line (a missing
+    // `]` shows only where the next key starts): point at the line that opened it.
+    if let Some(open) = unclosed_bracket(src, span.start) {
+        let (opened, line) = (line_at(src, open), line_at(src, span.start));
+        if opened < line {
+            return error(
+                opened,
+                key_at(src, open),
+                format!(
+                    "{} (in the array or table opened on this line, not closed before line \
+                     {line})",
+                    reword(message)
+                ),
+            );
+        }
+    }
+    error(
+        line_at(src, span.start),
+        key_at(src, span.start),
+        reword(message),
+    )
+}
+
+/// The byte offset of the outermost `[` or `{` still open at byte `at` (strings and comments
+/// skipped), if any.
+fn unclosed_bracket(src: &str, at: usize) -> Option<usize> {
+    let mut open: Vec<usize> = Vec::new();
+    let (mut string, mut comment, mut escape) = (None::<u8>, false, false);
+    for (i, &b) in src.as_bytes().iter().enumerate().take(at) {
+        if comment {
+            comment = b != b'\n';
+            continue;
+        }
+        if let Some(q) = string {
+            if escape {
+                escape = false;
+            } else if b == b'\\' && q == b'"' {
+                escape = true;
+            } else if b == q || b == b'\n' {
+                string = None;
+            }
+            continue;
+        }
+        match b {
+            b'"' | b'\'' => string = Some(b),
+            b'#' => comment = true,
+            b'[' | b'{' => open.push(i),
+            b']' | b'}' => {
+                open.pop();
+            }
+            _ => {}
+        }
+    }
+    open.first().copied()
 }
 
 impl Scenario {
@@ -430,23 +629,7 @@ impl Scenario {
     /// Parses and validates scenario text; `file` names it in errors.
     pub fn parse(file: &str, src: &str) -> Result<Self, ScenarioError> {
         let c = Checker { file, src };
-        let raw: File = toml::from_str(src).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| src[..s.start.min(src.len())].matches('\n').count() + 1);
-            // The key is the left-hand side of the line the error points at.
-            let key = line
-                .and_then(|l| src.lines().nth(l - 1))
-                .and_then(|text| text.split_once('='))
-                .map(|(k, _)| k.trim().to_string())
-                .unwrap_or_default();
-            ScenarioError {
-                file: file.to_string(),
-                line,
-                key,
-                message: e.message().to_string(),
-            }
-        })?;
+        let raw: File = toml::from_str(src).map_err(|e| toml_error(file, src, &e))?;
         let (nx, nu) = raw.system.dims();
         let ticks = c.count("ticks", &raw.ticks, 1, 1_000_000)? as u32;
         let dt = c.number("dt", &raw.dt, 0.0, 10.0, true)?;
@@ -658,7 +841,7 @@ mod tests {
         assert_eq!(e.key, "dt");
         let e = with("ticks = ", "tickz = ").unwrap_err();
         assert!(
-            e.message.contains("unknown field") || e.message.contains("missing field"),
+            e.message.contains("unknown key") || e.message.contains("missing"),
             "{e}"
         );
         assert!(e.line.is_some(), "{e}");

@@ -98,7 +98,7 @@ fn bad_scenario_files_give_a_clear_error_and_exit_code_2() {
         (
             "unknown-key.toml",
             good.replacen("ticks = ", "tics = ", 1),
-            "unknown field",
+            "unknown key",
         ),
         (
             "wrong-type.toml",

@@ -1,0 +1,346 @@
+//! Bad scenario files through the `dss run <file>` binary: each kind of mistake exits with code 2
+//! and an error `file:line: `key`: reason` that names the file, the line and the key.
+
+use dss_host::scenario::QUICK_DEFAULT;
+use std::path::PathBuf;
+use std::process::Command;
+
+/// A fresh directory for one test's files.
+fn dir(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dss-bad-files-{}-{test}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `dss run <path>`: asserts exit code 2 and returns stderr.
+fn run(path: &std::path::Path) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
+        .arg("run")
+        .arg(path)
+        .arg("--out")
+        .arg(path.with_extension("out"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{}: {err}", path.display());
+    assert!(
+        !path.with_extension("out").exists(),
+        "a bad file produced outputs"
+    );
+    err
+}
+
+/// The 1-based line of the first line of `text` that starts with `prefix`.
+fn line_of(text: &str, prefix: &str) -> usize {
+    text.lines()
+        .position(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no line starts with {prefix:?}"))
+        + 1
+}
+
+/// The quick default with the first `from` replaced by `to`.
+fn edit(from: &str, to: &str) -> String {
+    assert!(QUICK_DEFAULT.contains(from), "{from:?}");
+    QUICK_DEFAULT.replacen(from, to, 1)
+}
+
+/// Writes `text` as `name` in `d`, runs it, and checks that the error names the file, the line
+/// of the first line starting with `line_prefix` and the key; returns the error.
+fn check(d: &std::path::Path, name: &str, text: &str, line_prefix: &str, key: &str) -> String {
+    let path = d.join(name);
+    std::fs::write(&path, text).unwrap();
+    let err = run(&path);
+    let line = line_of(text, line_prefix);
+    let at = format!("{}:{line}: `{key}`: ", path.display());
+    assert!(err.contains(&at), "expected {at:?} in {err:?}");
+    assert_eq!(err.lines().count(), 1, "one line: {err:?}");
+    err
+}
+
+#[test]
+fn a_missing_required_key() {
+    let d = dir("missing");
+    let e = check(
+        &d,
+        "no-rho.toml",
+        &edit("rho = 0.2\n", ""),
+        "[search]",
+        "search.rho",
+    );
+    assert!(e.contains("missing"), "{e}");
+    // A top-level key: the error points at the first line of the file.
+    let e = check(
+        &d,
+        "no-ticks.toml",
+        &edit("ticks = 300\n", ""),
+        "# ",
+        "ticks",
+    );
+    assert!(e.contains("missing"), "{e}");
+    // A key of an array-of-tables entry.
+    let text = edit("goal = [1.6, 0.6, 0]\n", "");
+    let e = check(&d, "no-goal.toml", &text, "[[agents]]", "agents[0].goal");
+    assert!(e.contains("missing"), "{e}");
+}
+
+#[test]
+fn a_wrong_type() {
+    let d = dir("type");
+    let e = check(
+        &d,
+        "samples-string.toml",
+        &edit("samples = 256", "samples = \"many\""),
+        "samples = ",
+        "samples",
+    );
+    assert!(e.contains("string") && e.contains("integer"), "{e}");
+    check(
+        &d,
+        "q-number.toml",
+        &edit("q = [0.8, 0.8, 0]", "q = 0.8"),
+        "q = ",
+        "cost.q",
+    );
+    check(
+        &d,
+        "optimizer-number.toml",
+        &edit("optimizer = \"tsallis\"", "optimizer = 3"),
+        "optimizer = ",
+        "search.optimizer",
+    );
+    check(
+        &d,
+        "ticks-float.toml",
+        &edit("ticks = 300", "ticks = 300.5"),
+        "ticks = ",
+        "ticks",
+    );
+}
+
+#[test]
+fn a_negative_count() {
+    let d = dir("negative");
+    for (from, to, prefix, key) in [
+        ("ticks = 300", "ticks = -300", "ticks = ", "ticks"),
+        ("horizon = 30", "horizon = -30", "horizon = ", "horizon"),
+        ("samples = 256", "samples = -256", "samples = ", "samples"),
+        (
+            "max_neighbours = 4",
+            "max_neighbours = -1",
+            "max_neighbours = ",
+            "max_neighbours",
+        ),
+        (
+            "ss_iterations = 2",
+            "ss_iterations = -2",
+            "ss_iterations = ",
+            "search.ss_iterations",
+        ),
+        (
+            "admm_rounds = 10",
+            "admm_rounds = -10",
+            "admm_rounds = ",
+            "search.admm_rounds",
+        ),
+        (
+            "tsallis = 50",
+            "tsallis = -50",
+            "centralized_iterations = ",
+            "search.centralized_iterations.tsallis",
+        ),
+    ] {
+        let name = format!("{}.toml", key.replace('.', "-"));
+        let e = check(&d, &name, &edit(from, to), prefix, key);
+        assert!(e.contains("is outside"), "{e}");
+    }
+    // No agents at all.
+    let text = QUICK_DEFAULT.split("[[agents]]").next().unwrap();
+    let path = d.join("no-agents.toml");
+    std::fs::write(&path, text).unwrap();
+    let e = run(&path);
+    assert!(
+        e.contains("no-agents.toml") && e.contains("`agents`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn nan_and_inf_values() {
+    let d = dir("nan");
+    for (name, from, to, prefix, key) in [
+        ("dt-nan.toml", "dt = 0.02", "dt = nan", "dt = ", "dt"),
+        ("dt-inf.toml", "dt = 0.02", "dt = inf", "dt = ", "dt"),
+        (
+            "radius-minus-inf.toml",
+            "agent_radius = 0.1",
+            "agent_radius = -inf",
+            "agent_radius = ",
+            "agent_radius",
+        ),
+        (
+            "q-nan.toml",
+            "q = [0.8, 0.8, 0]",
+            "q = [nan, 0.8, 0]",
+            "q = ",
+            "cost.q",
+        ),
+        (
+            "start-inf.toml",
+            "start = [-1.6, 0.6, 0]",
+            "start = [inf, 0.6, 0]",
+            "start = ",
+            "agents[0].start",
+        ),
+        (
+            "rho-nan.toml",
+            "rho = 0.2",
+            "rho = +nan",
+            "rho = ",
+            "search.rho",
+        ),
+    ] {
+        let e = check(&d, name, &edit(from, to), prefix, key);
+        assert!(e.contains("finite"), "{e}");
+    }
+}
+
+#[test]
+fn an_unknown_key() {
+    let d = dir("unknown");
+    for (name, from, to, prefix, key) in [
+        ("top.toml", "ticks = 300", "tics = 300", "tics = ", "tics"),
+        (
+            "nested.toml",
+            "rho = 0.2",
+            "rhoo = 0.2",
+            "rhoo = ",
+            "search.rhoo",
+        ),
+        ("table.toml", "[bounds]", "[bound]", "[bound]", "bound"),
+        (
+            "agent.toml",
+            "goal = [1.6, 0.6, 0]",
+            "goal = [1.6, 0.6, 0]\ngaol = [0, 0, 0]",
+            "gaol = ",
+            "agents[0].gaol",
+        ),
+    ] {
+        let e = check(&d, name, &edit(from, to), prefix, key);
+        assert!(e.contains("unknown key"), "{e}");
+    }
+}
+
+#[test]
+fn a_value_out_of_range() {
+    let d = dir("range");
+    let radio = |body: &str| format!("{QUICK_DEFAULT}\n[radio]\n{body}\n");
+    for (name, text, prefix, key) in [
+        ("loss.toml", radio("loss = 1.5"), "loss = ", "radio.loss"),
+        (
+            "corruption.toml",
+            radio("corruption = -0.1"),
+            "corruption = ",
+            "radio.corruption",
+        ),
+        ("mtu.toml", radio("mtu = 8"), "mtu = ", "radio.mtu"),
+        (
+            "elite.toml",
+            edit("elite = 0.1", "elite = 1.5"),
+            "elite = ",
+            "search.elite",
+        ),
+        (
+            "q.toml",
+            edit("tsallis_q = 0.5", "tsallis_q = 1.0"),
+            "tsallis_q = ",
+            "search.tsallis_q",
+        ),
+        (
+            "horizon.toml",
+            edit("horizon = 30", "horizon = 31"),
+            "horizon = ",
+            "horizon",
+        ),
+        (
+            "samples.toml",
+            edit("samples = 256", "samples = 0"),
+            "samples = ",
+            "samples",
+        ),
+        (
+            "huge.toml",
+            edit("start = [-1.6, 0.6, 0]", "start = [-1.6e39, 0.6, 0]"),
+            "start = ",
+            "agents[0].start",
+        ),
+        (
+            "weight.toml",
+            edit("r = [0.1, 0.05]", "r = [0.1, -0.05]"),
+            "r = ",
+            "cost.r",
+        ),
+        (
+            "dims.toml",
+            edit("sigma = [0.8, 0.8]", "sigma = [0.8, 0.8, 0.8]"),
+            "sigma = ",
+            "search.sigma",
+        ),
+    ] {
+        check(&d, name, &text, prefix, key);
+    }
+}
+
+#[test]
+fn malformed_toml_syntax() {
+    let d = dir("syntax");
+    for (name, from, to, prefix, key) in [
+        ("header.toml", "[search]", "[search", "[search", "search"),
+        ("number.toml", "dt = 0.02", "dt = 0.02.5", "dt = ", "dt"),
+        (
+            "array.toml",
+            "r = [0.1, 0.05]",
+            "r = [0.1, 0.05",
+            "r = ",
+            "cost.r",
+        ),
+        (
+            "string.toml",
+            "system = \"unicycle\"",
+            "system = \"unicycle",
+            "system = ",
+            "system",
+        ),
+        (
+            "duplicate.toml",
+            "dt = 0.02",
+            "dt = 0.02\ndt = 0.03",
+            "dt = 0.03",
+            "dt",
+        ),
+    ] {
+        check(&d, name, &edit(from, to), prefix, key);
+    }
+}
+
+#[test]
+fn an_empty_file() {
+    let d = dir("empty");
+    for (name, text) in [("empty.toml", ""), ("comments.toml", "# nothing here\n\n")] {
+        let path = d.join(name);
+        std::fs::write(&path, text).unwrap();
+        let e = run(&path);
+        let at = format!("{}:1: `name`: ", path.display());
+        assert!(e.contains(&at) && e.contains("empty"), "{e}");
+    }
+}
+
+#[test]
+fn a_nonexistent_file() {
+    let path = dir("nonexistent").join("no-such-file.toml");
+    let e = run(&path);
+    assert!(
+        e.contains(&format!("{}: cannot read", path.display())),
+        "{e}"
+    );
+    assert!(!e.contains("``"), "no empty key: {e}");
+}
