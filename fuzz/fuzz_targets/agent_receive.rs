@@ -19,8 +19,9 @@
 //! Checked besides "never panics": the plan and the control stay finite, and every message an
 //! agent builds of its own numbers is built, encodes and decodes.
 //!
-//! Seeds: `corpus/agent_receive/seed-*` (ADMM ticks spelled as above, and valid frames of
-//! every message type for agent 0).
+//! Seeds: `corpus/agent_receive/seed-*` (ADMM ticks spelled as above, valid frames of every
+//! message type for agent 0, built messages, and `seed-huge-copies`: two copies near
+//! `f32::MAX`, which made the global infinite before `Agent::global_update` handled overflow).
 
 #![no_main]
 
