@@ -82,9 +82,12 @@ fuzz_target!(|data: &[u8]| {
     assert_eq!(whole, accumulate(data, chunk), "chunks of {chunk}");
 
     // The model: every non-empty run of bytes followed by a 0x00 is one outcome, `Overlong` if
-    // longer than CAP; a run without a delimiter after it is still pending.
+    // longer than CAP; the run after the last 0x00 is still pending, unless it is already
+    // longer than CAP (`Overlong` is reported as the buffer overflows, before the delimiter).
     let mut runs: Vec<&[u8]> = data.split(|b| *b == 0).collect();
-    runs.pop();
+    if runs.last().is_some_and(|r| r.len() <= CAP) {
+        runs.pop();
+    }
     runs.retain(|r| !r.is_empty());
     assert_eq!(whole.len(), runs.len());
     for (run, outcome) in runs.iter().zip(&whole) {

@@ -119,6 +119,14 @@ fn frame_decode() -> Seeds {
         stream.extend_from_slice(&[0, 0x05, 0x01, 0]);
     }
     s.insert("seed-cobs-stream".into(), stream);
+    // Runs longer than the target's accumulator (max_encoded_cobs_len(64)): one delimited, then
+    // a frame, then one left open (reported as it overflows, before any delimiter).
+    let long = vec![0x85u8; max_encoded_cobs_len(64) + 1];
+    let mut overlong = long.clone();
+    overlong.push(0);
+    overlong.extend_from_slice(&cobs(&messages()[0].1));
+    overlong.extend_from_slice(&long);
+    s.insert("seed-cobs-overlong".into(), overlong);
     s
 }
 
