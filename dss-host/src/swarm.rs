@@ -217,7 +217,7 @@ where
                     if down[i] == Some(tick) {
                         // Back from a reboot: a fresh core, as after power-on.
                         agents[i] = new_agent(i);
-                        guards[i] = Box::default();
+                        *guards[i] = ReplayGuard::default();
                         down[i] = None;
                     }
                 }
