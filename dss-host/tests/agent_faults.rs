@@ -73,7 +73,7 @@ fn bad_fault_entries_are_refused_with_the_key_and_line() {
         ("[[faults]]\nagent = 0\nkind = \"reboot\"\ntick = 1\n", "faults[0].down_ticks"),
         ("[[faults]]\nagent = 0\nkind = \"crash\"\ntick = 1\ndown_ticks = 3\n", "faults[0].down_ticks"),
         ("[[faults]]\nagent = 0\nkind = \"crash\"\ntick = 300\n", "faults[0].tick"),
-        ("[[faults]]\nagent = 0\nkind = \"melt\"\ntick = 1\n", "kind"),
+        ("[[faults]]\nagent = 0\nkind = \"melt\"\ntick = 1\n", "faults[0].kind"),
         (
             "[[faults]]\nagent = 0\nkind = \"crash\"\ntick = 1\n[[faults]]\nagent = 0\nkind = \"crash\"\ntick = 2\n",
             "faults[1].agent",
