@@ -29,7 +29,7 @@
 //! plus two (the key's inner and outer pads are hashed once, in [`SwarmKey::new`]).
 
 use super::cobs::{CobsBytes, CobsFlavor};
-use super::codec::{check_encodable, parse, CRC32, CRC_LEN};
+use super::codec::{check_encodable, parse, CRC32, CRC32_CHECK, CRC_LEN};
 use super::{max_cobs_len, max_encoded_len, DecodeError, EncodeError, Message};
 use core::fmt;
 use hmac::{Hmac, KeyInit, Mac};
@@ -178,7 +178,7 @@ pub fn decode_auth<const N: usize>(
     let (sealed, crc) = bytes.split_at(bytes.len() - CRC_LEN);
     let mut crc_bytes = [0u8; CRC_LEN];
     crc_bytes.copy_from_slice(crc);
-    if CRC32.checksum(sealed) != u32::from_le_bytes(crc_bytes) {
+    if CRC32_CHECK.checksum(sealed) != u32::from_le_bytes(crc_bytes) {
         return Err(DecodeError::BadCrc);
     }
     if bytes.len() < MIN_AUTH_FRAME_LEN {

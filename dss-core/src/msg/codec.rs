@@ -1,11 +1,21 @@
 //! Layer 1: postcard bytes followed by a CRC-32.
 
 use super::{DecodeError, EncodeError, Message, PROTOCOL_VERSION};
-use crc::{Crc, CRC_32_ISO_HDLC};
+use crc::{Crc, Table, CRC_32_ISO_HDLC};
 use postcard::ser_flavors::{crc::CrcModifier, Slice};
 
 /// The CRC-32/ISO-HDLC (zlib, Ethernet) used on every frame.
 pub(super) const CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
+
+/// CRC table lanes for checks of whole received byte strings: 16 with the `crc-tables` feature
+/// (a receiver checks every frame it hears), else the bytewise table the encoders use anyway.
+#[cfg(feature = "crc-tables")]
+pub(super) type CheckTable = Table<16>;
+#[cfg(not(feature = "crc-tables"))]
+pub(super) type CheckTable = Table<1>;
+
+/// [`CRC32`] for checking received frames; the same values, see [`CheckTable`].
+pub(super) const CRC32_CHECK: Crc<u32, CheckTable> = Crc::<u32, CheckTable>::new(&CRC_32_ISO_HDLC);
 
 /// Bytes of CRC after the postcard bytes.
 pub const CRC_LEN: usize = 4;
@@ -100,7 +110,7 @@ pub fn decode<const N: usize>(bytes: &[u8]) -> Result<Message<N>, DecodeError> {
     let (body, crc) = bytes.split_at(bytes.len() - CRC_LEN);
     let mut crc_bytes = [0u8; CRC_LEN];
     crc_bytes.copy_from_slice(crc);
-    if CRC32.checksum(body) != u32::from_le_bytes(crc_bytes) {
+    if CRC32_CHECK.checksum(body) != u32::from_le_bytes(crc_bytes) {
         return Err(DecodeError::BadCrc);
     }
     parse(body)
@@ -182,5 +192,17 @@ mod tests {
             decode::<4>(&buf[..n]),
             Err(DecodeError::BadVersion { found: 9 })
         );
+    }
+
+    #[test]
+    fn check_table_gives_the_encoders_crc() {
+        // Lengths around the 16-byte slicing stride, over a non-trivial byte pattern.
+        let bytes: [u8; 100] = core::array::from_fn(|i| (i as u8).wrapping_mul(37) ^ 0x5A);
+        for len in 0..bytes.len() {
+            assert_eq!(
+                CRC32_CHECK.checksum(&bytes[..len]),
+                CRC32.checksum(&bytes[..len])
+            );
+        }
     }
 }

@@ -31,6 +31,7 @@
 //! payload to the frame's CRC-32: a corrupted fragment of a frame that never completed was then
 //! dropped unseen. An 8-byte-header fragment fails the check with probability 1 - 2^-16.)
 
+use super::codec::CheckTable;
 use super::FragmentError;
 use crc::{Crc, CRC_16_IBM_SDLC};
 
@@ -40,8 +41,9 @@ pub const FRAGMENT_HEADER_LEN: usize = 10;
 /// Bytes of the header covered by the check (all but the check field itself).
 const CHECKED_HEADER_LEN: usize = 8;
 
-/// The CRC-16/IBM-SDLC (X.25) of every fragment.
-const CRC16: Crc<u16> = Crc::<u16>::new(&CRC_16_IBM_SDLC);
+/// The CRC-16/IBM-SDLC (X.25) of every fragment (computed by sender and receiver alike, so it
+/// takes the check tables).
+const CRC16: Crc<u16, CheckTable> = Crc::<u16, CheckTable>::new(&CRC_16_IBM_SDLC);
 
 /// The check of a fragment: CRC-16 over the first 8 header bytes and the payload.
 fn check_of(header: &[u8], payload: &[u8]) -> u16 {
