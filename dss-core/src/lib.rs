@@ -50,7 +50,6 @@ pub mod fixed;
 pub mod mpc;
 pub mod msg;
 pub mod noise;
-mod noise_table;
 pub mod replay;
 pub mod scalar;
 pub mod shape;

@@ -6,14 +6,17 @@
 //! second pass instead of storing `M x H x NU` numbers, and what makes a swarm run independent of
 //! the order (or thread) in which agents and samples are evaluated.
 //!
-//! Normals are made from one 32-bit draw each, in integers only: the top bit is the sign, the
-//! next 8 bits pick an interval of the half-normal quantile function (a 257-knot table in Q8.24)
-//! and the next 16 bits interpolate linearly inside it, in 32-bit integer arithmetic. The result is the same on every target and
-//! for every number type (fixed point included), costs one table lookup, and matches N(0, 1) to
-//! within 0.1 % in variance (the tail interval keeps the true conditional mean; the largest value
-//! is 3.47). Tests check the moments and the tail mass.
+//! Normals are made from one 32-bit draw each, in 32-bit integers only and without a table, so
+//! that the lanes of a chunk vectorise: the four bytes of the draw are summed (an Irwin-Hall
+//! variate of order 4, centred: c in -510..=510) and bent by an odd cubic, z = c (a + b c^2),
+//! whose two constants make the variance and the fourth moment those of N(0, 1). Exact over the
+//! 2^32 inputs: mean 0, variance 1 - 4e-6, fourth moment 3 + 2e-6, P(|z| > 2) = 4.76 % (normal
+//! 4.55 %), P(|z| > 3) = 0.24 % (0.27 %), largest value 4.04, Kolmogorov distance to N(0, 1)
+//! 0.0032. The result is the same on every target and for every number type (fixed point
+//! included). Tests check the exact moments, the sampled moments and tails, and monotonicity.
+//! (The generator before this one read a 257-knot quantile table: a quarter of a Dubins-64 tick
+//! went to its per-lane lookups, which do not vectorise.)
 
-use crate::noise_table::HALF_NORMAL_Q24;
 use crate::scalar::Scalar;
 use rand_core::Rng;
 use rand_pcg::Pcg32;
@@ -161,41 +164,92 @@ impl<const LANES: usize> LaneStreams<LANES> {
     /// Next standard normal of every lane, in Q8.24.
     #[inline(always)]
     pub fn next_q24(&mut self) -> [i32; LANES] {
-        self.next_u32().map(standard_normal_q24)
+        // A loop, not `array::map`: the map was left out of line (a call per draw).
+        let bits = self.next_u32();
+        let mut out = [0i32; LANES];
+        for l in 0..LANES {
+            out[l] = standard_normal_q24(bits[l]);
+        }
+        out
     }
 }
 
+/// `a` of [`standard_normal_q24`] in Q8.24 per unit of the centred byte sum.
+const NORMAL_LINEAR: i32 = 107_727;
+/// `b` of [`standard_normal_q24`], in units of 2^-16 of Q8.24 per cubed unit of the byte sum.
+const NORMAL_CUBIC: u32 = 6_349;
+
 /// Maps 32 uniform bits to a standard normal in Q8.24 (see the module docs).
-#[inline]
+#[inline(always)]
 pub fn standard_normal_q24(bits: u32) -> i32 {
-    // index <= 255, so index + 1 <= 256 is inside the 257-knot table: no bounds failure.
-    let index = ((bits >> 23) & 0xFF) as usize;
-    let lo = HALF_NORMAL_Q24[index];
-    let hi = HALF_NORMAL_Q24[index + 1];
-    // 16 bits of interpolation in 32-bit arithmetic (a 64-bit multiply is slow across vector
-    // lanes and on small cores): the knot gap is below 2^24, so (gap >> 8) * frac < 2^32, and the
-    // truncation costs at most 2^-16 of a unit.
-    let frac = (bits >> 7) & 0xFFFF;
-    let magnitude = (lo + ((((hi - lo) >> 8) * frac) >> 8)) as i32;
-    // Branch-free sign: all ones when the top bit is set, then two's-complement negation.
-    let sign = (bits as i32) >> 31;
-    (magnitude ^ sign) - sign
+    // Byte sum by pairs: two 16-bit sums side by side, then their sum (at most 1020).
+    let pairs = (bits & 0x00FF_00FF) + ((bits >> 8) & 0x00FF_00FF);
+    let centred = ((pairs & 0xFFFF) + (pairs >> 16)) as i32 - 510;
+    // centred^2 <= 260,100, times NORMAL_CUBIC < 2^31; the slope times 510 < 2^27: no overflow.
+    let square = (centred * centred) as u32;
+    let slope = NORMAL_LINEAR + ((square * NORMAL_CUBIC) >> 16) as i32;
+    centred * slope
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn table_moments_are_standard() {
-        // Exact moments of the piecewise-linear quantile function: each of the 256 intervals
-        // holds probability 1/256 and its values run linearly from a to b.
-        let mut second = 0.0f64;
-        for w in HALF_NORMAL_Q24.windows(2) {
-            let (a, b) = (w[0] as f64 / 16777216.0, w[1] as f64 / 16777216.0);
-            second += (a * a + a * b + b * b) / 3.0 / 256.0;
+    /// Every value of the generator with its probability: the byte sum's counts out of 2^32.
+    fn exact_distribution() -> impl Iterator<Item = (f64, f64)> {
+        let mut counts = [0u64; 1021];
+        counts[..256].fill(1);
+        for _ in 0..3 {
+            let previous = counts;
+            counts = [0; 1021];
+            for (sum, &n) in previous.iter().enumerate().filter(|(_, n)| **n > 0) {
+                for byte in 0..256 {
+                    counts[sum + byte] += n;
+                }
+            }
         }
-        assert!((second - 1.0).abs() < 1e-3, "variance {second}");
+        counts.into_iter().enumerate().map(|(sum, n)| {
+            // A draw whose byte sum is `sum`: the low byte carries all of it up to 255.
+            let bits = (sum.min(255)
+                | (sum.saturating_sub(255).min(255) << 8)
+                | (sum.saturating_sub(510).min(255) << 16)
+                | (sum.saturating_sub(765) << 24)) as u32;
+            let z = standard_normal_q24(bits) as f64 / 16777216.0;
+            (z, n as f64 / 4294967296.0)
+        })
+    }
+
+    #[test]
+    fn exact_moments_are_standard() {
+        let (mut mass, mut mean, mut second, mut fourth, mut beyond2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (z, p) in exact_distribution() {
+            mass += p;
+            mean += p * z;
+            second += p * z * z;
+            fourth += p * z * z * z * z;
+            if z.abs() > 2.0 {
+                beyond2 += p;
+            }
+        }
+        assert!((mass - 1.0).abs() < 1e-12, "mass {mass}");
+        assert!(mean.abs() < 1e-9, "mean {mean}");
+        assert!((second - 1.0).abs() < 1e-5, "variance {second}");
+        assert!((fourth - 3.0).abs() < 1e-4, "fourth moment {fourth}");
+        assert!((beyond2 - 0.0455).abs() < 0.003, "P(|z| > 2) = {beyond2}");
+    }
+
+    #[test]
+    fn values_rise_with_the_byte_sum() {
+        let values: [f64; 1021] = {
+            let mut v = [0.0; 1021];
+            for (slot, (z, _)) in v.iter_mut().zip(exact_distribution()) {
+                *slot = z;
+            }
+            v
+        };
+        assert!(values.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!(values[510], 0.0);
+        assert_eq!(values[0], -values[1020]);
     }
 
     #[test]
@@ -279,10 +333,10 @@ mod tests {
 
     #[test]
     fn extremes_are_bounded() {
-        assert_eq!(standard_normal_q24(0), 0);
-        let top = standard_normal_q24(0x7FFF_FFFF);
-        let bottom = standard_normal_q24(0xFFFF_FFFF);
+        assert_eq!(standard_normal_q24(0x7F7F_8080), 0);
+        let top = standard_normal_q24(0xFFFF_FFFF);
+        let bottom = standard_normal_q24(0);
         assert_eq!(top, -bottom);
-        assert!(top > 3 << 24 && top < 4 << 24);
+        assert!(top > 4 << 24 && top < 5 << 24, "{top}");
     }
 }
