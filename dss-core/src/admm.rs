@@ -1084,14 +1084,8 @@ where
         scores: &mut LaneScores<S>,
     ) {
         let before = self.dynamics.position_lanes(&state[0]);
-        let mut before_copies = [[[S::ZERO; LANES]; 3]; B];
-        for b in 1..self.blocks {
-            before_copies[b] = self.dynamics.position_lanes(&state[b]);
-        }
-        for b in 0..self.blocks {
-            self.dynamics
-                .step_lanes(&mut state[b], &u[b], self.config.dt);
-        }
+        self.dynamics
+            .step_lanes(&mut state[0], &u[0], self.config.dt);
         // Own tracking cost and obstacles.
         scores.add_costs(&self.cost.stage_lanes(&state[0], &u[0]));
         let after = self.dynamics.position_lanes(&state[0]);
@@ -1102,8 +1096,11 @@ where
         // Collisions with each copy, continuously over the step (relative motion is linear).
         let reach = self.config.agent_radius + self.config.agent_radius + self.config.safety_margin;
         for b in 1..self.blocks {
+            let before_copy = self.dynamics.position_lanes(&state[b]);
+            self.dynamics
+                .step_lanes(&mut state[b], &u[b], self.config.dt);
             let after_copy = self.dynamics.position_lanes(&state[b]);
-            let hits = agents_meet_lanes(&before, &after, &before_copies[b], &after_copy, reach);
+            let hits = agents_meet_lanes(&before, &after, &before_copy, &after_copy, reach);
             for l in 0..LANES {
                 scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
             }
