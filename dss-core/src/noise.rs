@@ -1,7 +1,12 @@
 //! Counter-based Gaussian noise streams.
 //!
-//! Every random draw of the core comes from a PCG32 stream keyed by
-//! (seed, agent, tick, ADMM round, SS iteration, sample). A stream can be re-created at any time
+//! Every random draw of the core comes from a PCG stream keyed by
+//! (seed, agent, tick, ADMM round, SS iteration, sample): PCG-RXS-M-XS 32/32, the PCG family's
+//! 32-bit-state member (O'Neill 2014, `pcg32_once_insecure` in the C library), with the state and
+//! the odd increment both drawn from the key. Its period (2^32) is far beyond the few hundred
+//! numbers a sample draws per iteration; being all 32-bit it vectorises across lanes on AVX2
+//! and is one multiply per draw on a Cortex-M (the 64-bit-state PCG32 before it needed 64-bit
+//! multiplies, emulated on both: a fifth of a Dubins-64 tick). A stream can be re-created at any time
 //! from its key, which is what lets the stochastic search regenerate a sample's noise in its
 //! second pass instead of storing `M x H x NU` numbers, and what makes a swarm run independent of
 //! the order (or thread) in which agents and samples are evaluated.
@@ -18,8 +23,7 @@
 //! went to its per-lane lookups, which do not vectorise.)
 
 use crate::scalar::Scalar;
-use rand_core::Rng;
-use rand_pcg::Pcg32;
+use rand_core::{utils, Infallible, TryRng};
 
 /// Fractional bits of [`standard_normal_q24`].
 pub const NORMAL_FRAC_BITS: u32 = 24;
@@ -78,10 +82,38 @@ pub const fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// One sample's stream of standard normals.
+/// The LCG multiplier of 32-bit PCG.
+const PCG_MULTIPLIER: u32 = 747_796_405;
+/// The multiplier of the RXS-M-XS output permutation.
+const RXS_M_XS_MULTIPLIER: u32 = 277_803_737;
+
+/// State and odd increment of the stream of `sample` under a key digest: one 64-bit mix gives
+/// both, then one LCG step (as PCG's seeding) moves the state away from the mixed value.
+#[inline(always)]
+fn pcg_seed(digest: u64, sample: u32) -> (u32, u32) {
+    let mixed = mix64(digest.wrapping_add((sample as u64).wrapping_mul(0xD1B5_4A32_D192_ED03)));
+    let increment = (mixed >> 32) as u32 | 1;
+    let state = (mixed as u32)
+        .wrapping_add(increment)
+        .wrapping_mul(PCG_MULTIPLIER)
+        .wrapping_add(increment);
+    (state, increment)
+}
+
+/// One PCG-RXS-M-XS 32/32 draw: the output of the current state, then one LCG step.
+#[inline(always)]
+fn pcg_next(state: &mut u32, increment: u32) -> u32 {
+    let old = *state;
+    *state = old.wrapping_mul(PCG_MULTIPLIER).wrapping_add(increment);
+    let word = ((old >> ((old >> 28) + 4)) ^ old).wrapping_mul(RXS_M_XS_MULTIPLIER);
+    (word >> 22) ^ word
+}
+
+/// One sample's stream of standard normals; also a `rand_core` generator of its raw draws.
 #[derive(Clone, Debug)]
 pub struct NoiseStream {
-    rng: Pcg32,
+    state: u32,
+    increment: u32,
 }
 
 impl NoiseStream {
@@ -89,22 +121,20 @@ impl NoiseStream {
     /// out of the sample loop saves four mixes per sample.
     #[inline]
     pub fn from_digest(digest: u64, sample: u32) -> Self {
-        let state = mix64(digest.wrapping_add((sample as u64).wrapping_mul(0xD1B5_4A32_D192_ED03)));
-        Self {
-            rng: Pcg32::new(state, digest ^ sample as u64),
-        }
+        let (state, increment) = pcg_seed(digest, sample);
+        Self { state, increment }
     }
 
     /// Next raw 32-bit draw.
     #[inline]
     pub fn next_u32(&mut self) -> u32 {
-        self.rng.next_u32()
+        pcg_next(&mut self.state, self.increment)
     }
 
     /// Next standard normal in Q8.24.
     #[inline]
     pub fn next_q24(&mut self) -> i32 {
-        standard_normal_q24(self.rng.next_u32())
+        standard_normal_q24(self.next_u32())
     }
 
     /// Next standard normal in the scalar type.
@@ -114,34 +144,39 @@ impl NoiseStream {
     }
 }
 
-/// `LANES` consecutive samples' streams side by side (structure of arrays), so that one call
-/// advances all of them and the compiler can vectorise across samples. Lane `l` produces exactly
-/// the numbers of `NoiseStream::from_digest(digest, first + l)` (the same PCG32, XSH-RR 64/32, as
-/// `rand_pcg::Pcg32`; a test holds the two together).
-#[derive(Clone, Debug)]
-pub struct LaneStreams<const LANES: usize> {
-    state: [u64; LANES],
-    increment: [u64; LANES],
+impl TryRng for NoiseStream {
+    type Error = Infallible;
+
+    fn try_next_u32(&mut self) -> Result<u32, Infallible> {
+        Ok(self.next_u32())
+    }
+
+    fn try_next_u64(&mut self) -> Result<u64, Infallible> {
+        utils::next_u64_via_u32(self)
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
+        utils::fill_bytes_via_next_word(dst, || self.try_next_u32())
+    }
 }
 
-const PCG_MULTIPLIER: u64 = 6_364_136_223_846_793_005;
+/// `LANES` consecutive samples' streams side by side (structure of arrays), so that one call
+/// advances all of them and the compiler can vectorise across samples. Lane `l` produces exactly
+/// the numbers of `NoiseStream::from_digest(digest, first + l)` (a test holds the two together).
+#[derive(Clone, Debug)]
+pub struct LaneStreams<const LANES: usize> {
+    state: [u32; LANES],
+    increment: [u32; LANES],
+}
 
 impl<const LANES: usize> LaneStreams<LANES> {
     /// The streams of samples `first .. first + LANES` under a key digest.
     #[inline]
     pub fn new(digest: u64, first: u32) -> Self {
-        let mut state = [0u64; LANES];
-        let mut increment = [0u64; LANES];
+        let mut state = [0u32; LANES];
+        let mut increment = [0u32; LANES];
         for l in 0..LANES {
-            let sample = first.wrapping_add(l as u32) as u64;
-            let seed = mix64(digest.wrapping_add(sample.wrapping_mul(0xD1B5_4A32_D192_ED03)));
-            // As rand_pcg's `Pcg32::new(seed, stream)`: odd increment, one step away from seed.
-            let inc = ((digest ^ sample) << 1) | 1;
-            increment[l] = inc;
-            state[l] = seed
-                .wrapping_add(inc)
-                .wrapping_mul(PCG_MULTIPLIER)
-                .wrapping_add(inc);
+            (state[l], increment[l]) = pcg_seed(digest, first.wrapping_add(l as u32));
         }
         Self { state, increment }
     }
@@ -151,12 +186,7 @@ impl<const LANES: usize> LaneStreams<LANES> {
     pub fn next_u32(&mut self) -> [u32; LANES] {
         let mut out = [0u32; LANES];
         for l in 0..LANES {
-            let old = self.state[l];
-            self.state[l] = old
-                .wrapping_mul(PCG_MULTIPLIER)
-                .wrapping_add(self.increment[l]);
-            let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
-            out[l] = xorshifted.rotate_right((old >> 59) as u32);
+            out[l] = pcg_next(&mut self.state[l], self.increment[l]);
         }
         out
     }
