@@ -362,6 +362,19 @@ mod tests {
     }
 
     #[test]
+    fn rand_core_interface_gives_the_stream_draws() {
+        use rand_core::Rng;
+        let mut a = NoiseKey::new(5).stream(1);
+        let mut b = a.clone();
+        let (x, y) = (b.next_u32(), b.next_u32());
+        assert_eq!(Rng::next_u64(&mut a), (y as u64) << 32 | x as u64);
+        let mut bytes = [0u8; 6];
+        a.fill_bytes(&mut bytes);
+        let (x, y) = (b.next_u32().to_le_bytes(), b.next_u32().to_le_bytes());
+        assert_eq!(bytes, [x[0], x[1], x[2], x[3], y[0], y[1]]);
+    }
+
+    #[test]
     fn extremes_are_bounded() {
         assert_eq!(standard_normal_q24(0x7F7F_8080), 0);
         let top = standard_normal_q24(0xFFFF_FFFF);

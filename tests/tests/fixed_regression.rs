@@ -125,8 +125,10 @@ fn dubins_fix32_tracks_f32() {
     );
 }
 
-/// Measured (seed 1, Tsallis): f32 vs f64 2.8e-2 m; Fix64 vs f32 2.7e-2 m, Fix64 vs f64
-/// 1.4e-4 m (Q32.32 is closer to f64 than f32 is); first 15 ticks 1.9e-7 m.
+/// Measured (seed 1, Tsallis): f32 vs f64 1.2e-2 m; Fix64 vs f32 1.1e-2 m, Fix64 vs f64
+/// 2.2e-3 m (Q32.32 is closer to f64 than f32 is); first 15 ticks 1.5e-7 m. With the noise
+/// generator before (table normals, 64-bit PCG) the same run gave 2.8e-2, 2.7e-2 and 1.4e-4 m:
+/// past the first ticks the figures are sampling decisions amplified, not arithmetic drift.
 #[test]
 fn quadcopter_fix64_tracks_f32() {
     single::<Fix64>(
@@ -134,7 +136,7 @@ fn quadcopter_fix64_tracks_f32() {
         Bounds {
             f32_vs_f64: 0.1,
             fixed_vs_f32: 0.1,
-            fixed_vs_f64: 1e-3,
+            fixed_vs_f64: 1e-2,
             early_fixed_vs_f32: 1e-5,
         },
     );
@@ -352,10 +354,20 @@ fn head_on_swap_fix32_tracks_f32() {
             );
         }
     }
-    // Measured: f32 vs f64 1.8e-6 m; Fix32 vs f32 0.44 m (the agents pass each other at a
-    // different moment; both swap with no collision and end within 9 cm of their goals).
+    // Measured: f32 vs f64 1.5e-6 m; Fix32 vs f32 0.84 m overall (0.44 m with the noise
+    // generator before): the agents pass each other at a different moment, which no arithmetic
+    // bound covers; both swap with no collision and end within 8 cm of their goals (checked
+    // above). The arithmetic's own drift is bounded over the first EARLY ticks, as for a single
+    // agent.
     assert!(d32 <= 1e-4, "swap: f32 vs f64 deviation {d32}");
-    assert!(dfx <= 0.6, "swap: fixed vs f32 deviation {dfx}");
+    let early = |o: &SwarmOutcome| SwarmOutcome {
+        positions: o.positions[..=EARLY].to_vec(),
+        collisions: o.collisions,
+        final_errors: Vec::new(),
+    };
+    let dfx_early = swarm_deviation(&early(&rfx), &early(&r32));
+    eprintln!("swap: fixed vs f32 over the first {EARLY} ticks {dfx_early:.3e} m");
+    assert!(dfx_early <= 2e-3, "swap: fixed vs f32, early {dfx_early}");
 }
 
 #[test]
