@@ -89,8 +89,8 @@ def field(columns, rows, spacing_x, spacing_y, radius, z=None):
 
 # Paper tasks (paper parameters: M = 1024, H = 30, [ADMM, SS] iterations, rho).
 write("scenarios/unicycle-swap-30.toml", "unicycle-swap-30",
-      "30 unicycles on a 4 m circle swap to the antipodes around 3 central discs (paper task)",
-      UNI, 180, 1024, 50, 0.2, (50, 50, 80), swap(30, 4.0),
+      "30 unicycles on a 2 m circle swap to the antipodes around 3 central discs (paper task)",
+      UNI, 180, 1024, 50, 0.2, (50, 50, 80), swap(30, 2.0),
       [([0.0, 0.0], 0.4), ([1.2, 0.7], 0.3), ([-1.2, -0.7], 0.3)])
 write("scenarios/unicycle-formation-48.toml", "unicycle-formation-48",
       "48 unicycles in a 6 x 8 grid (0.6 m) cross a field of 6 discs to the mirrored grid (paper task)",
