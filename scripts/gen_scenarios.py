@@ -97,7 +97,9 @@ write("scenarios/unicycle-formation-48.toml", "unicycle-formation-48",
       UNI, 280, 1024, 50, 0.2, (50, 50, 50), formation(6, 8, 0.6, 3.0, "unicycle"), field(2, 3, 1.2, 1.2, 0.25))
 write("scenarios/dubins-formation-64.toml", "dubins-formation-64",
       "64 Dubins cars in an 8 x 8 grid (0.6 m) cross a field of 8 discs to the mirrored grid (paper task)",
-      DUB, 280, 1024, 20, 0.2, (70, 70, 60), formation(8, 8, 0.6, 3.0, "dubins"), field(2, 4, 1.2, 1.2, 0.25))
+      # MPPI's temperature at M = 1024: eta = 10 finished 67.2 %, eta = 5 100 % (session 3).
+      dict(DUB, eta=5.0), 280, 1024, 20, 0.2, (70, 70, 60), formation(8, 8, 0.6, 3.0, "dubins"),
+      field(2, 4, 1.2, 1.2, 0.25))
 write("scenarios/quadcopter-formation-24.toml", "quadcopter-formation-24",
       "24 quadcopters in a 4 x 6 grid (0.6 m) at 1.5 m cross 6 cylinders 3 m tall to the mirrored grid (paper task)",
       QUAD, 280, 1024, 40, 0.85, (60, 50, 60), formation(4, 6, 0.6, 3.0, "quadcopter"),
