@@ -181,6 +181,18 @@ impl<const LANES: usize> LaneStreams<LANES> {
         Self { state, increment }
     }
 
+    /// The streams of the given samples, one per lane (in any order, repeats allowed): the
+    /// second pass of a search regenerates only the samples that carry weight.
+    #[inline]
+    pub fn of_samples(digest: u64, samples: &[u32; LANES]) -> Self {
+        let mut state = [0u32; LANES];
+        let mut increment = [0u32; LANES];
+        for l in 0..LANES {
+            (state[l], increment[l]) = pcg_seed(digest, samples[l]);
+        }
+        Self { state, increment }
+    }
+
     /// Next raw 32-bit draw of every lane.
     #[inline(always)]
     pub fn next_u32(&mut self) -> [u32; LANES] {
@@ -353,6 +365,16 @@ mod tests {
         let mut lanes = LaneStreams::<8>::new(digest, 16);
         let mut scalar: [NoiseStream; 8] =
             core::array::from_fn(|l| NoiseStream::from_digest(digest, 16 + l as u32));
+        for _ in 0..100 {
+            let batch = lanes.next_q24();
+            for l in 0..8 {
+                assert_eq!(batch[l], scalar[l].next_q24());
+            }
+        }
+        // Any samples, in any lane: each lane is that sample's stream.
+        let picked = [7u32, 0, 1023, 7, 40, 41, 2, 900];
+        let mut lanes = LaneStreams::<8>::of_samples(digest, &picked);
+        let mut scalar = picked.map(|m| NoiseStream::from_digest(digest, m));
         for _ in 0..100 {
             let batch = lanes.next_q24();
             for l in 0..8 {

@@ -426,7 +426,7 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             let mut state = problem.initial();
             let mut scores = LaneScores::new();
             for t in 0..horizon {
-                let eps = self.draw_noise(&mut streams, blocks, first);
+                let eps = self.draw_noise(&mut streams, blocks, first == 0);
                 let u = self.sample_controls(&eps, blocks, t);
                 problem.step(t, &mut state, &u, &mut scores);
             }
@@ -512,34 +512,35 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         }
         status.weighted_samples = weighted;
 
-        // Pass 2: regenerate the weighted samples' noise and accumulate sum w (u - zeta).
+        // Pass 2: regenerate the weighted samples' noise and accumulate sum w (u - zeta). The
+        // weighted samples are gathered, in sample order, into chunks of LANES (an elite shape
+        // weighs a tenth of them), so the sums run in the same order as over all samples.
         for block in self.ws.step_sum[..blocks].iter_mut() {
             *block = [[S::ZERO; NU]; H];
         }
-        for first in (0..samples).step_by(LANES) {
-            let count = (samples - first).min(LANES);
-            let weights = &self.ws.shifted[first..first + count];
-            if weights.iter().all(|w| *w <= S::ZERO) {
+        let mut picked = [0u32; LANES];
+        let mut w = [S::ZERO; LANES];
+        let mut count = 0;
+        for m in 0..samples {
+            let weight = self.ws.shifted[m];
+            if weight <= S::ZERO {
                 continue;
             }
-            let mut w = [S::ZERO; LANES];
-            w[..count].copy_from_slice(weights);
-            let mut streams = LaneStreams::<LANES>::new(digest, first as u32);
-            for t in 0..horizon {
-                let eps = self.draw_noise(&mut streams, blocks, first);
-                let u = self.sample_controls(&eps, blocks, t);
-                for lane in 0..count {
-                    if w[lane] <= S::ZERO {
-                        continue;
-                    }
-                    for b in 0..blocks {
-                        for j in 0..NU {
-                            self.ws.step_sum[b][t][j] +=
-                                w[lane] * (u[b][j][lane] - self.ws.plan[b][t][j]);
-                        }
-                    }
-                }
+            picked[count] = m as u32;
+            w[count] = weight;
+            count += 1;
+            if count == LANES {
+                self.accumulate_steps(&picked, &w, count, blocks, digest);
+                count = 0;
             }
+        }
+        if count > 0 {
+            // Unused lanes repeat a picked sample with no weight.
+            for lane in count..LANES {
+                picked[lane] = picked[0];
+                w[lane] = S::ZERO;
+            }
+            self.accumulate_steps(&picked, &w, count, blocks, digest);
         }
 
         // The best sample's weight is positive (see `shape`), so weight_sum > 0 here.
@@ -555,14 +556,40 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         }
     }
 
-    /// One step's noise `sigma * z` for every block in use and every lane of a chunk starting at
-    /// sample `first`; the noise-free mean sample (sample 0, if configured) gets zeros.
+    /// Adds `w (u - zeta)` of the first `count` lanes to the step sums, for the samples
+    /// `picked` (ascending) with their weights `w`.
+    fn accumulate_steps(
+        &mut self,
+        picked: &[u32; LANES],
+        w: &[S; LANES],
+        count: usize,
+        blocks: usize,
+        digest: u64,
+    ) {
+        let mut streams = LaneStreams::<LANES>::of_samples(digest, picked);
+        for t in 0..self.config.horizon {
+            let eps = self.draw_noise(&mut streams, blocks, picked[0] == 0);
+            let u = self.sample_controls(&eps, blocks, t);
+            for lane in 0..count {
+                for b in 0..blocks {
+                    for j in 0..NU {
+                        self.ws.step_sum[b][t][j] +=
+                            w[lane] * (u[b][j][lane] - self.ws.plan[b][t][j]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// One step's noise `sigma * z` for every block in use and every lane of a chunk; the
+    /// noise-free mean sample (sample 0, if configured) gets zeros: it is lane 0 when
+    /// `sample_0_in_lane_0`.
     #[inline(always)]
     fn draw_noise(
         &self,
         streams: &mut LaneStreams<LANES>,
         blocks: usize,
-        first: usize,
+        sample_0_in_lane_0: bool,
     ) -> [[[S; LANES]; NU]; B] {
         let mut eps = [[[S::ZERO; LANES]; NU]; B];
         for b in 0..blocks {
@@ -574,7 +601,7 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
                 }
             }
         }
-        if first == 0 && self.config.include_mean {
+        if sample_0_in_lane_0 && self.config.include_mean {
             for b in 0..blocks {
                 for j in 0..NU {
                     eps[b][j][0] = S::ZERO;
