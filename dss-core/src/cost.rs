@@ -158,6 +158,63 @@ pub fn segment_enters_ball<S: Scalar, const D: usize>(
     starts_inside | (approaching & ((end_closest & end_inside) | (!end_closest & interior_inside)))
 }
 
+/// The planar box that holds the motion of `L` robots over one step (every lane's straight
+/// segment from `p0` to `p1`): a chunk of samples far from an obstacle or another robot skips
+/// the per-lane swept tests, which cannot find a hit there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaneBox<S> {
+    /// Least `x`, `y` over the lanes and both ends.
+    pub lo: [S; 2],
+    /// Greatest `x`, `y` over the lanes and both ends.
+    pub hi: [S; 2],
+}
+
+impl<S: Scalar> LaneBox<S> {
+    /// The box of every lane's segment `p0 -> p1` (positions as `[coordinate][lane]`). A NaN
+    /// lane may be left out: its swept tests find no hit anyway.
+    #[inline(always)]
+    pub fn of_motion<const L: usize>(p0: &[[S; L]; 3], p1: &[[S; L]; 3]) -> Self {
+        let bound = |k: usize| {
+            let mut lo = [S::ZERO; L];
+            let mut hi = [S::ZERO; L];
+            for l in 0..L {
+                lo[l] = p0[k][l].min(p1[k][l]);
+                hi[l] = p0[k][l].max(p1[k][l]);
+            }
+            // Halving, so that each level is one vector operation (min and max are exact, so
+            // the order does not matter).
+            let mut width = L;
+            while width > 1 {
+                let half = width.div_ceil(2);
+                for l in 0..width - half {
+                    lo[l] = lo[l].min(lo[l + half]);
+                    hi[l] = hi[l].max(hi[l + half]);
+                }
+                width = half;
+            }
+            (lo[0], hi[0])
+        };
+        let (x, y) = (bound(0), bound(1));
+        Self {
+            lo: [x.0, y.0],
+            hi: [x.1, y.1],
+        }
+    }
+
+    /// Whether the box is farther than `reach` from `c` along `x` or `y`, with a margin of a
+    /// quarter of `reach` plus 1 cm, far beyond the rounding of the swept tests (also in fixed
+    /// point), so that skipping them never drops a hit they would find. Unordered values
+    /// (NaN) give `false`.
+    #[inline(always)]
+    pub fn clear_of(&self, c: &[S; 2], reach: S) -> bool {
+        let gap = reach + reach * S::from_f64(0.25) + S::from_f64(0.01);
+        (self.lo[0] - c[0] > gap)
+            | (c[0] - self.hi[0] > gap)
+            | (self.lo[1] - c[1] > gap)
+            | (c[1] - self.hi[1] > gap)
+    }
+}
+
 /// Whether two agents moving linearly over one step, `a0 -> a1` and `b0 -> b1`, come closer than
 /// `reach` at any instant of it: their relative motion is linear too, so this is
 /// [`segment_enters_ball`] on the relative positions.
@@ -383,7 +440,17 @@ impl<S: Scalar, const NX: usize, const NU: usize, const NO: usize> TrackingCost<
         p1: &[[S; L]; 3],
         hits: &mut [u32; L],
     ) {
+        let motion = LaneBox::of_motion(p0, p1);
         for obstacle in self.obstacles.iter() {
+            // Most obstacles are far from every lane of a chunk: one test skips them.
+            let (center, radius) = match *obstacle {
+                Obstacle::Circle { center, radius } | Obstacle::Cylinder { center, radius, .. } => {
+                    (center, radius)
+                }
+            };
+            if motion.clear_of(&center, radius + self.agent_radius) {
+                continue;
+            }
             for l in 0..L {
                 let a = [p0[0][l], p0[1][l], p0[2][l]];
                 let b = [p1[0][l], p1[1][l], p1[2][l]];
@@ -519,6 +586,89 @@ mod tests {
         c.r[1] = 1.0;
         c.x_ref[0] = f32::NAN;
         assert_eq!(c.validate(), Err(ConfigError::NonFinite { field: "x_ref" }));
+    }
+
+    /// The chunk test (box first, swept tests only near) counts exactly the hits of the
+    /// per-lane swept tests, for chunks that pass near, at and far beyond the skip margin.
+    fn box_skip_keeps_every_hit<S: Scalar>() {
+        let mut cost =
+            TrackingCost::<S, 3, 2, 4>::new([S::ONE; 3], [S::ONE; 3], [S::ONE; 2], [S::ZERO; 3]);
+        cost.agent_radius = S::from_f64(0.1);
+        let discs = [([0.0, 0.0], 0.25), ([1.2, -0.4], 0.1), ([-0.7, 0.9], 0.4)];
+        for (c, r) in discs {
+            let disc = Obstacle::Circle {
+                center: [S::from_f64(c[0]), S::from_f64(c[1])],
+                radius: S::from_f64(r),
+            };
+            assert!(cost.add_obstacle(disc).is_ok());
+        }
+        let mut noise = crate::noise::NoiseKey::new(11).stream(0);
+        let (mut skipped, mut hits) = (0, 0);
+        for chunk in 0..2000 {
+            // Chunks centred anywhere in a 5 m square, spread 0.01 to 0.6 m, stepping up to 0.3 m.
+            let centre = [
+                2.5 * noise.next_normal::<f64>(),
+                2.5 * noise.next_normal::<f64>(),
+            ];
+            let spread = 0.01 + 0.59 * (chunk % 7) as f64 / 6.0;
+            let mut p0 = [[S::ZERO; 8]; 3];
+            let mut p1 = [[S::ZERO; 8]; 3];
+            for l in 0..8 {
+                for k in 0..2 {
+                    let a = centre[k] + spread * noise.next_normal::<f64>();
+                    p0[k][l] = S::from_f64(a);
+                    p1[k][l] = S::from_f64(a + 0.1 * noise.next_normal::<f64>());
+                }
+            }
+            let mut lanes = [0u32; 8];
+            cost.add_obstacle_hits_lanes(&p0, &p1, &mut lanes);
+            let motion = LaneBox::of_motion(&p0, &p1);
+            for l in 0..8 {
+                let a = [p0[0][l], p0[1][l], S::ZERO];
+                let b = [p1[0][l], p1[1][l], S::ZERO];
+                assert_eq!(
+                    lanes[l],
+                    cost.obstacle_hits(&a, &b),
+                    "chunk {chunk} lane {l}"
+                );
+                hits += lanes[l];
+            }
+            skipped += cost
+                .obstacles()
+                .iter()
+                .filter(|o| match **o {
+                    Obstacle::Circle { center, radius }
+                    | Obstacle::Cylinder { center, radius, .. } => {
+                        motion.clear_of(&center, radius + cost.agent_radius)
+                    }
+                })
+                .count();
+        }
+        assert!(hits > 200, "the chunks must hit too ({hits})");
+        assert!(
+            skipped > 3000,
+            "and the box must skip most discs ({skipped} of 6000)"
+        );
+    }
+
+    #[test]
+    fn box_skip_keeps_every_hit_in_every_scalar() {
+        box_skip_keeps_every_hit::<f32>();
+        box_skip_keeps_every_hit::<f64>();
+        box_skip_keeps_every_hit::<crate::fixed::Fix32>();
+        box_skip_keeps_every_hit::<crate::fixed::Fix64>();
+    }
+
+    #[test]
+    fn box_of_nan_lanes_skips_nothing_it_should_not() {
+        let mut p0 = [[0.0f32; 4]; 3];
+        p0[0] = [f32::NAN, 5.0, 5.0, 5.0];
+        let p1 = p0;
+        let motion = LaneBox::of_motion(&p0, &p1);
+        // The NaN lane may be left out of the box, or make every test unordered: far from
+        // (0, 0) either way, near (5, 0) never skipped.
+        assert!(!motion.clear_of(&[5.0, 0.0], 0.1));
+        assert!(motion.clear_of(&[0.0, 0.0], 0.1) || motion.lo[0].is_nan());
     }
 
     #[test]
