@@ -181,18 +181,12 @@ impl<S: Scalar> LaneBox<S> {
                 lo[l] = p0[k][l].min(p1[k][l]);
                 hi[l] = p0[k][l].max(p1[k][l]);
             }
-            // Halving, so that each level is one vector operation (min and max are exact, so
-            // the order does not matter).
-            let mut width = L;
-            while width > 1 {
-                let half = width.div_ceil(2);
-                for l in 0..width - half {
-                    lo[l] = lo[l].min(lo[l + half]);
-                    hi[l] = hi[l].max(hi[l + half]);
-                }
-                width = half;
+            let (mut l0, mut h0) = (lo[0], hi[0]);
+            for l in 1..L {
+                l0 = l0.min(lo[l]);
+                h0 = h0.max(hi[l]);
             }
-            (lo[0], hi[0])
+            (l0, h0)
         };
         let (x, y) = (bound(0), bound(1));
         Self {

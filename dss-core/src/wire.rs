@@ -209,16 +209,27 @@ where
         msg: &Message<N>,
         guard: &mut ReplayGuard<SENDERS>,
     ) -> Result<(), InboxError> {
-        if msg.header.sender == self.id() {
+        self.admit(&msg.header, guard)?;
+        self.receive(msg)
+    }
+
+    /// The header checks of [`Agent::receive_guarded`], before it reads the body: not our own
+    /// id, this tick, then the replay guard (which records the frame). A receiver that has read
+    /// only the [`Front`](crate::msg::Front) of a frame uses it to drop a copy meant for another
+    /// agent without decoding it, with the guard and the refusals as `receive_guarded` leaves
+    /// them (that copy then counts as [`InboxError::NotForMe`] whatever its numbers hold).
+    pub fn admit<const SENDERS: usize>(
+        &self,
+        header: &Header,
+        guard: &mut ReplayGuard<SENDERS>,
+    ) -> Result<(), InboxError> {
+        if header.sender == self.id() {
             return Err(InboxError::OwnId);
         }
-        if msg.header.tick != self.tick() {
-            return Err(InboxError::Stale {
-                tick: msg.header.tick,
-            });
+        if header.tick != self.tick() {
+            return Err(InboxError::Stale { tick: header.tick });
         }
-        guard.admit(&msg.header)?;
-        self.receive(msg)
+        guard.admit(header)
     }
 
     /// Feeds a received message into the inbox of its phase.

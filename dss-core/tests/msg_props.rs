@@ -3,8 +3,8 @@
 
 use dss_core::msg::{
     decode, decode_cobs, encode, encode_cobs, fragment, fragment_count, max_encoded_cobs_len,
-    max_encoded_len, wire_size, Body, CobsAccumulator, CobsFeed, DecodeError, EncodeError,
-    FragmentError, Fragmenter, Header, Message, QuantiseError, Reassembler, Values,
+    max_encoded_len, wire_size, Body, CheckedFrame, CobsAccumulator, CobsFeed, DecodeError,
+    EncodeError, FragmentError, Fragmenter, Header, Message, QuantiseError, Reassembler, Values,
     FRAGMENT_HEADER_LEN,
 };
 use proptest::prelude::*;
@@ -50,6 +50,12 @@ fn message() -> impl Strategy<Value = Message<N>> {
         (values(), values()).prop_map(|(states, controls)| Body::Global { states, controls }),
     ];
     (header, body).prop_map(|(header, body)| Message { header, body })
+}
+
+/// Bytes of `v` in postcard.
+fn postcard_len<T: serde::Serialize>(v: &T) -> usize {
+    let mut buf = [0u8; 32];
+    postcard::to_slice(v, &mut buf).unwrap().len()
 }
 
 fn frame_of(msg: &Message<N>) -> Vec<u8> {
@@ -109,6 +115,34 @@ proptest! {
         prop_assert_eq!(frame.len(), wire_size(&msg));
         prop_assert!(frame.len() <= MAX);
         prop_assert_eq!(decode::<N>(&frame).unwrap(), msg);
+    }
+
+    #[test]
+    fn front_is_the_header_and_the_copy_subject(msg in message(), cut in any::<prop::sample::Index>()) {
+        let frame = frame_of(&msg);
+        let checked = CheckedFrame::check(&frame).unwrap();
+        let front = checked.front().unwrap();
+        prop_assert_eq!(front.header, msg.header);
+        let subject = match msg.body {
+            Body::Copy { subject, .. } => Some(subject),
+            Body::State { .. } | Body::Global { .. } => None,
+        };
+        prop_assert_eq!(front.subject, subject);
+        prop_assert_eq!(checked.decode::<N>().unwrap(), msg.clone());
+        // The front needs only the bytes up to the subject: a message cut after them (its CRC
+        // made to match) still shows its front, and fails the whole decode.
+        let body = &frame[..frame.len() - dss_core::msg::CRC_LEN];
+        // Header, the one-byte variant index, the subject.
+        let front_len = postcard_len(&msg.header) + 1 + subject.map_or(0, |s| postcard_len(&s));
+        let keep = front_len + cut.index(body.len() - front_len);
+        let mut short = body[..keep].to_vec();
+        let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&short);
+        short.extend_from_slice(&crc.to_le_bytes());
+        if short.len() >= 12 {
+            let cut_frame = CheckedFrame::check(&short).unwrap();
+            prop_assert_eq!(cut_frame.front().unwrap(), front);
+            prop_assert!(cut_frame.decode::<N>().is_err());
+        }
     }
 
     #[test]
@@ -637,8 +671,8 @@ fn largest_message_fits_max_encoded_len() {
 mod auth {
     use super::*;
     use dss_core::msg::{
-        decode_auth, decode_cobs_auth, encode_auth, encode_cobs_auth, max_encoded_auth_len,
-        max_encoded_cobs_auth_len, SwarmKey,
+        check_auth, decode_auth, decode_cobs_auth, encode_auth, encode_cobs_auth,
+        max_encoded_auth_len, max_encoded_cobs_auth_len, SwarmKey,
     };
 
     const AMAX: usize = max_encoded_auth_len(N);
@@ -671,6 +705,7 @@ mod auth {
             }
             let got = got.unwrap();
             prop_assert_eq!(decode_auth::<N>(&got, &k).unwrap(), msg.clone());
+            prop_assert_eq!(check_auth(&got, &k).unwrap().front().unwrap().header, msg.header);
             if other != key {
                 prop_assert_eq!(
                     decode_auth::<N>(&got, &SwarmKey::new(&other)),

@@ -22,7 +22,8 @@ use crate::scenario::{
 };
 use dss_core::cost::agents_meet_lanes;
 use dss_core::msg::{
-    decode, decode_auth, encode, encode_auth, max_encoded_auth_len, DecodeError, Message, SwarmKey,
+    check_auth, encode, encode_auth, max_encoded_auth_len, CheckedFrame, DecodeError, Message,
+    SwarmKey,
 };
 use dss_core::{
     Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, InboxError, LaneScores,
@@ -416,21 +417,30 @@ where
         .map(|((agent, guard), frames)| {
             let mut c = InboxCounters::default();
             for f in frames {
-                let decoded = match key {
-                    None => decode::<MSG_CAPACITY>(&f),
-                    Some(k) => decode_auth::<MSG_CAPACITY>(&f, k),
+                // The front first: a copy meant for another agent (most of what an agent hears)
+                // passes the header checks and the guard, and is dropped undecoded.
+                let checked = match key {
+                    None => CheckedFrame::check(&f),
+                    Some(k) => check_auth(&f, k),
                 };
-                match decoded {
-                    Ok(msg) => match agent.receive_guarded(&msg, guard) {
-                        Ok(()) => c.accepted += 1,
-                        Err(InboxError::NotForMe { .. }) => c.not_for_me += 1,
-                        // A late message from an earlier tick is normal with latency.
-                        Err(InboxError::Stale { .. }) => c.stale += 1,
-                        Err(InboxError::Replayed { .. }) => c.rejected_replay += 1,
-                        Err(InboxError::Duplicate { .. }) => c.rejected_duplicate += 1,
-                        Err(InboxError::GuardFull { .. }) => c.guard_full += 1,
-                        Err(_) => c.rejected_inbox += 1,
-                    },
+                let heard = checked.and_then(|frame| {
+                    let front = frame.front()?;
+                    match front.subject {
+                        Some(subject) if subject != agent.id() => Ok(agent
+                            .admit(&front.header, guard)
+                            .and(Err(InboxError::NotForMe { subject }))),
+                        _ => Ok(agent.receive_guarded(&frame.decode::<MSG_CAPACITY>()?, guard)),
+                    }
+                });
+                match heard {
+                    Ok(Ok(())) => c.accepted += 1,
+                    Ok(Err(InboxError::NotForMe { .. })) => c.not_for_me += 1,
+                    // A late message from an earlier tick is normal with latency.
+                    Ok(Err(InboxError::Stale { .. })) => c.stale += 1,
+                    Ok(Err(InboxError::Replayed { .. })) => c.rejected_replay += 1,
+                    Ok(Err(InboxError::Duplicate { .. })) => c.rejected_duplicate += 1,
+                    Ok(Err(InboxError::GuardFull { .. })) => c.guard_full += 1,
+                    Ok(Err(_)) => c.rejected_inbox += 1,
                     Err(DecodeError::BadMac) => c.rejected_auth += 1,
                     Err(DecodeError::BadCrc) => c.rejected_crc += 1,
                     Err(_) => c.rejected_malformed += 1,

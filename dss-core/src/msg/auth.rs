@@ -29,7 +29,7 @@
 //! plus two (the key's inner and outer pads are hashed once, in [`SwarmKey::new`]).
 
 use super::cobs::{CobsBytes, CobsFlavor};
-use super::codec::{check_encodable, parse, CRC32, CRC32_CHECK, CRC_LEN};
+use super::codec::{check_encodable, CheckedFrame, CRC32, CRC32_CHECK, CRC_LEN};
 use super::{max_cobs_len, max_encoded_len, DecodeError, EncodeError, Message};
 use core::fmt;
 use hmac::{Hmac, KeyInit, Mac};
@@ -172,6 +172,13 @@ pub fn decode_auth<const N: usize>(
     bytes: &[u8],
     key: &SwarmKey,
 ) -> Result<Message<N>, DecodeError> {
+    check_auth(bytes, key)?.decode()
+}
+
+/// The checks of [`decode_auth`] without the parse: length, CRC, then the tag. The
+/// [`CheckedFrame`] reads its front or its whole message, as a frame from
+/// [`CheckedFrame::check`] does.
+pub fn check_auth<'a>(bytes: &'a [u8], key: &SwarmKey) -> Result<CheckedFrame<'a>, DecodeError> {
     if bytes.len() < super::codec::min_frame_len() {
         return Err(DecodeError::Truncated);
     }
@@ -189,7 +196,7 @@ pub fn decode_auth<const N: usize>(
     if !key.verify(body, tag) {
         return Err(DecodeError::BadMac);
     }
-    parse(body)
+    Ok(CheckedFrame::checked(body))
 }
 
 /// Encodes `msg` as COBS(authenticated frame) followed by one `0x00` delimiter; returns the

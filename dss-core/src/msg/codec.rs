@@ -1,8 +1,9 @@
 //! Layer 1: postcard bytes followed by a CRC-32.
 
-use super::{DecodeError, EncodeError, Message, PROTOCOL_VERSION};
+use super::{DecodeError, EncodeError, Header, Message, PROTOCOL_VERSION};
 use crc::{Crc, Table, CRC_32_ISO_HDLC};
 use postcard::ser_flavors::{crc::CrcModifier, Slice};
+use serde::Deserialize;
 
 /// The CRC-32/ISO-HDLC (zlib, Ethernet) used on every frame.
 pub(super) const CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
@@ -104,19 +105,78 @@ pub fn wire_size<const N: usize>(msg: &Message<N>) -> usize {
 /// Decodes a frame written by [`encode`]: checks the length, the CRC, the version byte, then
 /// parses (bytes after the message are an error) and validates the numbers.
 pub fn decode<const N: usize>(bytes: &[u8]) -> Result<Message<N>, DecodeError> {
-    if bytes.len() < MIN_MESSAGE_LEN + CRC_LEN {
-        return Err(DecodeError::Truncated);
-    }
-    let (body, crc) = bytes.split_at(bytes.len() - CRC_LEN);
-    let mut crc_bytes = [0u8; CRC_LEN];
-    crc_bytes.copy_from_slice(crc);
-    if CRC32_CHECK.checksum(body) != u32::from_le_bytes(crc_bytes) {
-        return Err(DecodeError::BadCrc);
-    }
-    parse(body)
+    CheckedFrame::check(bytes)?.decode()
 }
 
-/// Parses CRC-checked postcard bytes.
+/// A received frame whose CRC (and MAC, from [`check_auth`](super::auth::check_auth)) has been
+/// checked, read in two steps: its [`Front`] (header, and whose copy it is), then, if the
+/// receiver wants it, the whole message. A copy meant for another agent (most of what a robot
+/// hears in a swarm) is then dropped without decoding its numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CheckedFrame<'a> {
+    /// The postcard bytes of the message (CRC, and tag, removed).
+    message: &'a [u8],
+}
+
+/// The front of a message: what a receiver needs to decide whether to read the rest.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Front {
+    /// The message's header.
+    pub header: Header,
+    /// For a [`Body::Copy`](super::Body::Copy), the agent it is a copy of (its intended
+    /// receiver); `None` for the other bodies, which are for every neighbour.
+    pub subject: Option<u16>,
+}
+
+/// The leading fields of a [`Body`](super::Body), in its variant order (postcard writes the
+/// variant index, then the fields; `subject` is the first field of a copy).
+#[derive(Deserialize)]
+enum BodyFront {
+    State,
+    Copy { subject: u16 },
+    Global,
+}
+
+impl<'a> CheckedFrame<'a> {
+    /// Checks the length and the CRC of a frame (postcard bytes followed by their CRC-32).
+    pub fn check(bytes: &'a [u8]) -> Result<Self, DecodeError> {
+        if bytes.len() < MIN_MESSAGE_LEN + CRC_LEN {
+            return Err(DecodeError::Truncated);
+        }
+        let (message, crc) = bytes.split_at(bytes.len() - CRC_LEN);
+        let mut crc_bytes = [0u8; CRC_LEN];
+        crc_bytes.copy_from_slice(crc);
+        if CRC32_CHECK.checksum(message) != u32::from_le_bytes(crc_bytes) {
+            return Err(DecodeError::BadCrc);
+        }
+        Ok(Self { message })
+    }
+
+    /// A frame whose checks the caller has made; `message` is its postcard bytes.
+    #[cfg(feature = "auth")]
+    pub(super) fn checked(message: &'a [u8]) -> Self {
+        Self { message }
+    }
+
+    /// The header and, for a copy, its subject, read without the message's numbers (nothing
+    /// after them is checked: a frame whose front reads may still fail [`CheckedFrame::decode`]).
+    pub fn front(&self) -> Result<Front, DecodeError> {
+        check_version(self.message.first().copied())?;
+        let ((header, body), _) = postcard::take_from_bytes::<(Header, BodyFront)>(self.message)
+            .map_err(|_| DecodeError::Malformed)?;
+        let subject = match body {
+            BodyFront::Copy { subject } => Some(subject),
+            BodyFront::State | BodyFront::Global => None,
+        };
+        Ok(Front { header, subject })
+    }
+
+    /// The whole message, validated as [`decode`] does.
+    pub fn decode<const N: usize>(&self) -> Result<Message<N>, DecodeError> {
+        parse(self.message)
+    }
+}
+
 pub(super) fn parse<const N: usize>(body: &[u8]) -> Result<Message<N>, DecodeError> {
     check_version(body.first().copied())?;
     let (msg, rest) =

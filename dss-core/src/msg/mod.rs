@@ -78,10 +78,12 @@ pub mod fragment;
 pub use self::cobs::{decode_cobs, encode_cobs, max_cobs_len, CobsAccumulator, CobsFeed};
 #[cfg(feature = "auth")]
 pub use auth::{
-    decode_auth, decode_cobs_auth, encode_auth, encode_cobs_auth, max_encoded_auth_len,
+    check_auth, decode_auth, decode_cobs_auth, encode_auth, encode_cobs_auth, max_encoded_auth_len,
     max_encoded_cobs_auth_len, wire_size_auth, SwarmKey, KEY_LEN, TAG_LEN,
 };
-pub use codec::{decode, encode, max_encoded_cobs_len, max_encoded_len, wire_size, CRC_LEN};
+pub use codec::{
+    decode, encode, max_encoded_cobs_len, max_encoded_len, wire_size, CheckedFrame, Front, CRC_LEN,
+};
 pub use error::{CapacityError, DecodeError, EncodeError, FragmentError, QuantiseError};
 pub use fragment::{fragment, fragment_count, Fragmenter, Reassembler, FRAGMENT_HEADER_LEN};
 
