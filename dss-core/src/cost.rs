@@ -181,6 +181,7 @@ impl<S: Scalar> LaneBox<S> {
                 lo[l] = p0[k][l].min(p1[k][l]);
                 hi[l] = p0[k][l].max(p1[k][l]);
             }
+            // A plain fold: LLVM turned an explicit halving tree into more shuffles than this.
             let (mut l0, mut h0) = (lo[0], hi[0]);
             for l in 1..L {
                 l0 = l0.min(lo[l]);
