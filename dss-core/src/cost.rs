@@ -435,15 +435,34 @@ impl<S: Scalar, const NX: usize, const NU: usize, const NO: usize> TrackingCost<
         p1: &[[S; L]; 3],
         hits: &mut [u32; L],
     ) {
-        let motion = LaneBox::of_motion(p0, p1);
+        // Most obstacles of a field are far from every lane of a chunk: one test of the box
+        // skips them. The box costs about the swept tests against one obstacle, so it is only
+        // drawn for fields of more than two (one nearby obstacle: 9 % more instructions).
+        if self.obstacles.len() > 2 {
+            let motion = LaneBox::of_motion(p0, p1);
+            self.add_hits_unless(p0, p1, hits, |c, reach| motion.clear_of(c, reach));
+        } else {
+            self.add_hits_unless(p0, p1, hits, |_, _| false);
+        }
+    }
+
+    /// The swept tests of every lane against every obstacle that `skip(center, reach)` does
+    /// not rule out.
+    #[inline(always)]
+    fn add_hits_unless<const L: usize>(
+        &self,
+        p0: &[[S; L]; 3],
+        p1: &[[S; L]; 3],
+        hits: &mut [u32; L],
+        skip: impl Fn(&[S; 2], S) -> bool,
+    ) {
         for obstacle in self.obstacles.iter() {
-            // Most obstacles are far from every lane of a chunk: one test skips them.
             let (center, radius) = match *obstacle {
                 Obstacle::Circle { center, radius } | Obstacle::Cylinder { center, radius, .. } => {
                     (center, radius)
                 }
             };
-            if motion.clear_of(&center, radius + self.agent_radius) {
+            if skip(&center, radius + self.agent_radius) {
                 continue;
             }
             for l in 0..L {

@@ -425,9 +425,11 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             let mut streams = LaneStreams::<LANES>::new(digest, first as u32);
             let mut state = problem.initial();
             let mut scores = LaneScores::new();
+            let mut eps = [[[S::ZERO; LANES]; NU]; B];
+            let mut u = [[[S::ZERO; LANES]; NU]; B];
             for t in 0..horizon {
-                let eps = self.draw_noise(&mut streams, blocks, first == 0);
-                let u = self.sample_controls(&eps, blocks, t);
+                self.draw_noise(&mut eps, &mut streams, blocks, first == 0);
+                self.sample_controls(&mut u, &eps, blocks, t);
                 problem.step(t, &mut state, &u, &mut scores);
             }
             problem.terminal(&state, &mut scores);
@@ -567,9 +569,11 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         digest: u64,
     ) {
         let mut streams = LaneStreams::<LANES>::of_samples(digest, picked);
+        let mut eps = [[[S::ZERO; LANES]; NU]; B];
+        let mut u = [[[S::ZERO; LANES]; NU]; B];
         for t in 0..self.config.horizon {
-            let eps = self.draw_noise(&mut streams, blocks, picked[0] == 0);
-            let u = self.sample_controls(&eps, blocks, t);
+            self.draw_noise(&mut eps, &mut streams, blocks, picked[0] == 0);
+            self.sample_controls(&mut u, &eps, blocks, t);
             for lane in 0..count {
                 for b in 0..blocks {
                     for j in 0..NU {
@@ -587,11 +591,11 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
     #[inline(always)]
     fn draw_noise(
         &self,
+        eps: &mut [[[S; LANES]; NU]; B],
         streams: &mut LaneStreams<LANES>,
         blocks: usize,
         sample_0_in_lane_0: bool,
-    ) -> [[[S; LANES]; NU]; B] {
-        let mut eps = [[[S::ZERO; LANES]; NU]; B];
+    ) {
         for b in 0..blocks {
             for j in 0..NU {
                 let z = streams.next_q24();
@@ -608,18 +612,17 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
                 }
             }
         }
-        eps
     }
 
     /// Controls of step `t` of every lane and every block in use: `clamp(zeta + eps)`.
     #[inline(always)]
     fn sample_controls(
         &self,
+        u: &mut [[[S; LANES]; NU]; B],
         eps: &[[[S; LANES]; NU]; B],
         blocks: usize,
         t: usize,
-    ) -> [[[S; LANES]; NU]; B] {
-        let mut u = [[[S::ZERO; LANES]; NU]; B];
+    ) {
         for b in 0..blocks {
             let mean = &self.ws.plan[b][t];
             for j in 0..NU {
@@ -634,7 +637,6 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
                 }
             }
         }
-        u
     }
 }
 
