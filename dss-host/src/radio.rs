@@ -31,7 +31,6 @@ use rand_pcg::Pcg64;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::VecDeque;
-use std::sync::Arc;
 
 /// Largest encoded frame the receivers reassemble (a quadcopter global is under 2 KiB).
 pub const MAX_FRAME: usize = 4096;
@@ -179,15 +178,54 @@ pub trait Transport {
     fn counters(&self) -> RadioCounters;
 }
 
-/// A frame on its way to one receiver.
+/// A fragment on its way to one receiver (small and without a reference count: a swarm of 64
+/// has about 20,000 of them in flight per exchange).
 struct InFlight {
     /// Exchange phase at which it arrives.
     due: u64,
-    to: usize,
-    /// The frame as sent, held once for every receiver of the broadcast.
-    bytes: Arc<[u8]>,
+    to: u32,
+    /// The fragment as sent, in [`OnAir`]: held once for every receiver of the broadcast.
+    fragment: u32,
     /// The bit the channel flipped on the way to this receiver, if any.
-    flipped_bit: Option<usize>,
+    flipped_bit: Option<u32>,
+}
+
+/// The bytes of every fragment still in flight, one after another.
+#[derive(Default)]
+struct OnAir {
+    bytes: Vec<u8>,
+    /// Start of each fragment in `bytes` (and its end: the next start, or the end of `bytes`).
+    starts: Vec<usize>,
+}
+
+impl OnAir {
+    /// Stores a fragment; returns its index.
+    fn push(&mut self, fragment: &[u8]) -> u32 {
+        self.starts.push(self.bytes.len());
+        self.bytes.extend_from_slice(fragment);
+        (self.starts.len() - 1) as u32
+    }
+
+    fn get(&self, index: u32) -> &[u8] {
+        let i = index as usize;
+        let end = self.starts.get(i + 1).copied().unwrap_or(self.bytes.len());
+        &self.bytes[self.starts[i]..end]
+    }
+
+    /// Forgets the fragments stored before the first one a reception in `queue` still refers
+    /// to (all of them when nothing is in flight) and renumbers the queue's references.
+    fn keep_only(&mut self, queue: &mut [InFlight]) {
+        let Some(first) = queue.iter().map(|f| f.fragment).min() else {
+            self.bytes.clear();
+            self.starts.clear();
+            return;
+        };
+        let cut = self.starts[first as usize];
+        self.bytes.drain(..cut);
+        self.starts.drain(..first as usize);
+        self.starts.iter_mut().for_each(|s| *s -= cut);
+        queue.iter_mut().for_each(|f| f.fragment -= first);
+    }
 }
 
 /// The foreign transmitter's state.
@@ -211,8 +249,9 @@ pub struct Radio {
     agents: usize,
     /// Gilbert-Elliott state per (sender, receiver) link: true = bad.
     link_bad: Vec<bool>,
-    /// Frames in flight.
+    /// Fragments in flight, one entry per receiver.
     queue: Vec<InFlight>,
+    on_air: OnAir,
     receivers: Vec<Box<Reassembler<SLOTS, MAX_FRAME>>>,
     phase: u64,
     budget_used: Vec<usize>,
@@ -246,6 +285,7 @@ impl Radio {
             agents,
             link_bad: vec![false; agents * agents],
             queue: Vec::new(),
+            on_air: OnAir::default(),
             receivers: (0..agents).map(|_| Box::new(Reassembler::new())).collect(),
             phase: 0,
             budget_used: vec![0; agents],
@@ -318,12 +358,12 @@ impl Radio {
                 let Ok(n) = fragment(&frame, from, id, self.config.mtu, index, &mut air) else {
                     continue;
                 };
-                let bytes: Arc<[u8]> = Arc::from(&air[..n]);
+                let fragment = self.on_air.push(&air[..n]);
                 for to in 0..self.agents {
                     out.push(InFlight {
                         due: self.phase,
-                        to,
-                        bytes: bytes.clone(),
+                        to: to as u32,
+                        fragment,
                         flipped_bit: None,
                     });
                 }
@@ -419,7 +459,7 @@ impl Transport for Radio {
             self.budget_used[from] += n;
             self.counters.frames_sent += 1;
             self.counters.bytes_sent += n as u64;
-            let bytes: Arc<[u8]> = Arc::from(&air[..n]);
+            let fragment = self.on_air.push(&air[..n]);
             for to in 0..self.agents {
                 if to == from {
                     continue;
@@ -445,11 +485,11 @@ impl Transport for Radio {
                     let corrupt =
                         self.config.corruption > 0.0 && self.uniform() < self.config.corruption;
                     let flipped_bit =
-                        corrupt.then(|| (self.rng.next_u64() % (n as u64 * 8)) as usize);
+                        corrupt.then(|| (self.rng.next_u64() % (n as u64 * 8)) as u32);
                     self.queue.push(InFlight {
                         due,
-                        to,
-                        bytes: bytes.clone(),
+                        to: to as u32,
+                        fragment,
                         flipped_bit,
                     });
                 }
@@ -482,8 +522,9 @@ impl Transport for Radio {
                 self.counters.delivered += 1;
                 self.counters.corrupted += f.flipped_bit.is_some() as u64;
             }
-            per_receiver[f.to].push((injected, f));
+            per_receiver[f.to as usize].push((injected, f));
         }
+        let on_air = &self.on_air;
         let results: Vec<(RadioCounters, Vec<Vec<u8>>)> = self
             .receivers
             .par_iter_mut()
@@ -493,12 +534,13 @@ impl Transport for Radio {
                 let mut frames = Vec::new();
                 let mut flipped = Vec::new();
                 for (injected, f) in arrivals {
+                    let sent = on_air.get(f.fragment);
                     let bytes: &[u8] = match f.flipped_bit {
-                        None => &f.bytes,
+                        None => sent,
                         Some(bit) => {
                             flipped.clear();
-                            flipped.extend_from_slice(&f.bytes);
-                            flipped[bit / 8] ^= 1 << (bit % 8);
+                            flipped.extend_from_slice(sent);
+                            flipped[bit as usize / 8] ^= 1 << (bit % 8);
                             &flipped
                         }
                     };
@@ -523,6 +565,7 @@ impl Transport for Radio {
                 (c, frames)
             })
             .collect();
+        self.on_air.keep_only(&mut self.queue);
         let mut out = Vec::new();
         for (to, (c, frames)) in results.into_iter().enumerate() {
             self.counters.injected_delivered += c.injected_delivered;
@@ -548,6 +591,33 @@ fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 mod tests {
     use super::*;
     use dss_core::msg::{max_encoded_len, Header};
+
+    #[test]
+    fn on_air_keeps_what_is_still_in_flight() {
+        let mut air = OnAir::default();
+        let ids: Vec<u32> = [&b"ab"[..], b"cde", b"f", b"ghij"]
+            .iter()
+            .map(|f| air.push(f))
+            .collect();
+        assert_eq!(ids, [0, 1, 2, 3]);
+        assert_eq!(air.get(1), b"cde");
+        assert_eq!(air.get(3), b"ghij");
+        let late = |fragment| InFlight {
+            due: 9,
+            to: 0,
+            fragment,
+            flipped_bit: None,
+        };
+        let mut queue = vec![late(3), late(2)];
+        air.keep_only(&mut queue);
+        // The two fragments before the first one in flight are gone; references renumbered.
+        assert_eq!(queue.iter().map(|f| f.fragment).collect::<Vec<_>>(), [1, 0]);
+        assert_eq!(air.get(0), b"f");
+        assert_eq!(air.get(1), b"ghij");
+        assert_eq!(air.push(b"kl"), 2);
+        air.keep_only(&mut []);
+        assert!(air.bytes.is_empty() && air.starts.is_empty());
+    }
 
     fn frame() -> Vec<u8> {
         let msg = Message::<64> {
