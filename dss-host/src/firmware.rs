@@ -340,7 +340,7 @@ fn exchange(
             radio.send(from, f, positions);
         }
     }
-    for (to, f) in radio.deliver() {
+    for (to, f) in radio.deliver_frames() {
         agents[to].send(b'M', &f)?;
     }
     Ok(())

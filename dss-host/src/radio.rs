@@ -166,16 +166,68 @@ pub struct RadioCounters {
     pub injected_delivered: u64,
 }
 
+impl RadioCounters {
+    /// Adds the counts the receivers keep (what their reassembly made of the arrivals).
+    fn add_receptions(&mut self, other: &RadioCounters) {
+        self.injected_delivered += other.injected_delivered;
+        self.messages_delivered += other.messages_delivered;
+        self.duplicate_fragments += other.duplicate_fragments;
+        self.rejected_corrupt += other.rejected_corrupt;
+        self.rejected_fragments += other.rejected_fragments;
+    }
+}
+
 /// How frames travel between agents: the radio model here, later UDP sockets or firmware UARTs.
 pub trait Transport {
     /// Broadcasts one encoded message from agent `from`; `positions` are the agents' true
     /// positions (for the range limit).
     fn send(&mut self, from: usize, frame: &[u8], positions: &[[f64; 3]]);
-    /// Ends an exchange phase: the complete messages that arrive now, as `(receiver, frame)`, in
-    /// delivery order.
-    fn deliver(&mut self) -> Vec<(usize, Vec<u8>)>;
+    /// Ends an exchange phase: the complete messages that arrive now, per receiver (one entry
+    /// per agent), each in delivery order.
+    fn deliver(&mut self) -> &[Delivered];
     /// Counters so far.
     fn counters(&self) -> RadioCounters;
+}
+
+/// The complete messages one receiver got in an exchange phase, in delivery order, one after
+/// another in one buffer.
+#[derive(Clone, Debug, Default)]
+pub struct Delivered {
+    bytes: Vec<u8>,
+    /// End of each message in `bytes`.
+    ends: Vec<usize>,
+}
+
+impl Delivered {
+    /// Forgets the messages, keeps the buffers.
+    pub fn clear(&mut self) {
+        self.bytes.clear();
+        self.ends.clear();
+    }
+
+    /// Appends a message.
+    pub fn push(&mut self, frame: &[u8]) {
+        self.bytes.extend_from_slice(frame);
+        self.ends.push(self.bytes.len());
+    }
+
+    /// Number of messages.
+    pub fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.ends.is_empty()
+    }
+
+    /// The messages, in delivery order.
+    pub fn iter(&self) -> impl Iterator<Item = &[u8]> + '_ {
+        let starts = core::iter::once(0).chain(self.ends.iter().copied());
+        starts
+            .zip(self.ends.iter())
+            .map(|(a, &b)| &self.bytes[a..b])
+    }
 }
 
 /// A fragment on its way to one receiver (small and without a reference count: a swarm of 64
@@ -252,6 +304,10 @@ pub struct Radio {
     /// Fragments in flight, one entry per receiver.
     queue: Vec<InFlight>,
     on_air: OnAir,
+    /// Per receiver: the fragments arriving in this phase (kept between phases for capacity).
+    arrivals: Vec<Vec<(bool, InFlight)>>,
+    /// Per receiver: the messages delivered in the last phase.
+    delivered: Vec<Delivered>,
     receivers: Vec<Box<Reassembler<SLOTS, MAX_FRAME>>>,
     phase: u64,
     budget_used: Vec<usize>,
@@ -286,6 +342,8 @@ impl Radio {
             link_bad: vec![false; agents * agents],
             queue: Vec::new(),
             on_air: OnAir::default(),
+            arrivals: (0..agents).map(|_| Vec::new()).collect(),
+            delivered: vec![Delivered::default(); agents],
             receivers: (0..agents).map(|_| Box::new(Reassembler::new())).collect(),
             phase: 0,
             budget_used: vec![0; agents],
@@ -293,6 +351,17 @@ impl Radio {
             attacker,
             counters: RadioCounters::default(),
         }
+    }
+
+    /// [`Transport::deliver`] as `(receiver, frame)` pairs, receiver by receiver, each in
+    /// delivery order.
+    pub fn deliver_frames(&mut self) -> Vec<(usize, Vec<u8>)> {
+        let delivered = self.deliver();
+        let mut out = Vec::new();
+        for (to, frames) in delivered.iter().enumerate() {
+            out.extend(frames.iter().map(|f| (to, f.to_vec())));
+        }
+        out
     }
 
     fn uniform(&mut self) -> f64 {
@@ -497,7 +566,7 @@ impl Transport for Radio {
         }
     }
 
-    fn deliver(&mut self) -> Vec<(usize, Vec<u8>)> {
+    fn deliver(&mut self) -> &[Delivered] {
         let phase = self.phase;
         self.budget_used.iter_mut().for_each(|b| *b = 0);
         let (mut due, later): (Vec<_>, Vec<_>) = self.queue.drain(..).partition(|f| f.due <= phase);
@@ -513,26 +582,27 @@ impl Transport for Radio {
         due.extend(self.inject());
         self.phase += 1;
         // Receivers reassemble independently, each in its own arrival order: in parallel, and
-        // the same result whatever the thread count.
-        let mut per_receiver: Vec<Vec<(bool, InFlight)>> =
-            (0..self.agents).map(|_| Vec::new()).collect();
+        // the same result whatever the thread count. The per-receiver lists and the delivered
+        // frames live in buffers kept from phase to phase (no allocation per frame).
+        self.arrivals.iter_mut().for_each(Vec::clear);
         for (k, f) in due.into_iter().enumerate() {
             let injected = k >= genuine;
             if !injected {
                 self.counters.delivered += 1;
                 self.counters.corrupted += f.flipped_bit.is_some() as u64;
             }
-            per_receiver[f.to as usize].push((injected, f));
+            self.arrivals[f.to as usize].push((injected, f));
         }
         let on_air = &self.on_air;
-        let results: Vec<(RadioCounters, Vec<Vec<u8>>)> = self
+        let counters = self
             .receivers
             .par_iter_mut()
-            .zip(per_receiver.into_par_iter())
-            .map(|(rx, arrivals)| {
+            .zip(self.arrivals.par_iter())
+            .zip(self.delivered.par_iter_mut())
+            .map(|((rx, arrivals), delivered)| {
                 let mut c = RadioCounters::default();
-                let mut frames = Vec::new();
                 let mut flipped = Vec::new();
+                delivered.clear();
                 for (injected, f) in arrivals {
                     let sent = on_air.get(f.fragment);
                     let bytes: &[u8] = match f.flipped_bit {
@@ -547,12 +617,12 @@ impl Transport for Radio {
                     let duplicates = rx.duplicates();
                     match rx.push(bytes) {
                         Ok(Some(frame)) => {
-                            if injected {
+                            if *injected {
                                 c.injected_delivered += 1;
                             } else {
                                 c.messages_delivered += 1;
                             }
-                            frames.push(frame.to_vec());
+                            delivered.push(frame);
                         }
                         Ok(None) => {
                             c.duplicate_fragments +=
@@ -562,20 +632,15 @@ impl Transport for Radio {
                         Err(_) => c.rejected_fragments += 1,
                     }
                 }
-                (c, frames)
+                c
             })
-            .collect();
+            .reduce(RadioCounters::default, |mut a, b| {
+                a.add_receptions(&b);
+                a
+            });
         self.on_air.keep_only(&mut self.queue);
-        let mut out = Vec::new();
-        for (to, (c, frames)) in results.into_iter().enumerate() {
-            self.counters.injected_delivered += c.injected_delivered;
-            self.counters.messages_delivered += c.messages_delivered;
-            self.counters.duplicate_fragments += c.duplicate_fragments;
-            self.counters.rejected_corrupt += c.rejected_corrupt;
-            self.counters.rejected_fragments += c.rejected_fragments;
-            out.extend(frames.into_iter().map(|f| (to, f)));
-        }
-        out
+        self.counters.add_receptions(&counters);
+        &self.delivered
     }
 
     fn counters(&self) -> RadioCounters {
@@ -591,6 +656,19 @@ fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 mod tests {
     use super::*;
     use dss_core::msg::{max_encoded_len, Header};
+
+    #[test]
+    fn delivered_gives_back_its_messages_in_order() {
+        let mut d = Delivered::default();
+        assert!(d.is_empty() && d.iter().next().is_none());
+        d.push(b"one");
+        d.push(b"");
+        d.push(b"three");
+        assert_eq!(d.len(), 3);
+        assert_eq!(d.iter().collect::<Vec<_>>(), [&b"one"[..], b"", b"three"]);
+        d.clear();
+        assert!(d.is_empty() && d.iter().next().is_none());
+    }
 
     #[test]
     fn on_air_keeps_what_is_still_in_flight() {
@@ -636,7 +714,7 @@ mod tests {
         let mut radio = Radio::new(RadioConfig::default(), 3, 1);
         let pos = [[0.0; 3]; 3];
         radio.send(0, &frame(), &pos);
-        let got = radio.deliver();
+        let got = radio.deliver_frames();
         assert_eq!(got.len(), 2);
         assert!(got.iter().all(|(_, f)| decode::<64>(f).is_ok()));
         assert_eq!(radio.counters().lost, 0);
@@ -653,7 +731,7 @@ mod tests {
         let pos = [[0.0; 3]; 2];
         for _ in 0..5000 {
             radio.send(0, &frame(), &pos);
-            radio.deliver();
+            radio.deliver_frames();
         }
         let c = radio.counters();
         let rate = c.lost as f64 / (c.lost + c.delivered) as f64;
@@ -678,7 +756,7 @@ mod tests {
         for _ in 0..20000 {
             let before = radio.counters().lost;
             radio.send(0, &frame(), &pos);
-            radio.deliver();
+            radio.deliver_frames();
             outcomes.push(radio.counters().lost > before);
         }
         let rate = outcomes.iter().filter(|l| **l).count() as f64 / outcomes.len() as f64;
@@ -704,7 +782,7 @@ mod tests {
         let pos = [[0.0; 3]; 2];
         for _ in 0..200 {
             radio.send(0, &frame(), &pos);
-            for (_, f) in radio.deliver() {
+            for (_, f) in radio.deliver_frames() {
                 assert!(decode::<64>(&f).is_err(), "a corrupted frame decoded");
             }
         }
@@ -722,9 +800,9 @@ mod tests {
         };
         let mut radio = Radio::new(config, 3, 1);
         radio.send(0, &frame(), &pos);
-        assert!(radio.deliver().is_empty());
-        assert!(radio.deliver().is_empty());
-        let got = radio.deliver();
+        assert!(radio.deliver_frames().is_empty());
+        assert!(radio.deliver_frames().is_empty());
+        let got = radio.deliver_frames();
         // Only agent 1 is in range; its duplicate is recognised by the reassembler.
         assert_eq!(got.len(), 1);
         assert_eq!(got[0].0, 1);
@@ -737,7 +815,7 @@ mod tests {
         let mut radio = Radio::new(config, 2, 1);
         radio.send(0, &frame(), &pos);
         assert!(
-            radio.deliver().is_empty(),
+            radio.deliver_frames().is_empty(),
             "the frame does not fit the budget"
         );
         assert!(radio.counters().frames_over_budget > 0);
@@ -774,10 +852,10 @@ mod tests {
                 radio.send(from, &buf[..n], &pos);
                 sent.push(buf[..n].to_vec());
             }
-            got.extend(radio.deliver().into_iter().map(|(_, f)| f));
+            got.extend(radio.deliver_frames().into_iter().map(|(_, f)| f));
         }
         for _ in 0..=config.latency {
-            got.extend(radio.deliver().into_iter().map(|(_, f)| f));
+            got.extend(radio.deliver_frames().into_iter().map(|(_, f)| f));
         }
         (radio, sent, got)
     }
@@ -842,7 +920,7 @@ mod tests {
             let n = encode_auth(&msg, &key, &mut buf).unwrap();
             radio.send(0, &buf[..n], &pos);
             sent.push(buf[..n].to_vec());
-            for (_, f) in radio.deliver() {
+            for (_, f) in radio.deliver_frames() {
                 match dss_core::msg::decode_auth::<64>(&f, &key) {
                     Ok(_) => {
                         assert!(sent.contains(&f));

@@ -404,24 +404,23 @@ where
             transport.send(from, f, positions);
         }
     }
-    let mut inboxes: Vec<Vec<Vec<u8>>> = vec![Vec::new(); agents.len()];
-    for (to, f) in transport.deliver() {
-        if running[to] {
-            inboxes[to].push(f);
-        }
-    }
+    let delivered = transport.deliver();
     agents
         .par_iter_mut()
         .zip(guards.par_iter_mut())
-        .zip(inboxes.into_par_iter())
-        .map(|((agent, guard), frames)| {
+        .zip(delivered.par_iter())
+        .zip(running.par_iter())
+        .map(|(((agent, guard), frames), &running)| {
             let mut c = InboxCounters::default();
-            for f in frames {
+            if !running {
+                return c;
+            }
+            for f in frames.iter() {
                 // The front first: a copy meant for another agent (most of what an agent hears)
                 // passes the header checks and the guard, and is dropped undecoded.
                 let checked = match key {
-                    None => CheckedFrame::check(&f),
-                    Some(k) => check_auth(&f, k),
+                    None => CheckedFrame::check(f),
+                    Some(k) => check_auth(f, k),
                 };
                 let heard = checked.and_then(|frame| {
                     let front = frame.front()?;
