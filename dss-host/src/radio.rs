@@ -169,6 +169,8 @@ pub struct RadioCounters {
 impl RadioCounters {
     /// Adds the counts the receivers keep (what their reassembly made of the arrivals).
     fn add_receptions(&mut self, other: &RadioCounters) {
+        self.delivered += other.delivered;
+        self.corrupted += other.corrupted;
         self.injected_delivered += other.injected_delivered;
         self.messages_delivered += other.messages_delivered;
         self.duplicate_fragments += other.duplicate_fragments;
@@ -232,9 +234,12 @@ impl Delivered {
 
 /// A fragment on its way to one receiver (small and without a reference count: a swarm of 64
 /// has about 20,000 of them in flight per exchange).
+#[derive(Clone, Copy)]
 struct InFlight {
     /// Exchange phase at which it arrives.
     due: u64,
+    /// Place in the radio's sending order (the order [`RadioConfig::reorder`] shuffles).
+    order: u64,
     to: u32,
     /// The fragment as sent, in [`OnAir`]: held once for every receiver of the broadcast.
     fragment: u32,
@@ -264,10 +269,10 @@ impl OnAir {
         &self.bytes[self.starts[i]..end]
     }
 
-    /// Forgets the fragments stored before the first one a reception in `queue` still refers
-    /// to (all of them when nothing is in flight) and renumbers the queue's references.
-    fn keep_only(&mut self, queue: &mut [InFlight]) {
-        let Some(first) = queue.iter().map(|f| f.fragment).min() else {
+    /// Forgets the fragments stored before the first one a reception in `queues` still refers
+    /// to (all of them when nothing is in flight) and renumbers the queues' references.
+    fn keep_only(&mut self, queues: &mut [Vec<InFlight>]) {
+        let Some(first) = queues.iter().flatten().map(|f| f.fragment).min() else {
             self.bytes.clear();
             self.starts.clear();
             return;
@@ -276,7 +281,10 @@ impl OnAir {
         self.bytes.drain(..cut);
         self.starts.drain(..first as usize);
         self.starts.iter_mut().for_each(|s| *s -= cut);
-        queue.iter_mut().for_each(|f| f.fragment -= first);
+        queues
+            .iter_mut()
+            .flatten()
+            .for_each(|f| f.fragment -= first);
     }
 }
 
@@ -301,8 +309,10 @@ pub struct Radio {
     agents: usize,
     /// Gilbert-Elliott state per (sender, receiver) link: true = bad.
     link_bad: Vec<bool>,
-    /// Fragments in flight, one entry per receiver.
-    queue: Vec<InFlight>,
+    /// Per receiver: the fragments in flight to it, in sending order.
+    queues: Vec<Vec<InFlight>>,
+    /// Receptions queued so far (the next [`InFlight::order`]).
+    sent_order: u64,
     on_air: OnAir,
     /// Per receiver: the fragments arriving in this phase (kept between phases for capacity).
     arrivals: Vec<Vec<(bool, InFlight)>>,
@@ -340,7 +350,8 @@ impl Radio {
             rng: Pcg64::seed_from_u64(seed ^ 0x7261_6469_6f00_0000),
             agents,
             link_bad: vec![false; agents * agents],
-            queue: Vec::new(),
+            queues: (0..agents).map(|_| Vec::new()).collect(),
+            sent_order: 0,
             on_air: OnAir::default(),
             arrivals: (0..agents).map(|_| Vec::new()).collect(),
             delivered: vec![Delivered::default(); agents],
@@ -431,6 +442,7 @@ impl Radio {
                 for to in 0..self.agents {
                     out.push(InFlight {
                         due: self.phase,
+                        order: 0,
                         to: to as u32,
                         fragment,
                         flipped_bit: None,
@@ -555,12 +567,14 @@ impl Transport for Radio {
                         self.config.corruption > 0.0 && self.uniform() < self.config.corruption;
                     let flipped_bit =
                         corrupt.then(|| (self.rng.next_u64() % (n as u64 * 8)) as u32);
-                    self.queue.push(InFlight {
+                    self.queues[to].push(InFlight {
                         due,
+                        order: self.sent_order,
                         to: to as u32,
                         fragment,
                         flipped_bit,
                     });
+                    self.sent_order += 1;
                 }
             }
         }
@@ -569,30 +583,42 @@ impl Transport for Radio {
     fn deliver(&mut self) -> &[Delivered] {
         let phase = self.phase;
         self.budget_used.iter_mut().for_each(|b| *b = 0);
-        let (mut due, later): (Vec<_>, Vec<_>) = self.queue.drain(..).partition(|f| f.due <= phase);
-        self.queue = later;
+        // What arrives now, per receiver in sending order (each receiver's queue is).
+        let arrivals = &mut self.arrivals;
+        arrivals
+            .par_iter_mut()
+            .zip(self.queues.par_iter_mut())
+            .for_each(|(arrivals, queue)| {
+                arrivals.clear();
+                queue.retain(|f| {
+                    let now = f.due <= phase;
+                    if now {
+                        arrivals.push((false, *f));
+                    }
+                    !now
+                });
+            });
         if self.config.reorder {
-            // Fisher-Yates with the radio's stream: deterministic for a seed.
+            // Fisher-Yates over all arrivals in sending order, with the radio's stream:
+            // deterministic for a seed.
+            let mut due: Vec<InFlight> = arrivals
+                .iter_mut()
+                .flat_map(|a| a.drain(..))
+                .map(|(_, f)| f)
+                .collect();
+            due.sort_unstable_by_key(|f| f.order);
             for i in (1..due.len()).rev() {
                 let j = (self.rng.next_u64() % (i as u64 + 1)) as usize;
                 due.swap(i, j);
             }
-        }
-        let genuine = due.len();
-        due.extend(self.inject());
-        self.phase += 1;
-        // Receivers reassemble independently, each in its own arrival order: in parallel, and
-        // the same result whatever the thread count. The per-receiver lists and the delivered
-        // frames live in buffers kept from phase to phase (no allocation per frame).
-        self.arrivals.iter_mut().for_each(Vec::clear);
-        for (k, f) in due.into_iter().enumerate() {
-            let injected = k >= genuine;
-            if !injected {
-                self.counters.delivered += 1;
-                self.counters.corrupted += f.flipped_bit.is_some() as u64;
+            for f in due {
+                arrivals[f.to as usize].push((false, f));
             }
-            self.arrivals[f.to as usize].push((injected, f));
         }
+        for f in self.inject() {
+            self.arrivals[f.to as usize].push((true, f));
+        }
+        self.phase += 1;
         let on_air = &self.on_air;
         let counters = self
             .receivers
@@ -604,6 +630,10 @@ impl Transport for Radio {
                 let mut flipped = Vec::new();
                 delivered.clear();
                 for (injected, f) in arrivals {
+                    if !injected {
+                        c.delivered += 1;
+                        c.corrupted += f.flipped_bit.is_some() as u64;
+                    }
                     let sent = on_air.get(f.fragment);
                     let bytes: &[u8] = match f.flipped_bit {
                         None => sent,
@@ -638,7 +668,7 @@ impl Transport for Radio {
                 a.add_receptions(&b);
                 a
             });
-        self.on_air.keep_only(&mut self.queue);
+        self.on_air.keep_only(&mut self.queues);
         self.counters.add_receptions(&counters);
         &self.delivered
     }
@@ -682,14 +712,22 @@ mod tests {
         assert_eq!(air.get(3), b"ghij");
         let late = |fragment| InFlight {
             due: 9,
+            order: 0,
             to: 0,
             fragment,
             flipped_bit: None,
         };
-        let mut queue = vec![late(3), late(2)];
-        air.keep_only(&mut queue);
+        let mut queues = vec![vec![late(3)], vec![], vec![late(2)]];
+        air.keep_only(&mut queues);
         // The two fragments before the first one in flight are gone; references renumbered.
-        assert_eq!(queue.iter().map(|f| f.fragment).collect::<Vec<_>>(), [1, 0]);
+        assert_eq!(
+            queues
+                .iter()
+                .flatten()
+                .map(|f| f.fragment)
+                .collect::<Vec<_>>(),
+            [1, 0]
+        );
         assert_eq!(air.get(0), b"f");
         assert_eq!(air.get(1), b"ghij");
         assert_eq!(air.push(b"kl"), 2);
