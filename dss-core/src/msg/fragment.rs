@@ -228,7 +228,7 @@ enum SlotState {
 }
 
 #[derive(Clone, Debug)]
-struct Slot<const MAX: usize> {
+struct Slot {
     state: SlotState,
     sender: u16,
     msg_id: u16,
@@ -237,10 +237,9 @@ struct Slot<const MAX: usize> {
     received: u16,
     have: [u32; 8],
     stamp: u32,
-    buf: [u8; MAX],
 }
 
-impl<const MAX: usize> Slot<MAX> {
+impl Slot {
     const EMPTY: Self = Slot {
         state: SlotState::Free,
         sender: 0,
@@ -250,7 +249,6 @@ impl<const MAX: usize> Slot<MAX> {
         received: 0,
         have: [0; 8],
         stamp: 0,
-        buf: [0; MAX],
     };
 
     fn has(&self, index: u8) -> bool {
@@ -278,7 +276,11 @@ impl<const MAX: usize> Slot<MAX> {
 /// Memory is about `SLOTS * (MAX + 48)` bytes.
 #[derive(Clone, Debug)]
 pub struct Reassembler<const SLOTS: usize, const MAX: usize> {
-    slots: [Slot<MAX>; SLOTS],
+    /// What each slot holds, apart from its bytes: the search for a fragment's slot reads
+    /// these only (52 bytes a slot, not the frame buffers 4 KiB apart).
+    slots: [Slot; SLOTS],
+    /// The bytes of each slot's frame.
+    bufs: [[u8; MAX]; SLOTS],
     clock: u32,
     evictions: u32,
     duplicates: u32,
@@ -295,6 +297,7 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
     pub const fn new() -> Self {
         Reassembler {
             slots: [Slot::EMPTY; SLOTS],
+            bufs: [[0; MAX]; SLOTS],
             clock: 0,
             evictions: 0,
             duplicates: 0,
@@ -370,12 +373,12 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
             return Ok(None);
         }
         let (start, end) = range(h.len as usize, h.count as usize, h.index as usize);
-        s.buf[start..end].copy_from_slice(payload);
+        self.bufs[i][start..end].copy_from_slice(payload);
         s.have[(h.index / 32) as usize] |= 1 << (h.index % 32);
         s.received += 1;
         if s.received == s.count as u16 {
             s.state = SlotState::Done;
-            return Ok(Some(&s.buf[..s.len as usize]));
+            return Ok(Some(&self.bufs[i][..s.len as usize]));
         }
         Ok(None)
     }
