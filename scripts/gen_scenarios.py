@@ -57,6 +57,18 @@ def swap(n, radius, jitter_deg=0.0):
     return out
 
 
+def lanes(n, spacing, half_length, offset=0.0):
+    """n agents in n / 2 lanes `spacing` apart: in each lane a nearly head-on pair swaps ends,
+    the leftward agent `offset` above the rightward one (an exact mirror image deadlocks)."""
+    out = []
+    pairs = n // 2
+    for k in range(pairs):
+        y = (k - (pairs - 1) / 2) * spacing
+        out.append(([-half_length, y, 0.0], [half_length, y, 0.0]))
+        out.append(([half_length, y + offset, math.pi], [-half_length, y + offset, math.pi]))
+    return out
+
+
 def grid(rows, cols, spacing, x0, y0):
     return [(x0 + c * spacing, y0 + (r - (rows - 1) / 2) * spacing) for r in range(rows) for c in range(cols)]
 
@@ -88,8 +100,16 @@ def field(columns, rows, spacing_x, spacing_y, radius, z=None):
 
 
 # Paper tasks (paper parameters: M = 1024, H = 30, [ADMM, SS] iterations, rho).
+# The swap: 15 head-on pairs in lanes 0.6 m apart, 2.4 m to cross (1.6 s at the bounded 1.5 m/s
+# of the task's 3.6 s), 3 discs standing on lanes. The antipodal circle (the file before, kept
+# as unicycle-swap-circle-30) sends all 30 through the centre at once: they stand in a ring
+# around the central disc when the 3.6 s run out, 0 % with every optimizer (session 3).
 write("scenarios/unicycle-swap-30.toml", "unicycle-swap-30",
-      "30 unicycles on a 2 m circle swap to the antipodes around 3 central discs (paper task)",
+      "30 unicycles in 15 lanes 0.6 m apart swap ends head-on, 2.4 m, past 3 discs on the lanes (paper task)",
+      UNI, 180, 1024, 50, 0.2, (50, 50, 80), lanes(30, 0.6, 1.2, 0.1),
+      [([0.0, -2.4], 0.3), ([0.0, 0.0], 0.3), ([0.0, 2.4], 0.3)])
+write("scenarios/unicycle-swap-circle-30.toml", "unicycle-swap-circle-30",
+      "30 unicycles on a 2 m circle swap to the antipodes around 3 central discs (paper settings; jams)",
       UNI, 180, 1024, 50, 0.2, (50, 50, 80), swap(30, 2.0),
       [([0.0, 0.0], 0.4), ([1.2, 0.7], 0.3), ([-1.2, -0.7], 0.3)])
 write("scenarios/unicycle-formation-48.toml", "unicycle-formation-48",
