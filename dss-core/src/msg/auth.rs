@@ -29,7 +29,7 @@
 //! plus two (the key's inner and outer pads are hashed once, in [`SwarmKey::new`]).
 
 use super::cobs::{CobsBytes, CobsFlavor};
-use super::codec::{check_encodable, CheckedFrame, CRC32, CRC32_CHECK, CRC_LEN};
+use super::codec::{check_encodable, strip_crc, CheckedFrame, CRC32, CRC_LEN};
 use super::{max_cobs_len, max_encoded_len, DecodeError, EncodeError, Message};
 use core::fmt;
 use hmac::{Hmac, KeyInit, Mac};
@@ -179,15 +179,7 @@ pub fn decode_auth<const N: usize>(
 /// [`CheckedFrame`] reads its front or its whole message, as a frame from
 /// [`CheckedFrame::check`] does.
 pub fn check_auth<'a>(bytes: &'a [u8], key: &SwarmKey) -> Result<CheckedFrame<'a>, DecodeError> {
-    if bytes.len() < super::codec::min_frame_len() {
-        return Err(DecodeError::Truncated);
-    }
-    let (sealed, crc) = bytes.split_at(bytes.len() - CRC_LEN);
-    let mut crc_bytes = [0u8; CRC_LEN];
-    crc_bytes.copy_from_slice(crc);
-    if CRC32_CHECK.checksum(sealed) != u32::from_le_bytes(crc_bytes) {
-        return Err(DecodeError::BadCrc);
-    }
+    let sealed = strip_crc(bytes)?;
     if bytes.len() < MIN_AUTH_FRAME_LEN {
         // Intact, but too short to hold a tag: a frame without a MAC.
         return Err(DecodeError::BadMac);

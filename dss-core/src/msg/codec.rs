@@ -140,16 +140,9 @@ enum BodyFront {
 impl<'a> CheckedFrame<'a> {
     /// Checks the length and the CRC of a frame (postcard bytes followed by their CRC-32).
     pub fn check(bytes: &'a [u8]) -> Result<Self, DecodeError> {
-        if bytes.len() < MIN_MESSAGE_LEN + CRC_LEN {
-            return Err(DecodeError::Truncated);
-        }
-        let (message, crc) = bytes.split_at(bytes.len() - CRC_LEN);
-        let mut crc_bytes = [0u8; CRC_LEN];
-        crc_bytes.copy_from_slice(crc);
-        if CRC32_CHECK.checksum(message) != u32::from_le_bytes(crc_bytes) {
-            return Err(DecodeError::BadCrc);
-        }
-        Ok(Self { message })
+        Ok(Self {
+            message: strip_crc(bytes)?,
+        })
     }
 
     /// A frame whose checks the caller has made; `message` is its postcard bytes.
@@ -175,6 +168,21 @@ impl<'a> CheckedFrame<'a> {
     pub fn decode<const N: usize>(&self) -> Result<Message<N>, DecodeError> {
         parse(self.message)
     }
+}
+
+/// The bytes before a frame's CRC-32, if the frame is long enough to hold a message and the
+/// CRC matches them.
+pub(super) fn strip_crc(bytes: &[u8]) -> Result<&[u8], DecodeError> {
+    if bytes.len() < min_frame_len() {
+        return Err(DecodeError::Truncated);
+    }
+    let (covered, crc) = bytes.split_at(bytes.len() - CRC_LEN);
+    let mut crc_bytes = [0u8; CRC_LEN];
+    crc_bytes.copy_from_slice(crc);
+    if CRC32_CHECK.checksum(covered) != u32::from_le_bytes(crc_bytes) {
+        return Err(DecodeError::BadCrc);
+    }
+    Ok(covered)
 }
 
 pub(super) fn parse<const N: usize>(body: &[u8]) -> Result<Message<N>, DecodeError> {
