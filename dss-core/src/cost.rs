@@ -618,7 +618,9 @@ mod tests {
         }
         let mut noise = crate::noise::NoiseKey::new(11).stream(0);
         let (mut skipped, mut hits) = (0, 0);
-        for chunk in 0..2000 {
+        // Under Miri (interpreted fixed-point arithmetic) a sample of the chunks.
+        let chunks: u32 = if cfg!(miri) { 60 } else { 2000 };
+        for chunk in 0..chunks {
             // Chunks centred anywhere in a 5 m square, spread 0.01 to 0.6 m, stepping up to 0.3 m.
             let centre = [
                 2.5 * noise.next_normal::<f64>(),
@@ -658,10 +660,11 @@ mod tests {
                 })
                 .count();
         }
-        assert!(hits > 200, "the chunks must hit too ({hits})");
+        assert!(hits > chunks / 10, "the chunks must hit too ({hits})");
         assert!(
-            skipped > 3000,
-            "and the box must skip most discs ({skipped} of 6000)"
+            skipped > chunks as usize * 3 / 2,
+            "and the box must skip most discs ({skipped} of {})",
+            3 * chunks
         );
     }
 
