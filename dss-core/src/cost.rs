@@ -437,32 +437,18 @@ impl<S: Scalar, const NX: usize, const NU: usize, const NO: usize> TrackingCost<
     ) {
         // Most obstacles of a field are far from every lane of a chunk: one test of the box
         // skips them. The box costs about the swept tests against one obstacle, so it is only
-        // drawn for fields of more than two (one nearby obstacle: 9 % more instructions).
-        if self.obstacles.len() > 2 {
-            let motion = LaneBox::of_motion(p0, p1);
-            self.add_hits_unless(p0, p1, hits, |c, reach| motion.clear_of(c, reach));
-        } else {
-            self.add_hits_unless(p0, p1, hits, |_, _| false);
-        }
-    }
-
-    /// The swept tests of every lane against every obstacle that `skip(center, reach)` does
-    /// not rule out.
-    #[inline(always)]
-    fn add_hits_unless<const L: usize>(
-        &self,
-        p0: &[[S; L]; 3],
-        p1: &[[S; L]; 3],
-        hits: &mut [u32; L],
-        skip: impl Fn(&[S; 2], S) -> bool,
-    ) {
+        // drawn for fields of more than two (one nearby obstacle: 9 % more instructions), and
+        // only on x86-64 hosts, like the 16 lanes: skipping changes no result, and the
+        // firmware keeps its flash (the reference Cortex-M4F build is 64 KiB to the byte).
+        let motion = (cfg!(target_arch = "x86_64") && self.obstacles.len() > 2)
+            .then(|| LaneBox::of_motion(p0, p1));
         for obstacle in self.obstacles.iter() {
             let (center, radius) = match *obstacle {
                 Obstacle::Circle { center, radius } | Obstacle::Cylinder { center, radius, .. } => {
                     (center, radius)
                 }
             };
-            if skip(&center, radius + self.agent_radius) {
+            if motion.is_some_and(|m| m.clear_of(&center, radius + self.agent_radius)) {
                 continue;
             }
             for l in 0..L {
