@@ -1,10 +1,15 @@
 #!/usr/bin/env python3
 """Writes the paper-task scenario files in scenarios/ (every number ends up in the file).
 
-Layouts (ours; the paper's figures are lost):
-- swap: N agents evenly on a circle swap to the antipodal points; discs in the middle.
-- formation: a grid of agents moves across a field of disc (or, for quadcopters, cylinder)
-  obstacles to a grid on the other side, each agent to the mirrored slot.
+Layouts (ours; the paper's figures are lost). The canonical ones make paths cross:
+- circle-N: N agents evenly on a circle, facing the centre, swap to the antipodal points (every
+  straight path crosses every other at the centre); T leaves the straight traverse at the speed
+  bound under about half the run (the paper's T = 180 assumed unbounded speeds).
+- crossing formations: the goal grid is the start grid turned by 180 degrees about the field's
+  centre, so that every straight path crosses the others at the centre, where the discs (or
+  cylinders) stand; each feasible in its T at the speed bounds (checked below).
+- variants: the translation formations (`-translate`: a grid moved across a field, every agent
+  to the slot of the same rank, no path crossing another) and the swap in lanes (`-lanes`).
 Run: python3 scripts/gen_scenarios.py
 """
 import math
@@ -99,29 +104,112 @@ def field(columns, rows, spacing_x, spacing_y, radius, z=None):
     return obs
 
 
-# Paper tasks (paper parameters: M = 1024, H = 30, [ADMM, SS] iterations, rho).
-# The swap: 15 head-on pairs in lanes 0.6 m apart, 2.4 m to cross (1.6 s at the bounded 1.5 m/s
-# of the task's 3.6 s), 3 discs standing on lanes. The antipodal circle (the file before, kept
-# as unicycle-swap-circle-30) sends all 30 through the centre at once: they stand in a ring
-# around the central disc when the 3.6 s run out, 0 % with every optimizer (session 3).
-write("scenarios/unicycle-swap-30.toml", "unicycle-swap-30",
-      "30 unicycles in 15 lanes 0.6 m apart swap ends head-on, 2.4 m, past 3 discs on the lanes (paper task)",
+
+
+# Time to cover a straight path at the speed bounds of each system, for the feasibility check:
+# the unicycle's speed is a control (|v| <= 1.5 m/s); the Dubins car accelerates at most 3 m/s^2
+# from rest and brakes to rest (speed is a state); the quadcopter's thrust (<= 20 m/s^2 against
+# 9.81) gives at most sqrt(20^2 - 9.81^2) = 17.4 m/s^2 of level acceleration.
+def traverse_time(system, distance):
+    if system == "unicycle":
+        return distance / 1.5
+    accel = 3.0 if system == "dubins" else math.sqrt(20.0 ** 2 - 9.81 ** 2)
+    return 2.0 * math.sqrt(distance / accel)
+
+
+def check_feasible(name, system, ticks, agents, share):
+    """The longest straight path at the speed bound takes at most `share` of the run."""
+    longest = max(math.dist(st[:2], g[:2]) for st, g in agents)
+    t = traverse_time(system, longest)
+    run = ticks * 0.02
+    assert t <= share * run + 1e-9, f"{name}: longest path {longest:.2f} m takes {t:.2f} s of {run:.2f} s"
+
+
+def crossing(rows, cols, spacing, gap, system):
+    """A rows x cols grid left of the centre; each agent's goal is its slot turned by 180 degrees
+    about the centre (x, y) -> (-x, -y), in the mirror grid on the right. Every straight path
+    passes through the centre."""
+    width = (cols - 1) * spacing
+    starts = grid(rows, cols, spacing, -gap / 2 - width, 0.0)
+    out = []
+    for sx, sy in starts:
+        gx, gy = -sx, -sy
+        if system == "unicycle":
+            out.append(([sx, sy, 0.0], [gx, gy, 0.0]))
+        elif system == "dubins":
+            out.append(([sx, sy, 0.0, 0.0], [gx, gy, 0.0, 0.0]))
+        else:
+            z = 1.5
+            out.append(([sx, sy, z] + [0.0] * 9, [gx, gy, z] + [0.0] * 9))
+    return out
+
+
+def circle(n, radius):
+    """Antipodal swap on a circle, exactly symmetric (no jitter), facing the centre."""
+    return swap(n, radius, 0.0)
+
+
+# Canonical tasks, fixed before any result was taken on them (issue 13). Paper settings:
+# M = 1024, H = 30, [ADMM, SS] = [50, 2] (unicycle), [20, 2] (Dubins), [40, 2] (quadcopter).
+# Circle swaps: the traverse 2R at 1.5 m/s takes under half of T.
+for n, r, t in [(8, 1.5, 220), (16, 2.0, 300), (30, 3.0, 400)]:
+    agents = circle(n, r)
+    check_feasible(f"circle-{n}", "unicycle", t, agents, 0.5)
+    write(f"scenarios/circle-{n}.toml", f"circle-{n}",
+          f"{n} unicycles on a {r} m circle swap to the antipodes, no obstacles (canonical swap)",
+          UNI, t, 1024, 50, 0.2, (50, 50, 80), agents, [])
+# The paper's swap 30 (Table I): circle-30 with three 0.3 m discs near the centre, on a 0.6 m ring.
+disc_ring = [([0.6 * math.cos(math.radians(a)), 0.6 * math.sin(math.radians(a))], 0.3) for a in (90, 210, 330)]
+write("scenarios/circle-30-discs.toml", "circle-30-discs",
+      "30 unicycles on a 3 m circle swap to the antipodes around 3 discs near the centre (paper's swap 30)",
+      UNI, 400, 1024, 50, 0.2, (50, 50, 80), circle(30, 3.0), disc_ring)
+# Crossing formations (paper's formation tasks): discs where the straight paths cross.
+uni48 = crossing(8, 6, 0.35, 0.9, "unicycle")
+check_feasible("unicycle-formation-48", "unicycle", 280, uni48, 0.6)
+write("scenarios/unicycle-formation-48.toml", "unicycle-formation-48",
+      "48 unicycles in an 8 x 6 grid (0.35 m) cross through the centre, past a disc there, to the grid turned by 180 degrees (paper task)",
+      UNI, 280, 1024, 50, 0.2, (50, 50, 50), uni48, [([0.0, 0.0], 0.25)])
+dub64 = crossing(8, 8, 0.4, 2.0, "dubins")
+check_feasible("dubins-formation-64", "dubins", 280, dub64, 0.6)
+write("scenarios/dubins-formation-64.toml", "dubins-formation-64",
+      "64 Dubins cars in an 8 x 8 grid (0.4 m) cross through the centre, past 3 discs there, to the grid turned by 180 degrees (paper task)",
+      dict(DUB, eta=5.0), 280, 1024, 20, 0.2, (70, 70, 60), dub64,
+      [([-0.6, 0.0], 0.2), ([0.0, 0.0], 0.2), ([0.6, 0.0], 0.2)])
+quad24 = crossing(6, 4, 0.6, 2.0, "quadcopter")
+check_feasible("quadcopter-formation-24", "quadcopter", 280, quad24, 0.6)
+write("scenarios/quadcopter-formation-24.toml", "quadcopter-formation-24",
+      "24 quadcopters in a 6 x 4 grid (0.6 m) at 1.5 m cross through the centre, past 3 cylinders 3 m tall there, to the grid turned by 180 degrees (paper task)",
+      QUAD, 280, 1024, 40, 0.85, (60, 50, 60), quad24,
+      [([-0.6, 0.0], 0.25, [0.0, 3.0]), ([0.0, 0.0], 0.25, [0.0, 3.0]), ([0.6, 0.0], 0.25, [0.0, 3.0])])
+# Quick canonical variants for tests (M = 256, [ADMM, SS] = [10, 2]).
+write("scenarios/quick-circle-4.toml", "quick-circle-4",
+      "4 unicycles on a 1.5 m circle swap to the antipodes, no obstacles (quick canonical swap)",
+      UNI, 220, 256, 10, 0.2, (50, 50, 80), circle(4, 1.5), [])
+write("scenarios/quick-circle-8.toml", "quick-circle-8",
+      "8 unicycles on a 1.5 m circle swap to the antipodes, no obstacles (quick circle-8)",
+      UNI, 220, 256, 10, 0.2, (50, 50, 80), circle(8, 1.5), [])
+quick_cross = crossing(2, 4, 0.4, 0.9, "unicycle")
+check_feasible("quick-crossing-8", "unicycle", 280, quick_cross, 0.6)
+write("scenarios/quick-crossing-8.toml", "quick-crossing-8",
+      "8 unicycles in a 2 x 4 grid (0.4 m) cross through the centre, past a disc there, to the grid turned by 180 degrees (quick test)",
+      UNI, 280, 256, 10, 0.2, (50, 50, 50), quick_cross, [([0.0, 0.0], 0.25)])
+
+# Variants: the swap in lanes and the translation formations (no path crosses another).
+# The lanes: 15 head-on pairs in lanes 0.6 m apart, 2.4 m to cross (1.6 s at the bounded 1.5 m/s
+# of the task's 3.6 s), 3 discs standing on lanes, the leftward agent of a pair 0.1 m higher.
+write("scenarios/unicycle-swap-lanes-30.toml", "unicycle-swap-lanes-30",
+      "30 unicycles in 15 lanes 0.6 m apart swap ends head-on, 2.4 m, past 3 discs on the lanes (variant: lanes)",
       UNI, 180, 1024, 50, 0.2, (50, 50, 80), lanes(30, 0.6, 1.2, 0.1),
       [([0.0, -2.4], 0.3), ([0.0, 0.0], 0.3), ([0.0, 2.4], 0.3)])
-write("scenarios/unicycle-swap-circle-30.toml", "unicycle-swap-circle-30",
-      "30 unicycles on a 2 m circle swap to the antipodes around 3 central discs (paper settings; jams)",
-      UNI, 180, 1024, 50, 0.2, (50, 50, 80), swap(30, 2.0),
-      [([0.0, 0.0], 0.4), ([1.2, 0.7], 0.3), ([-1.2, -0.7], 0.3)])
-write("scenarios/unicycle-formation-48.toml", "unicycle-formation-48",
-      "48 unicycles in a 6 x 8 grid (0.6 m) cross a field of 6 discs to the mirrored grid (paper task)",
+write("scenarios/unicycle-formation-48-translate.toml", "unicycle-formation-48-translate",
+      "48 unicycles in a 6 x 8 grid (0.6 m) cross a field of 6 discs to the mirrored grid (variant: translation)",
       UNI, 280, 1024, 50, 0.2, (50, 50, 50), formation(6, 8, 0.6, 3.0, "unicycle"), field(2, 3, 1.2, 1.2, 0.25))
-write("scenarios/dubins-formation-64.toml", "dubins-formation-64",
-      "64 Dubins cars in an 8 x 8 grid (0.6 m) cross a field of 8 discs to the mirrored grid (paper task)",
-      # MPPI's temperature at M = 1024: eta = 10 finished 67.2 %, eta = 5 100 % (session 3).
+write("scenarios/dubins-formation-64-translate.toml", "dubins-formation-64-translate",
+      "64 Dubins cars in an 8 x 8 grid (0.6 m) cross a field of 8 discs to the mirrored grid (variant: translation)",
       dict(DUB, eta=5.0), 280, 1024, 20, 0.2, (70, 70, 60), formation(8, 8, 0.6, 3.0, "dubins"),
       field(2, 4, 1.2, 1.2, 0.25))
-write("scenarios/quadcopter-formation-24.toml", "quadcopter-formation-24",
-      "24 quadcopters in a 4 x 6 grid (0.6 m) at 1.5 m cross 6 cylinders 3 m tall to the mirrored grid (paper task)",
+write("scenarios/quadcopter-formation-24-translate.toml", "quadcopter-formation-24-translate",
+      "24 quadcopters in a 4 x 6 grid (0.6 m) at 1.5 m cross 6 cylinders 3 m tall to the mirrored grid (variant: translation)",
       QUAD, 280, 1024, 40, 0.85, (60, 50, 60), formation(4, 6, 0.6, 3.0, "quadcopter"),
       field(2, 3, 1.2, 1.0, 0.25, [0.0, 3.0]))
 # Quick variants (8 agents or fewer, fewer samples).
