@@ -1,0 +1,113 @@
+//! The settings of an ADMM agent and their validation.
+
+use crate::error::ConfigError;
+use crate::scalar::Scalar;
+use crate::ss::SsConfig;
+
+/// Settings of an ADMM agent. [`AgentConfig::new`] fills the documented defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AgentConfig<S, const NU: usize> {
+    /// This agent's id (unique in the swarm).
+    pub id: u16,
+    /// Stochastic search per ADMM round (paper: 2 SS iterations, M = 1024, H = 30).
+    pub ss: SsConfig<S, NU>,
+    /// ADMM rounds per tick (paper: 50 unicycle, 20 Dubins, 40-50 quadcopter).
+    pub rounds: usize,
+    /// State penalty `rho` (paper: 0.2).
+    pub rho: S,
+    /// Control penalty `mu` (the paper gives one coefficient; default: `rho`).
+    pub mu: S,
+    /// Neighbourhood radius `delta` in metres. It should cover the closing distance over the
+    /// horizon, about `2 v_max H dt`.
+    pub neighbour_radius: S,
+    /// Most neighbours to keep (the nearest), at most `B - 1` (default: `B - 1`, written as
+    /// `usize::MAX`).
+    pub max_neighbours: usize,
+    /// Radius of every agent in metres: two agents collide when their centres come closer than
+    /// twice this, checked continuously over each step.
+    pub agent_radius: S,
+    /// Extra clearance in metres the planner keeps between agents on top of the two radii
+    /// (default 0.05): executed motion differs a little from the agreed plans, and a plan that
+    /// grazes its neighbour at exactly `2 * agent_radius` collides in practice.
+    pub safety_margin: S,
+    /// Ticks a received copy or global stays usable when no newer one arrives (default 2).
+    pub max_age: u32,
+    /// Ticks a neighbour that fell silent (no state heard for more than `max_age` ticks) stays
+    /// an obstacle at its last heard position, unless heard again first (default 500, 10 s at
+    /// the paper's 0.02 s): a robot that crashed or lost its radio is still there.
+    pub silent_hold: u32,
+    /// Time step in seconds.
+    pub dt: S,
+}
+
+impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
+    /// A configuration with the paper's unicycle values for the ADMM part: 50 rounds,
+    /// rho = mu = 0.2, delta = 2 m, agent radius 0.1 m, max age 2 ticks.
+    pub fn new(id: u16, ss: SsConfig<S, NU>, dt: S) -> Self {
+        Self {
+            id,
+            ss,
+            rounds: 50,
+            rho: S::from_f64(0.2),
+            mu: S::from_f64(0.2),
+            neighbour_radius: S::from_f64(2.0),
+            max_neighbours: usize::MAX,
+            agent_radius: S::from_f64(0.1),
+            safety_margin: S::from_f64(0.05),
+            max_age: 2,
+            silent_hold: 500,
+            dt,
+        }
+    }
+
+    /// The all-zero configuration of an unconfigured agent ([`Agent::unconfigured`]). Not
+    /// valid: no rounds, no horizon, no samples.
+    pub(super) const fn unset() -> Self {
+        Self {
+            id: 0,
+            ss: SsConfig::unset(),
+            rounds: 0,
+            rho: S::ZERO,
+            mu: S::ZERO,
+            neighbour_radius: S::ZERO,
+            max_neighbours: 0,
+            agent_radius: S::ZERO,
+            safety_margin: S::ZERO,
+            max_age: 0,
+            silent_hold: 0,
+            dt: S::ZERO,
+        }
+    }
+
+    pub(super) fn validate(&self) -> Result<(), ConfigError> {
+        if self.rounds == 0 {
+            return Err(ConfigError::NotPositive { field: "rounds" });
+        }
+        let non_negative = |v: S| v.is_finite() && v >= S::ZERO;
+        if !non_negative(self.rho) {
+            return Err(ConfigError::Negative { field: "rho" });
+        }
+        if !non_negative(self.mu) {
+            return Err(ConfigError::Negative { field: "mu" });
+        }
+        if !non_negative(self.neighbour_radius) {
+            return Err(ConfigError::Negative {
+                field: "neighbour_radius",
+            });
+        }
+        if !non_negative(self.agent_radius) {
+            return Err(ConfigError::Negative {
+                field: "agent_radius",
+            });
+        }
+        if !non_negative(self.safety_margin) {
+            return Err(ConfigError::Negative {
+                field: "safety_margin",
+            });
+        }
+        if !self.dt.is_finite() || self.dt <= S::ZERO {
+            return Err(ConfigError::NotPositive { field: "dt" });
+        }
+        Ok(())
+    }
+}

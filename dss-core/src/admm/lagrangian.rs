@@ -1,0 +1,273 @@
+//! The augmented Lagrangian of one ADMM round: the local update (stochastic search over the
+//! own block and the copies, with collision and consensus terms) and the dual update.
+
+use super::agent::Agent;
+use super::config::AgentConfig;
+use super::trajectory::Trajectory;
+use crate::cost::{agents_meet_lanes, TrackingCost};
+use crate::dynamics::Dynamics;
+use crate::error::SolveError;
+use crate::noise::NoiseKey;
+use crate::scalar::Scalar;
+use crate::ss::{LaneScores, Rollout, SsStatus, LANES};
+
+/// The primal residual of a round, over the blocks that have a global: the consensus gap.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Residual<S> {
+    /// `sqrt(sum over blocks and steps of |x - y|^2)`, in state units (metres for positions).
+    pub states: S,
+    /// `sqrt(sum over blocks and steps of |u - z|^2)`, in control units.
+    pub controls: S,
+}
+
+impl<
+        S,
+        D,
+        const NX: usize,
+        const NU: usize,
+        const NO: usize,
+        const B: usize,
+        const H: usize,
+        const M: usize,
+    > Agent<S, D, NX, NU, NO, B, H, M>
+where
+    S: Scalar,
+    D: Dynamics<S, NX, NU>,
+{
+    /// Phase 1 of a round: stochastic search on the augmented Lagrangian.
+    pub fn local_update(&mut self, round: u16, seed: u64) -> Result<SsStatus<S>, SolveError> {
+        self.round = round;
+        let key = NoiseKey {
+            seed,
+            agent: self.config.id as u32,
+            tick: self.tick,
+            round: round as u32,
+            iteration: 0,
+        };
+        let mut x0 = [[S::ZERO; NX]; B];
+        let mut targets: [Option<&Trajectory<S, NX, NU, H>>; B] = [None; B];
+        let mut duals = [&self.dual; B];
+        x0[0] = self.x0;
+        if self.has_global {
+            targets[0] = Some(&self.global);
+        }
+        let (tick, max_age) = (self.tick, self.config.max_age);
+        for (k, n) in self.neighbours.iter().enumerate() {
+            x0[k + 1] = n.x0;
+            targets[k + 1] = n
+                .global
+                .as_ref()
+                .filter(|g| tick.wrapping_sub(g.tick) <= max_age)
+                .map(|g| &g.value);
+            duals[k + 1] = &n.dual;
+        }
+        let mut silent = [[S::ZERO; 3]; B];
+        for (k, s) in self.silent.iter().enumerate() {
+            silent[k] = s.position;
+        }
+        let problem = Augmented {
+            dynamics: &self.dynamics,
+            cost: &self.cost,
+            config: &self.config,
+            blocks: 1 + self.neighbours.len(),
+            x0,
+            targets,
+            duals,
+            silent: &silent[..self.silent.len()],
+        };
+        self.solver.solve(&problem, key)
+    }
+
+    /// Phase 3: the dual update for every block with a (fresh) global; returns the primal
+    /// residual.
+    pub fn dual_update(&mut self) -> Residual<S> {
+        let horizon = self.config.ss.horizon;
+        let (rho, mu) = (self.config.rho, self.config.mu);
+        let mut residual_sq = (S::ZERO, S::ZERO);
+        let own = self.own_trajectory();
+        let mut add = |(a, b): (S, S)| {
+            residual_sq.0 += a;
+            residual_sq.1 += b;
+        };
+        if self.has_global {
+            add(dual_step(
+                &mut self.dual,
+                &own,
+                &self.global,
+                rho,
+                mu,
+                horizon,
+            ));
+        }
+        for k in 0..self.neighbours.len() {
+            let n = self.neighbours[k];
+            let Some(global) = n.global.filter(|g| self.fresh(g.tick)) else {
+                continue;
+            };
+            let copy = Trajectory::rollout(
+                &self.dynamics,
+                self.config.dt,
+                &n.x0,
+                self.solver.plan(k + 1),
+            );
+            add(dual_step(
+                &mut self.neighbours[k].dual,
+                &copy,
+                &global.value,
+                rho,
+                mu,
+                horizon,
+            ));
+        }
+        Residual {
+            states: residual_sq.0.sqrt(),
+            controls: residual_sq.1.sqrt(),
+        }
+    }
+}
+
+/// `dual += (rho (x - y), mu (u - z))`; returns `(sum |x - y|^2, sum |u - z|^2)`.
+fn dual_step<S: Scalar, const NX: usize, const NU: usize, const H: usize>(
+    dual: &mut Trajectory<S, NX, NU, H>,
+    traj: &Trajectory<S, NX, NU, H>,
+    global: &Trajectory<S, NX, NU, H>,
+    rho: S,
+    mu: S,
+    horizon: usize,
+) -> (S, S) {
+    let (mut sx, mut su) = (S::ZERO, S::ZERO);
+    for t in 0..horizon.min(H) {
+        for k in 0..NX {
+            let d = traj.x[t][k] - global.x[t][k];
+            dual.x[t][k] += rho * d;
+            sx += d * d;
+        }
+        for k in 0..NU {
+            let d = traj.u[t][k] - global.u[t][k];
+            dual.u[t][k] += mu * d;
+            su += d * d;
+        }
+    }
+    (sx, su)
+}
+
+/// The local problem of one ADMM round: own block and copies, rolled out side by side.
+struct Augmented<
+    'a,
+    S,
+    D,
+    const NX: usize,
+    const NU: usize,
+    const NO: usize,
+    const B: usize,
+    const H: usize,
+> {
+    dynamics: &'a D,
+    cost: &'a TrackingCost<S, NX, NU, NO>,
+    config: &'a AgentConfig<S, NU>,
+    blocks: usize,
+    x0: [[S; NX]; B],
+    /// Global of each block, if one is known.
+    targets: [Option<&'a Trajectory<S, NX, NU, H>>; B],
+    duals: [&'a Trajectory<S, NX, NU, H>; B],
+    /// Silent former neighbours: static agents at these positions.
+    silent: &'a [[S; 3]],
+}
+
+impl<S, D, const NX: usize, const NU: usize, const NO: usize, const B: usize, const H: usize>
+    Rollout<S, NU, B> for Augmented<'_, S, D, NX, NU, NO, B, H>
+where
+    S: Scalar,
+    D: Dynamics<S, NX, NU>,
+{
+    type State = [[[S; LANES]; NX]; B];
+
+    fn blocks(&self) -> usize {
+        self.blocks
+    }
+
+    fn check_input(&self) -> Result<(), SolveError> {
+        if self.x0[..self.blocks]
+            .iter()
+            .flatten()
+            .all(|v| v.is_finite())
+        {
+            Ok(())
+        } else {
+            Err(SolveError::NonFiniteInput)
+        }
+    }
+
+    fn initial(&self) -> Self::State {
+        self.x0.map(|x| x.map(|v| [v; LANES]))
+    }
+
+    #[inline(always)]
+    fn step(
+        &self,
+        t: usize,
+        state: &mut Self::State,
+        u: &[[[S; LANES]; NU]; B],
+        scores: &mut LaneScores<S>,
+    ) {
+        let before = self.dynamics.position_lanes(&state[0]);
+        self.dynamics
+            .step_lanes(&mut state[0], &u[0], self.config.dt);
+        // Own tracking cost and obstacles.
+        scores.add_costs(&self.cost.stage_lanes(&state[0], &u[0]));
+        let after = self.dynamics.position_lanes(&state[0]);
+        if !self.cost.obstacles().is_empty() {
+            self.cost
+                .add_obstacle_hits_lanes(&before, &after, &mut scores.collisions);
+        }
+        // Collisions with each copy, continuously over the step (relative motion is linear).
+        let reach = self.config.agent_radius + self.config.agent_radius + self.config.safety_margin;
+        for b in 1..self.blocks {
+            let before_copy = self.dynamics.position_lanes(&state[b]);
+            self.dynamics
+                .step_lanes(&mut state[b], &u[b], self.config.dt);
+            let after_copy = self.dynamics.position_lanes(&state[b]);
+            let hits = agents_meet_lanes(&before, &after, &before_copy, &after_copy, reach);
+            for l in 0..LANES {
+                scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
+            }
+        }
+        // Silent former neighbours stand still where they were last heard.
+        for p in self.silent {
+            let at = p.map(|v| [v; LANES]);
+            let hits = agents_meet_lanes(&before, &after, &at, &at, reach);
+            for l in 0..LANES {
+                scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
+            }
+        }
+        // Consensus terms: lam' (x - y) + rho/2 |x - y|^2 + xi' (u - z) + mu/2 |u - z|^2.
+        let half = S::from_f64(0.5);
+        let (half_rho, half_mu) = (half * self.config.rho, half * self.config.mu);
+        for b in 0..self.blocks {
+            let Some(target) = self.targets[b] else {
+                continue;
+            };
+            let dual = self.duals[b];
+            let mut term = [S::ZERO; LANES];
+            for k in 0..NX {
+                let (y, lam) = (target.x[t][k], dual.x[t][k]);
+                for l in 0..LANES {
+                    let d = state[b][k][l] - y;
+                    term[l] += d * (lam + half_rho * d);
+                }
+            }
+            for k in 0..NU {
+                let (z, xi) = (target.u[t][k], dual.u[t][k]);
+                for l in 0..LANES {
+                    let d = u[b][k][l] - z;
+                    term[l] += d * (xi + half_mu * d);
+                }
+            }
+            scores.add_costs(&term);
+        }
+    }
+
+    fn terminal(&self, state: &Self::State, scores: &mut LaneScores<S>) {
+        scores.add_costs(&self.cost.terminal_lanes(&state[0]));
+    }
+}

@@ -1,0 +1,259 @@
+//! The neighbour table: discovery (the states heard this tick), the selection of the
+//! neighbourhood, and the neighbours that fell silent and are held as obstacles.
+
+use super::agent::Agent;
+use super::copies::Received;
+use super::trajectory::Trajectory;
+use crate::dynamics::Dynamics;
+use crate::error::InboxError;
+use crate::scalar::Scalar;
+use heapless::Vec;
+
+/// A neighbour that fell silent: an obstacle at its last heard position.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Silent<S> {
+    pub(super) id: u16,
+    pub(super) position: [S; 3],
+    /// Tick its state was last heard in.
+    pub(super) heard_tick: u32,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Neighbour<S, const NX: usize, const NU: usize, const H: usize> {
+    pub(super) id: u16,
+    /// Its state at the start of this tick, heard or (when its state message was lost) predicted:
+    /// the copy's rollouts start there.
+    pub(super) x0: [S; NX],
+    /// Tick in which its state was last heard.
+    pub(super) heard_tick: u32,
+    /// Its state as last heard (not predicted).
+    pub(super) heard_x0: [S; NX],
+    /// Its latest global, `y_j, z_j`.
+    pub(super) global: Option<Received<Trajectory<S, NX, NU, H>>>,
+    /// This agent's duals for the copy of `j`.
+    pub(super) dual: Trajectory<S, NX, NU, H>,
+    /// Whether the copy's plan has been set from `j`'s own global yet (a new neighbour's copy
+    /// starts at rest and adopts the first global heard).
+    pub(super) seeded: bool,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Heard<S, const NX: usize> {
+    pub(super) id: u16,
+    pub(super) x0: [S; NX],
+    pub(super) distance_sq: S,
+    /// Tick the state was heard in (older for a neighbour carried over on a prediction).
+    pub(super) tick: u32,
+}
+
+/// Adds `entry` to the list of the `cap` (at most `B - 1`) nearest: a repeat replaces the earlier entry; when full, the
+/// farthest is replaced if `entry` is nearer (ties: lower id wins, so that the result does not
+/// depend on arrival order).
+fn offer<S: Scalar, const NX: usize, const B: usize>(
+    list: &mut Vec<Heard<S, NX>, B>,
+    entry: Heard<S, NX>,
+    cap: usize,
+) {
+    if let Some(existing) = list.iter_mut().find(|h| h.id == entry.id) {
+        *existing = entry;
+        return;
+    }
+    let cap = cap.min(B - 1);
+    if cap == 0 {
+        return;
+    }
+    if list.len() < cap {
+        let _ = list.push(entry); // below capacity: cannot fail
+        return;
+    }
+    let farthest = list
+        .iter()
+        .enumerate()
+        .fold(None::<(usize, S, u16)>, |acc, (k, h)| match acc {
+            Some((_, d, id)) if (d, id) >= (h.distance_sq, h.id) => acc,
+            _ => Some((k, h.distance_sq, h.id)),
+        });
+    if let Some((k, d, id)) = farthest {
+        if (entry.distance_sq, entry.id) < (d, id) {
+            list[k] = entry;
+        }
+    }
+}
+
+impl<
+        S,
+        D,
+        const NX: usize,
+        const NU: usize,
+        const NO: usize,
+        const B: usize,
+        const H: usize,
+        const M: usize,
+    > Agent<S, D, NX, NU, NO, B, H, M>
+where
+    S: Scalar,
+    D: Dynamics<S, NX, NU>,
+{
+    /// Discovery inbox: another agent's state at the start of this tick. Agents beyond the
+    /// neighbour radius are ignored; when `B - 1` nearer ones are already known the farthest
+    /// is replaced or the newcomer ignored, so that the nearest are kept.
+    pub fn hear_state(&mut self, sender: u16, state: &[S; NX]) -> Result<(), InboxError> {
+        if sender == self.config.id {
+            return Err(InboxError::OwnId);
+        }
+        if !state.iter().all(|v| v.is_finite()) {
+            return Err(InboxError::NonFinite);
+        }
+        self.silent.retain(|s| s.id != sender);
+        if let Some(entry) = self.candidate(sender, state, self.tick) {
+            offer(&mut self.heard, entry, self.config.max_neighbours);
+        }
+        Ok(())
+    }
+
+    /// A neighbour candidate at `state`, if within the neighbour radius.
+    fn candidate(&self, id: u16, state: &[S; NX], tick: u32) -> Option<Heard<S, NX>> {
+        let me = self.dynamics.position(&self.x0);
+        let other = self.dynamics.position(state);
+        let mut distance_sq = S::ZERO;
+        for k in 0..3 {
+            let d = other[k] - me[k];
+            distance_sq += d * d;
+        }
+        let radius = self.config.neighbour_radius;
+        (distance_sq <= radius * radius).then_some(Heard {
+            id,
+            x0: *state,
+            distance_sq,
+            tick,
+        })
+    }
+
+    /// Fixes this tick's neighbourhood from the states heard (call after discovery, before the
+    /// first round). Neighbours are ordered by id, so the result does not depend on the order in
+    /// which states arrived.
+    pub fn select_neighbours(&mut self) {
+        let mut heard = self.heard.clone();
+        // Neighbours whose state message was lost this tick stay, at their predicted state,
+        // while their last state is at most `max_age` ticks old.
+        let (tick, hold) = (self.tick, self.config.silent_hold);
+        self.silent
+            .retain(|s| tick.wrapping_sub(s.heard_tick) <= hold);
+        for k in 0..self.neighbours.len() {
+            let n = &self.neighbours[k];
+            let (id, heard_tick, x0) = (n.id, n.heard_tick, n.x0);
+            if heard.iter().any(|h| h.id == id) {
+                continue;
+            }
+            if tick.wrapping_sub(heard_tick) > self.config.max_age {
+                self.fall_silent(k);
+                continue;
+            }
+            if let Some(entry) = self.candidate(id, &x0, heard_tick) {
+                offer(&mut heard, entry, self.config.max_neighbours);
+            }
+        }
+        heard.sort_unstable_by_key(|h| h.id);
+        let rest = self.dynamics.rest_control();
+        // The list is rearranged in place, each neighbour with its copy's plan (solver block
+        // k + 1): a neighbour is over 1 KiB at H = 30, and a second list on the stack would be
+        // the largest frame of a microcontroller's tick. First the neighbours that leave go
+        // (the order does not matter yet).
+        let mut k = 0;
+        while k < self.neighbours.len() {
+            if heard.iter().any(|h| h.id == self.neighbours[k].id) {
+                k += 1;
+            } else {
+                let last = self.neighbours.len() - 1;
+                self.neighbours.swap(k, last);
+                self.solver.swap_blocks(k + 1, last + 1);
+                self.neighbours.truncate(last);
+            }
+        }
+        // Then slot k gets the k-th heard agent: a neighbour that stays keeps its copy plan,
+        // global and duals; a new neighbour's copy starts at rest, with zero duals and no
+        // global. Slots before k hold other ids, so a staying neighbour is found at k or later.
+        for (k, h) in heard.iter().enumerate() {
+            let previous = self.neighbours.iter().position(|n| n.id == h.id);
+            match previous {
+                Some(p) => {
+                    self.neighbours.swap(k, p);
+                    self.solver.swap_blocks(k + 1, p + 1);
+                    let n = &mut self.neighbours[k];
+                    if h.tick == tick {
+                        n.heard_x0 = h.x0;
+                    }
+                    n.x0 = h.x0;
+                    n.heard_tick = h.tick;
+                }
+                None => {
+                    let neighbour = Neighbour {
+                        id: h.id,
+                        x0: h.x0,
+                        heard_tick: h.tick,
+                        heard_x0: h.x0,
+                        global: None,
+                        dual: Trajectory::zero(),
+                        seeded: false,
+                    };
+                    // At most B - 1 neighbours stay and at most B - 1 are heard: this fits.
+                    if self.neighbours.push(neighbour).is_ok() {
+                        let last = self.neighbours.len() - 1;
+                        self.neighbours.swap(k, last);
+                        self.solver.swap_blocks(k + 1, last + 1);
+                    }
+                    self.solver.plan_mut(k + 1).fill(rest);
+                }
+            }
+        }
+        for k in self.neighbours.len() + 1..B {
+            self.solver.reset_block(k, rest);
+        }
+        // Copies from agents that no longer hold one are aged out in `global_update`.
+    }
+
+    /// The neighbourhood of this tick, by id.
+    pub fn neighbours(&self) -> impl Iterator<Item = u16> + '_ {
+        self.neighbours.iter().map(|n| n.id)
+    }
+
+    /// Former neighbours gone silent and held as obstacles: `(id, last heard position)`.
+    pub fn silent(&self) -> impl Iterator<Item = (u16, [S; 3])> + '_ {
+        self.silent.iter().map(|s| (s.id, s.position))
+    }
+
+    /// Holds neighbour `k`, not heard for more than `max_age` ticks, as an obstacle at its last
+    /// heard position; when the list is full the farthest entry makes room if it is nearer.
+    pub(super) fn fall_silent(&mut self, k: usize) {
+        let n = &self.neighbours[k];
+        let entry = Silent {
+            id: n.id,
+            position: self.dynamics.position(&n.heard_x0),
+            heard_tick: n.heard_tick,
+        };
+        self.silent.retain(|s| s.id != n.id);
+        let me = self.dynamics.position(&self.x0);
+        let distance_sq = |p: &[S; 3]| {
+            let mut d2 = S::ZERO;
+            for k in 0..3 {
+                let d = p[k] - me[k];
+                d2 += d * d;
+            }
+            d2
+        };
+        if let Err(entry) = self.silent.push(entry) {
+            let farthest = (0..self.silent.len()).fold(None::<(usize, S)>, |acc, k| {
+                let d = distance_sq(&self.silent[k].position);
+                match acc {
+                    Some((_, best)) if best >= d => acc,
+                    _ => Some((k, d)),
+                }
+            });
+            if let Some((k, d)) = farthest {
+                if distance_sq(&entry.position) < d {
+                    self.silent[k] = entry;
+                }
+            }
+        }
+    }
+}
