@@ -21,6 +21,8 @@
 //!   phases of a round as a step API driven by the caller, and the fallbacks for lost messages.
 //! - [`msg`]: the wire messages (serde + postcard into caller buffers, CRC-32, COBS, MTU
 //!   fragmentation and reassembly, `i16` quantisation), and [`wire`]: the agent's messages;
+//! - [`tick`]: the phase order of a distributed tick, and the [`TickDriver`] that steps an
+//!   agent through it over a [`Link`] (the runner's radio, UART or simulator queues);
 //!   [`replay`]: the [`ReplayGuard`] that drops replayed and duplicate frames.
 //!
 //! The core never allocates, never panics on the data or configuration it is given (it returns
@@ -54,6 +56,7 @@ pub mod replay;
 pub mod scalar;
 pub mod shape;
 pub mod ss;
+pub mod tick;
 pub mod wire;
 
 pub use admm::{Agent, AgentConfig, Residual, Trajectory};
@@ -67,4 +70,5 @@ pub use replay::ReplayGuard;
 pub use scalar::Scalar;
 pub use shape::Shape;
 pub use ss::{LaneScores, Rollout, Solver, SsConfig, SsStatus, Workspace, LANES};
+pub use tick::{Inbox, Link, Phase, TickDriver, TickError, TickReport};
 pub use wire::{Encoding, OutboxError};

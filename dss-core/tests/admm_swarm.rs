@@ -7,8 +7,8 @@ use dss_core::msg::{
 };
 use dss_core::noise::mix64;
 use dss_core::{
-    Agent, AgentConfig, ControlBounds, Dynamics, Encoding, InboxError, Mpc, NoiseKey, Shape,
-    SsConfig, TrackingCost, Unicycle,
+    Agent, AgentConfig, ControlBounds, Dynamics, Encoding, Inbox, InboxError, Link, Mpc, NoiseKey,
+    Phase, Shape, SolveError, SsConfig, TickDriver, TickError, TrackingCost, Unicycle,
 };
 
 const H: usize = 30;
@@ -149,12 +149,44 @@ impl Air {
     }
 }
 
-/// Feeds a decoded message to its receiver; copies for someone else and other ticks are normal
-/// on a shared channel.
-fn deliver(agents: &mut [UnicycleAgent], to: usize, msg: &Message<N>) {
-    match agents[to].receive(msg) {
-        Ok(()) | Err(InboxError::NotForMe { .. }) => {}
-        Err(e) => panic!("agent {to} refused a message: {e}"),
+/// One agent's end of the test channel: what it sent in this phase, what it has heard.
+struct TestLink {
+    encoding: Encoding,
+    outbox: Vec<Message<N>>,
+    inbox: Vec<Message<N>>,
+}
+
+impl TestLink {
+    fn new(encoding: Encoding) -> Self {
+        TestLink {
+            encoding,
+            outbox: Vec::new(),
+            inbox: Vec::new(),
+        }
+    }
+}
+
+impl Link<N> for TestLink {
+    type Error = InboxError;
+
+    fn encoding(&self) -> Encoding {
+        self.encoding
+    }
+
+    fn send(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
+        self.outbox.push(msg.clone());
+        Ok(())
+    }
+
+    /// Copies for someone else are normal on a shared channel; any other refusal fails the run.
+    fn drain<I: Inbox>(&mut self, inbox: &mut I) -> Result<(), InboxError> {
+        for msg in self.inbox.drain(..) {
+            match inbox.receive(&msg) {
+                Ok(()) | Err(InboxError::NotForMe { .. }) => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(())
     }
 }
 
@@ -187,43 +219,47 @@ fn run_dss_with(
         Delivery::Direct => Encoding::Plain,
         Delivery::Radio { encoding, .. } => encoding,
     };
+    let mut drivers = vec![TickDriver::<f32>::new(seed); agents.len()];
+    let mut links: Vec<TestLink> = agents.iter().map(|_| TestLink::new(encoding)).collect();
     let mut x: Vec<[f32; 3]> = starts.to_vec();
     let mut positions = vec![x.clone()];
     let mut collisions = 0;
     let mut residuals = Vec::new();
     for tick in 0..TICKS {
-        // Discovery.
-        let mut outbox = Vec::new();
-        for (a, s) in agents.iter_mut().zip(&x) {
-            a.begin_tick(tick, s).expect("finite");
-            outbox.push(a.state_message::<N>(encoding).expect("fits"));
+        for (i, s) in x.iter().enumerate() {
+            drivers[i]
+                .begin(&mut agents[i], &mut links[i], tick, s)
+                .expect("finite");
         }
-        exchange(&mut agents, &mut air, outbox);
-        for a in agents.iter_mut() {
-            a.select_neighbours();
-        }
+        // Lock step: every agent runs the same phase, the channel delivers after each send.
         let mut tick_residuals = Vec::new();
-        for round in 0..rounds as u16 {
-            let mut outbox = Vec::new();
-            for a in agents.iter_mut() {
-                a.local_update(round, seed).expect("finite");
-                for j in a.neighbours().collect::<Vec<_>>() {
-                    outbox.push(
-                        a.copy_message::<N>(j, encoding)
-                            .expect("fits")
-                            .expect("neighbour"),
-                    );
+        loop {
+            let mut phases = Vec::new();
+            for i in 0..agents.len() {
+                phases.push(
+                    drivers[i]
+                        .step(&mut agents[i], &mut links[i])
+                        .expect("tick"),
+                );
+            }
+            let phase = phases[0];
+            assert!(phases.iter().all(|p| *p == phase));
+            match phase {
+                Phase::Local { .. } => {
+                    for d in &drivers {
+                        assert!(matches!(d.report().local, Some(Ok(_))), "finite");
+                    }
                 }
+                Phase::Dual { .. } => tick_residuals.push(
+                    drivers
+                        .iter()
+                        .map(|d| d.report().residual.expect("dual").states)
+                        .sum::<f32>(),
+                ),
+                Phase::Control => break,
+                p if p.awaits_exchange() => exchange(&mut links, &mut air),
+                _ => {}
             }
-            exchange(&mut agents, &mut air, outbox);
-            let mut outbox = Vec::new();
-            for a in agents.iter_mut() {
-                a.global_update();
-                outbox.push(a.global_message::<N>(encoding).expect("fits"));
-            }
-            exchange(&mut agents, &mut air, outbox);
-            let residual: f32 = agents.iter_mut().map(|a| a.dual_update().states).sum();
-            tick_residuals.push(residual);
         }
         if residuals.is_empty() && agents.iter().any(|a| a.neighbours().count() > 0) && tick > 0 {
             residuals = tick_residuals;
@@ -254,21 +290,23 @@ fn run_dss_with(
     }
 }
 
-/// Delivers one phase's messages: straight to every other agent, or over the air.
-fn exchange(agents: &mut [UnicycleAgent], air: &mut Option<Air>, outbox: Vec<Message<N>>) {
-    for msg in &outbox {
-        let from = msg.header.sender as usize;
-        match air {
-            None => {
-                for to in 0..agents.len() {
-                    if to != from {
-                        deliver(agents, to, msg);
+/// Delivers one phase's messages, in the senders' order: straight to every other agent, or
+/// over the air.
+fn exchange(links: &mut [TestLink], air: &mut Option<Air>) {
+    for from in 0..links.len() {
+        for msg in std::mem::take(&mut links[from].outbox) {
+            match air {
+                None => {
+                    for (to, link) in links.iter_mut().enumerate() {
+                        if to != from {
+                            link.inbox.push(msg.clone());
+                        }
                     }
                 }
-            }
-            Some(air) => {
-                for (to, decoded) in air.broadcast(from, msg) {
-                    deliver(agents, to, &decoded);
+                Some(air) => {
+                    for (to, decoded) in air.broadcast(from, &msg) {
+                        links[to].inbox.push(decoded);
+                    }
                 }
             }
         }
@@ -590,4 +628,51 @@ fn bad_messages_are_refused_without_changing_the_agent() {
     assert_eq!(a.neighbours().collect::<Vec<_>>(), vec![1]);
     // The sequence numbers count every message b built.
     assert_eq!(good.header.seq, 3);
+}
+
+#[test]
+fn tick_driver_calls_out_of_order_are_errors_not_reruns() {
+    let new = |id: u16| {
+        let mut config = AgentConfig::new(id, ss_config(), DT);
+        config.rounds = 2;
+        UnicycleAgent::new(Unicycle, cost([1.0, 0.0]), config).expect("valid agent")
+    };
+    let (mut a, mut b) = (new(0), new(1));
+    let mut link = TestLink::new(Encoding::Plain);
+    let mut d = TickDriver::<f32>::new(1);
+    assert_eq!(d.step(&mut a, &mut link), Err(TickError::Idle));
+    assert_eq!(
+        d.begin(&mut a, &mut link, 0, &[f32::NAN, 0.0, 0.0]),
+        Err(TickError::Begin(SolveError::NonFiniteInput))
+    );
+    assert_eq!(d.next_phase(), None);
+    assert_eq!(d.begin(&mut a, &mut link, 0, &[0.0; 3]), Ok(Phase::Begin));
+    assert_eq!(
+        d.begin(&mut a, &mut link, 1, &[0.0; 3]),
+        Err(TickError::InProgress {
+            next: Phase::StateOut
+        })
+    );
+    assert_eq!(
+        d.step(&mut b, &mut link),
+        Err(TickError::OtherAgent { id: 0, tick: 0 })
+    );
+    // The refused calls changed nothing: the tick runs its 4 + 2 x 7 + 1 phases once.
+    let mut phases = vec![Phase::Begin];
+    while *phases.last().unwrap() != Phase::Control {
+        phases.push(d.step(&mut a, &mut link).expect("in order"));
+    }
+    assert_eq!(phases.len(), 19);
+    assert_eq!(d.step(&mut a, &mut link), Err(TickError::Idle));
+    assert_eq!(
+        link.outbox.len(),
+        3,
+        "a state and a global per round, no copies alone"
+    );
+    assert_eq!(d.report().sent, 3);
+    assert!(matches!(d.report().local, Some(Ok(_))));
+    // A whole tick at once gives the control the agent holds.
+    let u = d.run_tick(&mut a, &mut link, 1, &[0.0; 3]).expect("tick");
+    assert_eq!(u, a.control());
+    assert_eq!(d.next_phase(), None);
 }

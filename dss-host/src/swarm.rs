@@ -1,10 +1,11 @@
 //! The swarm simulator: N agent cores stepped in parallel (rayon), joined only by a transport.
 //!
-//! Distributed mode, per tick: every agent starts its tick from its true state and broadcasts it;
-//! the radio delivers; every agent fixes its neighbourhood; then each ADMM round runs the three
-//! phases (local update and copies out; global update and globals out; dual update), each
-//! followed by one radio exchange. Agents compute in parallel; the radio runs alone, in agent
-//! order, with its own seeded stream, so a run is the same whatever the thread count.
+//! Distributed mode, per tick: every agent's core runs the tick's phases on its own
+//! [`TickDriver`] (dss-core's phase order: state out, neighbours, then per ADMM round local
+//! update and copies out, global update and global out, dual update), all agents up to the next
+//! exchange in parallel, then one radio exchange. Agents compute in parallel; the radio runs
+//! alone, in agent order, with its own seeded stream, so a run is the same whatever the thread
+//! count.
 //! Centralised mode runs one stochastic search over the joint controls of all agents.
 //!
 //! Agent faults (scenario `[[faults]]`, distributed mode; the centralised mode has no per-agent
@@ -15,7 +16,7 @@
 //! (`dss_core::AgentConfig::silent_hold`).
 
 use crate::metrics::{InboxCounters, Metrics, RunResult};
-use crate::radio::{Radio, RadioCounters, Transport};
+use crate::radio::{Delivered, Radio, RadioCounters, Transport};
 use crate::scenario::{
     FaultKind, Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
     MAX_SAMPLES,
@@ -26,11 +27,12 @@ use dss_core::msg::{
     SwarmKey,
 };
 use dss_core::{
-    Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, InboxError, LaneScores,
-    NoiseKey, Obstacle, Quadcopter, ReplayGuard, Rollout, Shape, SolveError, Solver, SsConfig,
-    TrackingCost, Unicycle, LANES,
+    Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, Inbox, InboxError, LaneScores,
+    Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Rollout, Shape, SolveError, Solver,
+    SsConfig, TickDriver, TrackingCost, Unicycle, LANES,
 };
 use rayon::prelude::*;
+use std::convert::Infallible;
 use std::time::Instant;
 
 /// Horizon capacity.
@@ -162,172 +164,22 @@ where
             .map(|x| position(&dynamics, x))
             .collect::<Vec<_>>(),
     );
-    let radio_counters;
-    let mut inbox = InboxCounters::default();
-    match options.mode {
+    let world = World {
+        dynamics: &dynamics,
+        scenario,
+        options,
+        progress,
+    };
+    let (radio_counters, inbox) = match options.mode {
         Mode::Distributed => {
-            let new_agent = |i: usize| -> Box<SwarmAgent<D, NX, NU>> {
-                let a = &scenario.agents[i];
-                {
-                    let mut config = AgentConfig::new(
-                        i as u16,
-                        ss_config(scenario, options.optimizer, scenario.ss_iterations),
-                        scenario.dt as f32,
-                    );
-                    config.rounds = scenario.admm_rounds;
-                    config.rho = scenario.rho as f32;
-                    config.mu = scenario.mu as f32;
-                    config.neighbour_radius = scenario.neighbour_radius as f32;
-                    config.agent_radius = scenario.agent_radius as f32;
-                    config.safety_margin = scenario.safety_margin as f32;
-                    config.max_neighbours = scenario.max_neighbours;
-                    config.silent_hold = scenario.silent_hold;
-                    let agent =
-                        Agent::new(dynamics.clone(), tracking_cost(scenario, &a.goal), config)
-                            .expect("a validated scenario gives a valid agent");
-                    Box::new(agent)
-                }
-            };
-            let mut agents: Vec<Box<SwarmAgent<D, NX, NU>>> =
-                (0..scenario.agents.len()).map(new_agent).collect();
-            // Per agent: None while it runs, Some(tick it comes back) while down (u32::MAX:
-            // crashed for good).
-            let mut down: Vec<Option<u32>> = vec![None; agents.len()];
-            let encoding = if scenario.quantised {
-                Encoding::Quantised
-            } else {
-                Encoding::Plain
-            };
-            let mut guards: Vec<Box<ReplayGuard<GUARD_SENDERS>>> =
-                (0..agents.len()).map(|_| Box::default()).collect();
-            let key = scenario
-                .radio
-                .auth
-                .then(|| SwarmKey::new(&scenario.radio.key));
-            let key = key.as_ref();
-            let mut radio = Radio::new(scenario.radio, agents.len(), options.seed);
-            for tick in 0..scenario.ticks {
-                for f in scenario.faults.iter().filter(|f| f.tick == tick) {
-                    down[f.agent] = Some(match f.kind {
-                        FaultKind::Crash => u32::MAX,
-                        FaultKind::Reboot => tick.saturating_add(f.down_ticks),
-                    });
-                    states[f.agent] = dynamics.stopped(&states[f.agent]);
-                }
-                for i in 0..agents.len() {
-                    if down[i] == Some(tick) {
-                        // Back from a reboot: a fresh core, as after power-on.
-                        agents[i] = new_agent(i);
-                        *guards[i] = ReplayGuard::default();
-                        down[i] = None;
-                    }
-                }
-                let running: Vec<bool> = down.iter().map(Option::is_none).collect();
-                let positions: Vec<[f64; 3]> =
-                    states.iter().map(|x| position(&dynamics, x)).collect();
-                // One radio exchange: every running agent's outbox out, the deliveries in.
-                let mut exchange_phase = |agents: &mut [Box<SwarmAgent<D, NX, NU>>], outboxes| {
-                    inbox.add(&exchange(
-                        &mut radio,
-                        agents,
-                        &running,
-                        &mut guards,
-                        key,
-                        outboxes,
-                        &positions,
-                    ))
-                };
-                let outboxes = on_running(&mut agents, &running, |i, agent| {
-                    agent
-                        .begin_tick(tick, &states[i])
-                        .expect("true states are finite");
-                    vec![frame(
-                        &agent.state_message::<MSG_CAPACITY>(encoding).expect("fits"),
-                        key,
-                    )]
-                });
-                exchange_phase(&mut agents, outboxes);
-                on_running(&mut agents, &running, |_, a| a.select_neighbours());
-                for round in 0..scenario.admm_rounds as u16 {
-                    let outboxes = on_running(&mut agents, &running, |_, agent| {
-                        // A non-finite state was refused by begin_tick, so the solve runs.
-                        let _ = agent.local_update(round, options.seed);
-                        let neighbours: Vec<u16> = agent.neighbours().collect();
-                        neighbours
-                            .into_iter()
-                            .filter_map(|j| {
-                                agent
-                                    .copy_message::<MSG_CAPACITY>(j, encoding)
-                                    .expect("fits")
-                            })
-                            .map(|m| frame(&m, key))
-                            .collect()
-                    });
-                    exchange_phase(&mut agents, outboxes);
-                    let outboxes = on_running(&mut agents, &running, |_, agent| {
-                        agent.global_update();
-                        vec![frame(
-                            &agent
-                                .global_message::<MSG_CAPACITY>(encoding)
-                                .expect("fits"),
-                            key,
-                        )]
-                    });
-                    exchange_phase(&mut agents, outboxes);
-                    on_running(&mut agents, &running, |_, a| {
-                        a.dual_update();
-                    });
-                }
-                let controls: Vec<Option<[f32; NU]>> = agents
-                    .iter()
-                    .zip(&running)
-                    .map(|(a, &run)| run.then(|| a.control()))
-                    .collect();
-                step_all(&dynamics, scenario, &mut states, &controls, &mut metrics);
-                progress(tick + 1, scenario.ticks);
-            }
-            radio_counters = radio.counters();
+            let (radio, inbox) = run_distributed(&world, &mut states, &mut metrics);
+            (radio, Some(inbox))
         }
         Mode::Centralized => {
-            let iterations = match options.optimizer {
-                Optimizer::Tsallis => scenario.centralized_iterations[0],
-                Optimizer::Cem => scenario.centralized_iterations[1],
-                Optimizer::Mppi => scenario.centralized_iterations[2],
-            };
-            let mut solver: Box<Solver<f32, NU, MAX_AGENTS_CENTRALIZED, H, MAX_SAMPLES>> = Box::new(
-                Solver::new(ss_config(scenario, options.optimizer, iterations))
-                    .expect("valid configuration"),
-            );
-            solver.reset(dynamics.rest_control());
-            let costs: Vec<TrackingCost<f32, NX, NU, MAX_OBSTACLES>> = scenario
-                .agents
-                .iter()
-                .map(|a| tracking_cost(scenario, &a.goal))
-                .collect();
-            for tick in 0..scenario.ticks {
-                let joint = Joint {
-                    dynamics: &dynamics,
-                    costs: &costs,
-                    x0: &states,
-                    dt: scenario.dt as f32,
-                    reach: (2.0 * scenario.agent_radius + scenario.safety_margin) as f32,
-                };
-                let key = NoiseKey {
-                    tick,
-                    ..NoiseKey::new(options.seed)
-                };
-                // A non-finite joint state would be refused; true states stay finite.
-                let _ = solver.solve(&joint, key);
-                let controls: Vec<Option<[f32; NU]>> = (0..states.len())
-                    .map(|b| Some(solver.first_control(b)))
-                    .collect();
-                solver.shift();
-                step_all(&dynamics, scenario, &mut states, &controls, &mut metrics);
-                progress(tick + 1, scenario.ticks);
-            }
-            radio_counters = RadioCounters::default();
+            run_centralized(&world, &mut states, &mut metrics);
+            (RadioCounters::default(), None)
         }
-    }
+    };
     let terminal: f64 = states
         .iter()
         .zip(&scenario.agents)
@@ -338,13 +190,237 @@ where
         options,
         started.elapsed().as_secs_f64(),
         radio_counters,
-        inbox.rejected(),
+        inbox.map_or(0, |i| i.rejected()),
         terminal,
     );
-    if options.mode == Mode::Distributed {
-        result.inbox = Some(inbox);
-    }
+    result.inbox = inbox;
     result
+}
+
+/// What a run steps: the robot model, the scenario and the run's settings.
+struct World<'a, D> {
+    dynamics: &'a D,
+    scenario: &'a Scenario,
+    options: &'a RunOptions,
+    progress: Progress<'a>,
+}
+
+/// Agent `i`'s configuration.
+pub(crate) fn agent_config<const NU: usize>(
+    scenario: &Scenario,
+    optimizer: Optimizer,
+    i: usize,
+) -> AgentConfig<f32, NU> {
+    let mut config = AgentConfig::new(
+        i as u16,
+        ss_config(scenario, optimizer, scenario.ss_iterations),
+        scenario.dt as f32,
+    );
+    config.rounds = scenario.admm_rounds;
+    config.rho = scenario.rho as f32;
+    config.mu = scenario.mu as f32;
+    config.neighbour_radius = scenario.neighbour_radius as f32;
+    config.agent_radius = scenario.agent_radius as f32;
+    config.safety_margin = scenario.safety_margin as f32;
+    config.max_neighbours = scenario.max_neighbours;
+    config.silent_hold = scenario.silent_hold;
+    config
+}
+
+/// Agent `i`'s core, fresh (as after power-on).
+fn new_agent<D, const NX: usize, const NU: usize>(
+    world: &World<D>,
+    i: usize,
+) -> Box<SwarmAgent<D, NX, NU>>
+where
+    D: Dynamics<f32, NX, NU> + Clone,
+{
+    let scenario = world.scenario;
+    let config = agent_config(scenario, world.options.optimizer, i);
+    let cost = tracking_cost(scenario, &scenario.agents[i].goal);
+    let agent = Agent::new(world.dynamics.clone(), cost, config)
+        .expect("a validated scenario gives a valid agent");
+    Box::new(agent)
+}
+
+/// One agent of the distributed swarm with its end of the radio.
+struct Station<D, const NX: usize, const NU: usize> {
+    agent: Box<SwarmAgent<D, NX, NU>>,
+    driver: TickDriver<f32>,
+    guard: Box<ReplayGuard<GUARD_SENDERS>>,
+    /// Frames sent since the last exchange.
+    outbox: Vec<Vec<u8>>,
+    /// What became of the frames it heard, over the run.
+    counters: InboxCounters,
+}
+
+impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, NU> {
+    /// Runs this agent's tick up to its next exchange (or its end), hearing `delivered` first.
+    fn advance(&mut self, delivered: &Delivered, air: Air) -> Phase {
+        let mut link = RadioLink {
+            air,
+            delivered,
+            outbox: &mut self.outbox,
+            guard: &mut self.guard,
+            counters: &mut self.counters,
+        };
+        match self.driver.advance(&mut *self.agent, &mut link) {
+            Ok(phase) => phase,
+            Err(e) => panic!("agent {}: {e}", self.agent.id()),
+        }
+    }
+}
+
+/// The distributed swarm: every agent's core on its [`TickDriver`], the radio exchanging
+/// between the phases. Returns the radio's and the inboxes' counters.
+fn run_distributed<D, const NX: usize, const NU: usize>(
+    world: &World<D>,
+    states: &mut [[f32; NX]],
+    metrics: &mut Metrics,
+) -> (RadioCounters, InboxCounters)
+where
+    D: Dynamics<f32, NX, NU> + Clone + Send + Sync,
+{
+    let (dynamics, scenario) = (world.dynamics, world.scenario);
+    let encoding = if scenario.quantised {
+        Encoding::Quantised
+    } else {
+        Encoding::Plain
+    };
+    let mut stations: Vec<Station<D, NX, NU>> = (0..scenario.agents.len())
+        .map(|i| Station {
+            agent: new_agent(world, i),
+            driver: TickDriver::new(world.options.seed),
+            guard: Box::default(),
+            outbox: Vec::new(),
+            counters: InboxCounters::default(),
+        })
+        .collect();
+    // Per agent: None while it runs, Some(tick it comes back) while down (u32::MAX: crashed
+    // for good).
+    let mut down: Vec<Option<u32>> = vec![None; stations.len()];
+    let key = scenario
+        .radio
+        .auth
+        .then(|| SwarmKey::new(&scenario.radio.key));
+    let air = Air {
+        encoding,
+        key: key.as_ref(),
+    };
+    let mut radio = Radio::new(scenario.radio, stations.len(), world.options.seed);
+    let nothing = vec![Delivered::default(); stations.len()];
+    // Every tick has the same exchanges, whether or not an agent runs: the radio's clock
+    // (latency) counts them.
+    let exchanges = Phase::exchanges(scenario.admm_rounds as u16);
+    for tick in 0..scenario.ticks {
+        for f in scenario.faults.iter().filter(|f| f.tick == tick) {
+            down[f.agent] = Some(match f.kind {
+                FaultKind::Crash => u32::MAX,
+                FaultKind::Reboot => tick.saturating_add(f.down_ticks),
+            });
+            states[f.agent] = dynamics.stopped(&states[f.agent]);
+        }
+        for (i, s) in stations.iter_mut().enumerate() {
+            if down[i] == Some(tick) {
+                // Back from a reboot: a fresh core, as after power-on.
+                s.agent = new_agent(world, i);
+                *s.guard = ReplayGuard::default();
+                down[i] = None;
+            }
+        }
+        let running: Vec<bool> = down.iter().map(Option::is_none).collect();
+        let positions: Vec<[f64; 3]> = states.iter().map(|x| position(dynamics, x)).collect();
+        on_running(&mut stations, &running, |i, s| {
+            let mut link = RadioLink {
+                air,
+                delivered: &nothing[i],
+                outbox: &mut s.outbox,
+                guard: &mut s.guard,
+                counters: &mut s.counters,
+            };
+            s.driver
+                .begin(&mut *s.agent, &mut link, tick, &states[i])
+                .expect("true states are finite");
+        });
+        let mut delivered: &[Delivered] = &nothing;
+        for k in 0..=exchanges {
+            let phases = on_running(&mut stations, &running, |i, s| {
+                Some(s.advance(&delivered[i], air))
+            });
+            debug_assert!(phases
+                .iter()
+                .flatten()
+                .all(|p| p.awaits_exchange() == (k < exchanges)));
+            if k == exchanges {
+                break;
+            }
+            for (from, s) in stations.iter_mut().enumerate() {
+                for f in s.outbox.drain(..) {
+                    radio.send(from, &f, &positions);
+                }
+            }
+            delivered = radio.deliver();
+        }
+        let controls: Vec<Option<[f32; NU]>> = stations
+            .iter()
+            .zip(&running)
+            .map(|(s, &run)| run.then(|| s.agent.control()))
+            .collect();
+        step_all(dynamics, scenario, states, &controls, metrics);
+        (world.progress)(tick + 1, scenario.ticks);
+    }
+    let mut inbox = InboxCounters::default();
+    for s in &stations {
+        inbox.add(&s.counters);
+    }
+    (radio.counters(), inbox)
+}
+
+/// The centralised mode: one stochastic search over the joint controls of all agents.
+fn run_centralized<D, const NX: usize, const NU: usize>(
+    world: &World<D>,
+    states: &mut [[f32; NX]],
+    metrics: &mut Metrics,
+) where
+    D: Dynamics<f32, NX, NU>,
+{
+    let (dynamics, scenario, options) = (world.dynamics, world.scenario, world.options);
+    let iterations = match options.optimizer {
+        Optimizer::Tsallis => scenario.centralized_iterations[0],
+        Optimizer::Cem => scenario.centralized_iterations[1],
+        Optimizer::Mppi => scenario.centralized_iterations[2],
+    };
+    let mut solver: Box<Solver<f32, NU, MAX_AGENTS_CENTRALIZED, H, MAX_SAMPLES>> = Box::new(
+        Solver::new(ss_config(scenario, options.optimizer, iterations))
+            .expect("valid configuration"),
+    );
+    solver.reset(dynamics.rest_control());
+    let costs: Vec<TrackingCost<f32, NX, NU, MAX_OBSTACLES>> = scenario
+        .agents
+        .iter()
+        .map(|a| tracking_cost(scenario, &a.goal))
+        .collect();
+    for tick in 0..scenario.ticks {
+        let joint = Joint {
+            dynamics,
+            costs: &costs,
+            x0: states,
+            dt: scenario.dt as f32,
+            reach: (2.0 * scenario.agent_radius + scenario.safety_margin) as f32,
+        };
+        let key = NoiseKey {
+            tick,
+            ..NoiseKey::new(options.seed)
+        };
+        // A non-finite joint state would be refused; true states stay finite.
+        let _ = solver.solve(&joint, key);
+        let controls: Vec<Option<[f32; NU]>> = (0..states.len())
+            .map(|b| Some(solver.first_control(b)))
+            .collect();
+        solver.shift();
+        step_all(dynamics, scenario, states, &controls, metrics);
+        (world.progress)(tick + 1, scenario.ticks);
+    }
 }
 
 /// `f(index, agent)` for every running agent, in parallel; `T::default()` for the others.
@@ -384,73 +460,70 @@ fn position<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
     dynamics.position(x).map(|v| v as f64)
 }
 
-/// Sends every agent's outbox through the transport (in agent order) and feeds what arrives
-/// to the running receivers (in parallel; an agent that is down hears nothing): decoded (and authenticated, with `key`), through the
-/// receiver's replay guard into its inbox. Returns what became of the messages.
-fn exchange<D, const NX: usize, const NU: usize>(
-    transport: &mut dyn Transport,
-    agents: &mut [Box<SwarmAgent<D, NX, NU>>],
-    running: &[bool],
-    guards: &mut [Box<ReplayGuard<GUARD_SENDERS>>],
-    key: Option<&SwarmKey>,
-    outboxes: Vec<Vec<Vec<u8>>>,
-    positions: &[[f64; 3]],
-) -> InboxCounters
-where
-    D: Dynamics<f32, NX, NU> + Send + Sync,
-{
-    for (from, frames) in outboxes.iter().enumerate() {
-        for f in frames {
-            transport.send(from, f, positions);
-        }
+/// How messages go on the air: their encoding, and the swarm key if frames are authenticated.
+#[derive(Clone, Copy)]
+struct Air<'a> {
+    encoding: Encoding,
+    key: Option<&'a SwarmKey>,
+}
+
+/// One agent's end of the radio for one stretch of its tick: it frames what the agent sends
+/// (plain, or authenticated) into `outbox`, and feeds what the last exchange `delivered` to it
+/// through its replay guard into the agent, counting what became of each.
+struct RadioLink<'a> {
+    air: Air<'a>,
+    delivered: &'a Delivered,
+    outbox: &'a mut Vec<Vec<u8>>,
+    guard: &'a mut ReplayGuard<GUARD_SENDERS>,
+    counters: &'a mut InboxCounters,
+}
+
+impl Link<MSG_CAPACITY> for RadioLink<'_> {
+    type Error = Infallible;
+
+    fn encoding(&self) -> Encoding {
+        self.air.encoding
     }
-    let delivered = transport.deliver();
-    agents
-        .par_iter_mut()
-        .zip(guards.par_iter_mut())
-        .zip(delivered.par_iter())
-        .zip(running.par_iter())
-        .map(|(((agent, guard), frames), &running)| {
-            let mut c = InboxCounters::default();
-            if !running {
-                return c;
-            }
-            for f in frames.iter() {
-                // The front first: a copy meant for another agent (most of what an agent hears)
-                // passes the header checks and the guard, and is dropped undecoded.
-                let checked = match key {
-                    None => CheckedFrame::check(f),
-                    Some(k) => check_auth(f, k),
-                };
-                let heard = checked.and_then(|frame| {
-                    let front = frame.front()?;
-                    match front.subject {
-                        Some(subject) if subject != agent.id() => Ok(agent
-                            .admit(&front.header, guard)
-                            .and(Err(InboxError::NotForMe { subject }))),
-                        _ => Ok(agent.receive_guarded(&frame.decode::<MSG_CAPACITY>()?, guard)),
-                    }
-                });
-                match heard {
-                    Ok(Ok(())) => c.accepted += 1,
-                    Ok(Err(InboxError::NotForMe { .. })) => c.not_for_me += 1,
-                    // A late message from an earlier tick is normal with latency.
-                    Ok(Err(InboxError::Stale { .. })) => c.stale += 1,
-                    Ok(Err(InboxError::Replayed { .. })) => c.rejected_replay += 1,
-                    Ok(Err(InboxError::Duplicate { .. })) => c.rejected_duplicate += 1,
-                    Ok(Err(InboxError::GuardFull { .. })) => c.guard_full += 1,
-                    Ok(Err(_)) => c.rejected_inbox += 1,
-                    Err(DecodeError::BadMac) => c.rejected_auth += 1,
-                    Err(DecodeError::BadCrc) => c.rejected_crc += 1,
-                    Err(_) => c.rejected_malformed += 1,
+
+    fn send(&mut self, msg: &Message<MSG_CAPACITY>) -> Result<(), Infallible> {
+        self.outbox.push(frame(msg, self.air.key));
+        Ok(())
+    }
+
+    fn drain<I: Inbox>(&mut self, agent: &mut I) -> Result<(), Infallible> {
+        let c = &mut *self.counters;
+        for f in self.delivered.iter() {
+            // The front first: a copy meant for another agent (most of what an agent hears)
+            // passes the header checks and the guard, and is dropped undecoded.
+            let checked = match self.air.key {
+                None => CheckedFrame::check(f),
+                Some(k) => check_auth(f, k),
+            };
+            let heard = checked.and_then(|frame| {
+                let front = frame.front()?;
+                match front.subject {
+                    Some(subject) if subject != agent.id() => Ok(agent
+                        .admit(&front.header, self.guard)
+                        .and(Err(InboxError::NotForMe { subject }))),
+                    _ => Ok(agent.receive_guarded(&frame.decode::<MSG_CAPACITY>()?, self.guard)),
                 }
+            });
+            match heard {
+                Ok(Ok(())) => c.accepted += 1,
+                Ok(Err(InboxError::NotForMe { .. })) => c.not_for_me += 1,
+                // A late message from an earlier tick is normal with latency.
+                Ok(Err(InboxError::Stale { .. })) => c.stale += 1,
+                Ok(Err(InboxError::Replayed { .. })) => c.rejected_replay += 1,
+                Ok(Err(InboxError::Duplicate { .. })) => c.rejected_duplicate += 1,
+                Ok(Err(InboxError::GuardFull { .. })) => c.guard_full += 1,
+                Ok(Err(_)) => c.rejected_inbox += 1,
+                Err(DecodeError::BadMac) => c.rejected_auth += 1,
+                Err(DecodeError::BadCrc) => c.rejected_crc += 1,
+                Err(_) => c.rejected_malformed += 1,
             }
-            c
-        })
-        .reduce(InboxCounters::default, |mut a, b| {
-            a.add(&b);
-            a
-        })
+        }
+        Ok(())
+    }
 }
 
 fn step_all<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
