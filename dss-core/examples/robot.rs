@@ -4,7 +4,7 @@
 
 // README example: begin
 use dss_core::msg::{decode, encode, max_encoded_len, Message};
-use dss_core::{Agent, Encoding, OutboxError, Unicycle};
+use dss_core::{Agent, Inbox, Link, Unicycle};
 
 const N: usize = 96; // values per message: the largest block is H x NX = 90
 const FRAME: usize = max_encoded_len(N);
@@ -16,50 +16,32 @@ pub trait Radio {
     fn receive(&mut self, frame: &mut [u8; FRAME]) -> Option<usize>;
 }
 
-fn send(radio: &mut impl Radio, msg: Result<impl Into<Option<Message<N>>>, OutboxError>) {
-    let mut frame = [0u8; FRAME];
-    if let Ok(Some(msg)) = msg.map(Into::into) {
-        let len = encode(&msg, &mut frame).expect("sized by max_encoded_len");
-        radio.send(&frame[..len]);
-    }
-}
+/// What the tick driver talks to: messages as frames (postcard, CRC-32) over your radio.
+pub struct RadioLink<R>(pub R);
 
-/// Feeds what was heard to the robot; a bad frame or a refused message changes nothing.
-fn listen(robot: &mut Robot, radio: &mut impl Radio) {
-    let mut frame = [0u8; FRAME];
-    while let Some(len) = radio.receive(&mut frame) {
-        if let Ok(msg) = decode::<N>(&frame[..len]) {
-            let _ = robot.receive(&msg);
-        }
-    }
-}
+impl<R: Radio> Link<N> for RadioLink<R> {
+    type Error = core::convert::Infallible;
 
-/// One control tick: agree on plans with the neighbours, return the control to apply.
-pub fn step(robot: &mut Robot, radio: &mut impl Radio, tick: u32, x: &[f32; 3]) -> [f32; 2] {
-    let e = Encoding::Plain;
-    if robot.begin_tick(tick, x).is_err() {
-        return [0.0; 2]; // a non-finite measurement: stop
+    fn send(&mut self, msg: &Message<N>) -> Result<(), Self::Error> {
+        let mut frame = [0u8; FRAME];
+        let len = encode(msg, &mut frame).expect("sized by max_encoded_len");
+        self.0.send(&frame[..len]);
+        Ok(())
     }
-    send(radio, robot.state_message(e));
-    listen(robot, radio);
-    robot.select_neighbours();
-    for round in 0..robot.config().rounds as u16 {
-        let _ = robot.local_update(round, 1); // seed 1
-        let neighbours: heapless::Vec<u16, 4> = robot.neighbours().collect();
-        for j in neighbours {
-            send(radio, robot.copy_message(j, e)); // None: not a neighbour
+
+    fn drain<I: Inbox>(&mut self, inbox: &mut I) -> Result<(), Self::Error> {
+        let mut frame = [0u8; FRAME];
+        while let Some(len) = self.0.receive(&mut frame) {
+            if let Ok(msg) = decode::<N>(&frame[..len]) {
+                let _ = inbox.receive(&msg); // a refused message changes nothing
+            }
         }
-        listen(robot, radio);
-        robot.global_update();
-        send(radio, robot.global_message(e));
-        listen(robot, radio);
-        robot.dual_update();
+        Ok(())
     }
-    robot.control()
 }
 // README example: end
 
-use dss_core::{AgentConfig, ControlBounds, Dynamics, Shape, SsConfig, TrackingCost};
+use dss_core::{AgentConfig, ControlBounds, Dynamics, Shape, SsConfig, TickDriver, TrackingCost};
 use std::sync::{Arc, Barrier, Mutex};
 
 /// A lossless shared channel in lockstep phases: what one robot sends, every other robot hears
@@ -116,7 +98,7 @@ fn main() {
     let phase = Arc::new(Barrier::new(2));
     let threads: Vec<_> = (0..2)
         .map(|me| {
-            let mut radio = Ether {
+            let radio = Ether {
                 me,
                 inboxes: inboxes.clone(),
                 phase: phase.clone(),
@@ -125,10 +107,13 @@ fn main() {
             let mut x = starts[me];
             std::thread::spawn(move || {
                 let mut robot = robot(me as u16, [-x[0], x[1]]);
+                let mut link = RadioLink(radio);
+                let mut driver = TickDriver::new(1); // seed 1
                 let mut path = vec![x];
                 for tick in 0..400 {
-                    let u = step(&mut robot, &mut radio, tick, &x);
-                    x = Unicycle.step(&x, &u, 0.02);
+                    // Once per control period: plan with the neighbours, apply the control.
+                    let control = driver.run_tick(&mut robot, &mut link, tick, &x);
+                    x = Unicycle.step(&x, &control.expect("phases in order"), 0.02);
                     path.push(x);
                 }
                 path

@@ -33,9 +33,12 @@ fn the_workspace_readme_excerpt_is_code_of_the_example() {
             .split(" // ")
             .next()
             .expect("split yields one part")
-            .trim_end();
+            .trim();
+        if code.is_empty() || code.starts_with("//") {
+            continue;
+        }
         assert!(
-            example.lines().any(|l| l.starts_with(code)),
+            example.lines().any(|l| l.trim_start().starts_with(code)),
             "README.md's excerpt line is not in examples/robot.rs: {line}"
         );
     }
