@@ -228,9 +228,9 @@ write("scenarios/quick-formation-8.toml", "quick-formation-8",
 write("scenarios/quick-dubins-4.toml", "quick-dubins-4",
       "4 Dubins cars in a 2 x 2 grid (0.6 m) cross 1 disc to the mirrored grid (quick test)",
       DUB, 250, 256, 10, 0.2, (70, 70, 60), formation(2, 2, 0.6, 2.0, "dubins"), [([0.0, 0.0], 0.2)])
-# Distributed vs centralised over N (README, "Distributed or centralised?"): the Dubins formation
-# crossing at N = 4 ... 64, grids 2 x 2 ... 8 x 8 (0.6 m) with a field of discs as tall as the grid,
-# quick settings (M = 256, [ADMM, SS] = [10, 2]) so that the sweep runs in minutes.
+# Distributed vs centralised over N (docs/results.md, "Distributed or centralised?"): the Dubins
+# formation crossing at N = 4 ... 64, grids 2 x 2 ... 8 x 8 (0.6 m) with a field of discs as tall
+# as the grid, quick settings (M = 256, [ADMM, SS] = [10, 2]) so that the sweep runs in minutes.
 for rows, cols in [(2, 2), (2, 4), (4, 4), (4, 8), (8, 8)]:
     n = rows * cols
     write(f"scenarios/study-dubins-{n}.toml", f"study-dubins-{n}",

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces our Table I (README, "Table I reproduction"): the paper's tasks at the paper's
+# Reproduces our Table I (docs/results.md, "Table I"): the paper's tasks at the paper's
 # settings, distributed mode, all three optimizers, seed 1, release build, 2 threads. Hours of
 # compute on a 2-core machine; not part of CI. Outputs: out/table-i/<run>/results.json (and
 # trajectories, pictures) and the markdown table on stdout (also out/table-i/table.md).

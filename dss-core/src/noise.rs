@@ -5,11 +5,11 @@
 //! 32-bit-state member (O'Neill 2014, `pcg32_once_insecure` in the C library), with the state and
 //! the odd increment both drawn from the key. Its period (2^32) is far beyond the few hundred
 //! numbers a sample draws per iteration; being all 32-bit it vectorises across lanes on AVX2
-//! and is one multiply per draw on a Cortex-M (the 64-bit-state PCG32 before it needed 64-bit
-//! multiplies, emulated on both: a fifth of a Dubins-64 tick). A stream can be re-created at any time
-//! from its key, which is what lets the stochastic search regenerate a sample's noise in its
-//! second pass instead of storing `M x H x NU` numbers, and what makes a swarm run independent of
-//! the order (or thread) in which agents and samples are evaluated.
+//! and is one multiply per draw on a Cortex-M (a 64-bit-state generator needs 64-bit multiplies,
+//! emulated on both). A stream can be re-created at any time from its key, which is what lets
+//! the stochastic search regenerate a sample's noise in its second pass instead of storing
+//! `M x H x NU` numbers, and what makes a swarm run independent of the order (or thread) in
+//! which agents and samples are evaluated.
 //!
 //! Normals are made from one 32-bit draw each, in 32-bit integers only and without a table, so
 //! that the lanes of a chunk vectorise: the four bytes of the draw are summed (an Irwin-Hall
@@ -19,8 +19,7 @@
 //! 4.55 %), P(|z| > 3) = 0.24 % (0.27 %), largest value 4.04, Kolmogorov distance to N(0, 1)
 //! 0.0032. The result is the same on every target and for every number type (fixed point
 //! included). Tests check the exact moments, the sampled moments and tails, and monotonicity.
-//! (The generator before this one read a 257-knot quantile table: a quarter of a Dubins-64 tick
-//! went to its per-lane lookups, which do not vectorise.)
+//! (A quantile table would need per-lane lookups, which do not vectorise.)
 
 use crate::scalar::Scalar;
 use rand_core::{utils, Infallible, TryRng};

@@ -32,8 +32,8 @@ use crate::shape::Shape;
 
 /// Samples whose noise is drawn and rolled out side by side. Any value gives the same results
 /// (each sample has its own stream, sums run in sample order): 16 on x86-64 (two AVX2 registers
-/// of `f32`, which hides the latency of the noise table's scalar loads; 13 % faster than 8 on
-/// the Dubins-64 swarm), 8 elsewhere (a smaller stack for firmware).
+/// of `f32`; the faster width on the host, see docs/performance.md), 8 elsewhere (a smaller
+/// stack for firmware).
 #[cfg(target_arch = "x86_64")]
 pub const LANES: usize = 16;
 /// Samples whose noise is drawn and rolled out side by side. Any value gives the same results

@@ -11,7 +11,7 @@
 //! | Dubins car | (0, 0), heading 0, at rest | (3, 0), at rest | disc at (1.5, 0.05), r = 0.4 | 0.1 | w in [-3, 3] rad/s, a in [-3, 3] m/s^2 |
 //! | quadcopter | (0, 0, 1), hovering | (3, 0, 1), hovering | cylinder at (1.5, 0.05), r = 0.4, z in [0, 3] | 0.1 | f in [0, 20] N, angular accelerations in [-10, 10] rad/s^2 |
 //!
-//! Weights, sampling std and `dt = 0.02` are the paper's (DESIGN.md table). Arrival means a
+//! Weights, sampling std and `dt = 0.02` are the paper's (Sec. IV-A). Arrival means a
 //! position error below [`GOAL_TOLERANCE`] at the end of the run; collisions are counted
 //! continuously on the executed trajectory (every step's swept segment against every obstacle,
 //! with the agent radius), by the same test the cost uses.

@@ -1,6 +1,7 @@
 //! Radio fault campaign, shortened: the quick formation under every fault of `dss faults`, a
 //! corruption sweep, forged and replayed frames against the MAC and the replay guard, and the
-//! `dss faults` command. Full-length runs are the command's (README, "Radio fault campaign").
+//! `dss faults` command. Full-length runs are the command's (docs/reliability.md, "Radio fault
+//! campaign").
 
 use dss_host::faults::{campaign, faults, FaultRow, ATTACK};
 use dss_host::radio::{Attack, RadioConfig};

@@ -21,7 +21,8 @@
 //!
 //! Seeds: `corpus/agent_receive/seed-*` (ADMM ticks spelled as above, valid frames of every
 //! message type for agent 0, built messages, and `seed-huge-copies`: two copies near
-//! `f32::MAX`, which made the global infinite before `Agent::global_update` handled overflow).
+//! `f32::MAX`, whose plain mean overflows to infinity: `Agent::global_update` must fall back to
+//! a mean of scaled terms).
 
 #![no_main]
 

@@ -91,12 +91,11 @@ fn single<Fx: Scalar>(system: System, bounds: Bounds) {
     );
 }
 
-/// Measured (seed 1, Tsallis): f32 vs f64 2.5e-6 m; Fix32 vs f32 0.994 m overall, 6.2e-4 m over
-/// the first 15 ticks. The large overall figure is timing, not drift: both runs pass the obstacle
-/// on the same side (below), but the f32 run pauses in front of it for about 45 ticks (x ~ 1 m,
-/// ticks 45 to 90) while the Q16.16 run goes on, arriving at tick 153 instead of 185; both end
-/// within 6 cm of the goal. (Fix64 on the same problem stays within 2e-9 m of f64 and so shows
-/// the same 0.994 m against f32: the pause is f32's, decided by rounding at the noise level.)
+/// Measured (seed 1, Tsallis): f32 vs f64 1.5e-6 m; Fix32 vs f32 5.8e-2 m overall, 9.9e-5 m over
+/// the first 15 ticks; arrival at tick 162 (f64, f32) and 164 (Fix32). The overall bound is
+/// wide because two runs that differ at the noise level may time their pass of the obstacle
+/// differently (one pausing in front of it while the other goes on): timing, not drift, which
+/// the bound on the first 15 ticks holds.
 #[test]
 fn unicycle_fix32_tracks_f32() {
     single::<Fix32>(
@@ -110,8 +109,8 @@ fn unicycle_fix32_tracks_f32() {
     );
 }
 
-/// Measured (seed 1, Tsallis): f32 vs f64 3.0e-6 m; Fix32 vs f32 3.4e-3 m (first 15 ticks
-/// 6.6e-5 m).
+/// Measured (seed 1, Tsallis): f32 vs f64 1.6e-5 m; Fix32 vs f32 5.5e-3 m (first 15 ticks
+/// 3.0e-5 m).
 #[test]
 fn dubins_fix32_tracks_f32() {
     single::<Fix32>(
@@ -126,9 +125,9 @@ fn dubins_fix32_tracks_f32() {
 }
 
 /// Measured (seed 1, Tsallis): f32 vs f64 1.2e-2 m; Fix64 vs f32 1.1e-2 m, Fix64 vs f64
-/// 2.2e-3 m (Q32.32 is closer to f64 than f32 is); first 15 ticks 1.5e-7 m. With the noise
-/// generator before (table normals, 64-bit PCG) the same run gave 2.8e-2, 2.7e-2 and 1.4e-4 m:
-/// past the first ticks the figures are sampling decisions amplified, not arithmetic drift.
+/// 2.2e-3 m (Q32.32 is closer to f64 than f32 is); first 15 ticks 1.5e-7 m. Past the first ticks
+/// the figures are sampling decisions amplified, not arithmetic drift (a different noise
+/// generator moves them by a factor of two or more).
 #[test]
 fn quadcopter_fix64_tracks_f32() {
     single::<Fix64>(
@@ -354,8 +353,8 @@ fn head_on_swap_fix32_tracks_f32() {
             );
         }
     }
-    // Measured: f32 vs f64 1.5e-6 m; Fix32 vs f32 0.84 m overall (0.44 m with the noise
-    // generator before): the agents pass each other at a different moment, which no arithmetic
+    // Measured: f32 vs f64 1.5e-6 m; Fix32 vs f32 0.84 m overall, 9.3e-5 m over the first
+    // EARLY ticks. The agents pass each other at a different moment, which no arithmetic
     // bound covers; both swap with no collision and end within 8 cm of their goals (checked
     // above). The arithmetic's own drift is bounded over the first EARLY ticks, as for a single
     // agent.

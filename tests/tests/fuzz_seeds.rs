@@ -255,7 +255,8 @@ fn agent_receive() -> Seeds {
     (0..8i16).for_each(|i| b.extend((i * 100).to_le_bytes()));
     s.insert("seed-built".into(), b);
     // Two copies of agent 0 near f32::MAX (finite, so valid on the wire), then agent 0's global
-    // update and global message: the mean of the copies overflowed to inf before the fix.
+    // update and global message: the plain mean of the copies overflows to inf, so the agent
+    // must fall back to its scaled mean.
     let mut h = Vec::new();
     rec::begin(&mut h, 0, [[-4, 0, 0], [4, 2, 24], [0, -4, 8]]);
     for sender in [1u8, 3] {

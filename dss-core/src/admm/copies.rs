@@ -94,7 +94,7 @@ where
     /// Every copy is finite, but copies near the largest number (a faulty or hostile neighbour)
     /// can overflow the sum: then the mean is taken as a sum of scaled terms, and if even that
     /// is not finite the copies are left out (the global is the own trajectory, as with no
-    /// copies). Inputs whose sum does not overflow take the plain sum, bit for bit as before.
+    /// copies). Inputs whose sum does not overflow take the plain sum, bit for bit.
     pub fn global_update(&mut self) -> (&Trajectory<S, NX, NU, H>, u32) {
         let horizon = self.config.ss.horizon;
         let own = self.own_trajectory();

@@ -27,9 +27,9 @@
 //! its frame would ever have completed, and never enters a slot. The CRC detects every error of
 //! up to 3 bits and every burst of up to 16 bits in fragments of up to 4 KiB (Hamming distance 4
 //! up to 32,751 bits); anything that still slipped through would meet the frame's own CRC-32
-//! after reassembly. (The layout before the check field had an 8-byte header and left the
-//! payload to the frame's CRC-32: a corrupted fragment of a frame that never completed was then
-//! dropped unseen. An 8-byte-header fragment fails the check with probability 1 - 2^-16.)
+//! after reassembly. Checking each fragment, rather than leaving the payload to the frame's
+//! CRC-32 alone, means that a corrupted fragment of a frame that never completes is still seen
+//! and counted.
 
 use super::codec::CheckTable;
 use super::FragmentError;
