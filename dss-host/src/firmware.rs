@@ -16,7 +16,7 @@ use crate::metrics::{Metrics, RunResult};
 use crate::radio::{Radio, Transport};
 use crate::scenario::{Mode, Optimizer, Scenario, System};
 use crate::swarm::{arr, paper_cost, RunOptions};
-use dss_core::msg::{CobsAccumulator, CobsFeed};
+use dss_core::msg::{cobs_stuff, max_cobs_len, CobsAccumulator, CobsFeed};
 use dss_core::{Dynamics, Unicycle};
 use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
@@ -46,33 +46,6 @@ const FW_OBSTACLES: usize = 4;
 const FW_GUARD: usize = 16;
 /// Largest frame the host accepts from a firmware agent.
 const MAX_FRAME: usize = 2048;
-
-/// COBS-stuffs `src` and appends the `0x00` delimiter.
-pub fn cobs_stuff(src: &[u8]) -> Vec<u8> {
-    let mut out = vec![0u8];
-    let mut code_at = 0;
-    let mut code = 1u8;
-    for &b in src {
-        if b == 0 {
-            out[code_at] = code;
-            code_at = out.len();
-            out.push(0);
-            code = 1;
-        } else {
-            out.push(b);
-            code += 1;
-            if code == 0xff {
-                out[code_at] = code;
-                code_at = out.len();
-                out.push(0);
-                code = 1;
-            }
-        }
-    }
-    out[code_at] = code;
-    out.push(0);
-    out
-}
 
 /// The `I` payload for agent `id` (layout: `SwarmConfig::parse` in firmware-sim/src/swarm.rs).
 /// Every value as [`crate::swarm`] converts it (`as f32`).
@@ -189,8 +162,11 @@ impl FwAgent {
         let mut raw = Vec::with_capacity(payload.len() + 1);
         raw.push(tag);
         raw.extend_from_slice(payload);
+        let mut stuffed = vec![0u8; max_cobs_len(raw.len()) + 1];
+        let n =
+            cobs_stuff(&raw, &mut stuffed).map_err(|e| format!("agent {}: COBS: {e}", self.id))?;
         self.stream
-            .write_all(&cobs_stuff(&raw))
+            .write_all(&stuffed[..n])
             .map_err(|e| format!("agent {}: UART write: {e}", self.id))
     }
 
@@ -513,10 +489,12 @@ mod tests {
                         }
                     })
                     .collect();
-                let stuffed = cobs_stuff(&src);
+                let mut stuffed = vec![0u8; max_cobs_len(len) + 1];
+                let n = cobs_stuff(&src, &mut stuffed).unwrap();
+                let stuffed = &stuffed[..n];
                 assert!(stuffed[..stuffed.len() - 1].iter().all(|&b| b != 0));
                 let mut acc = CobsAccumulator::<2048>::new();
-                match acc.feed(&stuffed) {
+                match acc.feed(stuffed) {
                     CobsFeed::Frame { frame, .. } => assert_eq!(frame, &src[..], "len {len}"),
                     CobsFeed::Consumed => assert!(src.is_empty()),
                     CobsFeed::Error { error, .. } => panic!("len {len}: {error:?}"),

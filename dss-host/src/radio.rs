@@ -23,8 +23,8 @@
 
 use crate::swarm::MSG_CAPACITY;
 use dss_core::msg::{
-    decode, encode, encode_auth, fragment, fragment_count, max_encoded_auth_len, Body,
-    FragmentError, Message, Reassembler, SwarmKey, Values, CRC_LEN, TAG_LEN,
+    decode, encode, encode_auth, fragment, fragment_count, max_encoded_auth_len, open_auth, Body,
+    FragmentError, Message, Reassembler, SwarmKey, Values,
 };
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -458,14 +458,13 @@ impl Radio {
 /// 2^20 (so that a replay guard would take it as new), sealed under `key` or, with `None`,
 /// sent as a plain frame without a MAC. `None` if the capture does not decode.
 fn forge(genuine: &[u8], auth: bool, key: Option<&SwarmKey>) -> Option<Vec<u8>> {
-    // Anyone can read a frame: strip the tag and re-seal the CRC to parse it.
-    let mut plain = genuine.to_vec();
-    if auth {
-        plain.truncate(plain.len().checked_sub(TAG_LEN + CRC_LEN)?);
-        let crc = crc32(&plain);
-        plain.extend_from_slice(&crc.to_le_bytes());
+    // Anyone can read a frame: the tag only authenticates it.
+    let mut msg = if auth {
+        open_auth(genuine).ok()?.decode_unverified::<MSG_CAPACITY>()
+    } else {
+        decode::<MSG_CAPACITY>(genuine)
     }
-    let mut msg = decode::<MSG_CAPACITY>(&plain).ok()?;
+    .ok()?;
     msg.header.seq = msg.header.seq.wrapping_add(1 << 20);
     let shift = |v: &mut Values<MSG_CAPACITY>| match v {
         Values::Plain(x) => x.iter_mut().for_each(|a| *a += 0.5),
@@ -493,22 +492,6 @@ fn seal(msg: &Message<MSG_CAPACITY>, key: Option<&SwarmKey>) -> Option<Vec<u8>> 
     };
     buf.truncate(n);
     Some(buf)
-}
-
-fn crc32(bytes: &[u8]) -> u32 {
-    // CRC-32/ISO-HDLC, as the frames use (reflected, polynomial 0xEDB88320).
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= b as u32;
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xEDB8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
 }
 
 impl Transport for Radio {
@@ -857,11 +840,6 @@ mod tests {
             "the frame does not fit the budget"
         );
         assert!(radio.counters().frames_over_budget > 0);
-    }
-
-    #[test]
-    fn crc32_is_iso_hdlc() {
-        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
     }
 
     /// Frames of several senders and sizes, sent and delivered for `phases` exchange phases,

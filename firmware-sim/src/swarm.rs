@@ -58,35 +58,6 @@ const RAW: usize = msg::max_encoded_len(SWARM_MSG_N) + 1;
 /// Largest stuffed frame (without the delimiter).
 const STUFFED: usize = RAW + RAW / 254 + 2;
 
-/// COBS-stuffs `src` into `out` and appends the `0x00` delimiter; returns the length, or
-/// `None` if `out` is too small.
-pub fn cobs_stuff(src: &[u8], out: &mut [u8]) -> Option<usize> {
-    let mut code_at = 0;
-    let mut pos = 1;
-    let mut code = 1u8;
-    for &b in src {
-        if b == 0 {
-            *out.get_mut(code_at)? = code;
-            code_at = pos;
-            pos += 1;
-            code = 1;
-        } else {
-            *out.get_mut(pos)? = b;
-            pos += 1;
-            code += 1;
-            if code == 0xff {
-                *out.get_mut(code_at)? = code;
-                code_at = pos;
-                pos += 1;
-                code = 1;
-            }
-        }
-    }
-    *out.get_mut(code_at)? = code;
-    *out.get_mut(pos)? = 0;
-    Some(pos + 1)
-}
-
 /// Reads little-endian fields from a payload.
 struct Reader<'a>(&'a [u8]);
 
@@ -250,7 +221,7 @@ impl Io {
         let n = payload.len().min(RAW - 1);
         self.raw[0] = tag;
         self.raw[1..=n].copy_from_slice(&payload[..n]);
-        if let Some(len) = cobs_stuff(&self.raw[..=n], &mut self.tx) {
+        if let Ok(len) = msg::cobs_stuff(&self.raw[..=n], &mut self.tx) {
             board.uart_write(&self.tx[..len]);
             self.tx_frames += 1;
         }

@@ -28,12 +28,14 @@
 //! Cost per message: 16 bytes on the wire, and two SHA-256 compressions per 64 bytes of message
 //! plus two (the key's inner and outer pads are hashed once, in [`SwarmKey::new`]).
 
-use super::cobs::{CobsBytes, CobsFlavor};
-use super::codec::{check_encodable, strip_crc, CheckedFrame, CRC32, CRC_LEN};
+use super::cobs::{CobsBytes, CobsFlavor, CobsWriter};
+use super::codec::{
+    check_encodable, map_ser, parse, strip_crc, CheckedFrame, Front, CRC32, CRC_LEN,
+};
 use super::{max_cobs_len, max_encoded_len, DecodeError, EncodeError, Message};
 use core::fmt;
 use hmac::{Hmac, KeyInit, Mac};
-use postcard::ser_flavors::{crc::CrcModifier, Cobs, Flavor, Slice};
+use postcard::ser_flavors::{crc::CrcModifier, Flavor, Slice};
 use serde::Deserialize;
 use sha2::Sha256;
 
@@ -140,13 +142,6 @@ impl<F: Flavor> Flavor for MacFlavor<F> {
     }
 }
 
-fn map_ser(e: postcard::Error) -> EncodeError {
-    match e {
-        postcard::Error::SerializeBufferFull => EncodeError::BufferTooSmall,
-        _ => EncodeError::Serialize,
-    }
-}
-
 /// Encodes `msg` into `buf` as an authenticated frame (see the [module](self) for the
 /// layout); returns its length. A buffer of [`max_encoded_auth_len`]`(N)` bytes always
 /// suffices. Refuses what [`encode`](super::encode) refuses.
@@ -179,16 +174,49 @@ pub fn decode_auth<const N: usize>(
 /// [`CheckedFrame`] reads its front or its whole message, as a frame from
 /// [`CheckedFrame::check`] does.
 pub fn check_auth<'a>(bytes: &'a [u8], key: &SwarmKey) -> Result<CheckedFrame<'a>, DecodeError> {
+    let open = open_auth(bytes)?;
+    if !key.verify(open.message, open.tag) {
+        return Err(DecodeError::BadMac);
+    }
+    Ok(CheckedFrame::checked(open.message))
+}
+
+/// An authenticated frame split into its parts, its CRC checked but its tag **not**: what any
+/// listener can read off the air without the key (see [`open_auth`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OpenAuthFrame<'a> {
+    /// The postcard bytes of the message, header first.
+    pub message: &'a [u8],
+    /// The tag the sender claims for `message`.
+    pub tag: &'a [u8; TAG_LEN],
+}
+
+impl OpenAuthFrame<'_> {
+    /// The message's header and copy subject, read as [`CheckedFrame::front`] does.
+    pub fn front(&self) -> Result<Front, DecodeError> {
+        CheckedFrame::checked(self.message).front()
+    }
+
+    /// The whole message, parsed and validated as [`decode`](super::decode) does but not
+    /// authenticated: for tools that inspect or forge traffic, never for a receiver that acts
+    /// on it ([`decode_auth`] is that).
+    pub fn decode_unverified<const N: usize>(&self) -> Result<Message<N>, DecodeError> {
+        parse(self.message)
+    }
+}
+
+/// Splits an authenticated frame (see the [module](self) for the layout) into its message
+/// bytes and tag after checking its length and CRC: [`DecodeError::Truncated`] or
+/// [`DecodeError::BadCrc`] as [`decode_auth`] reports them, and [`DecodeError::BadMac`] for an
+/// intact frame too short to hold a tag (a frame without a MAC). The tag is not verified.
+pub fn open_auth(bytes: &[u8]) -> Result<OpenAuthFrame<'_>, DecodeError> {
     let sealed = strip_crc(bytes)?;
     if bytes.len() < MIN_AUTH_FRAME_LEN {
-        // Intact, but too short to hold a tag: a frame without a MAC.
         return Err(DecodeError::BadMac);
     }
-    let (body, tag) = sealed.split_at(sealed.len() - TAG_LEN);
-    if !key.verify(body, tag) {
-        return Err(DecodeError::BadMac);
-    }
-    Ok(CheckedFrame::checked(body))
+    let (message, tag) = sealed.split_at(sealed.len() - TAG_LEN);
+    let tag = tag.try_into().map_err(|_| DecodeError::Truncated)?;
+    Ok(OpenAuthFrame { message, tag })
 }
 
 /// Encodes `msg` as COBS(authenticated frame) followed by one `0x00` delimiter; returns the
@@ -199,14 +227,11 @@ pub fn encode_cobs_auth<const N: usize>(
     buf: &mut [u8],
 ) -> Result<usize, EncodeError> {
     check_encodable(msg)?;
-    let cobs = Cobs::try_new(Slice::new(buf)).map_err(|_| EncodeError::BufferTooSmall)?;
     let flavor = MacFlavor {
-        inner: CrcModifier::new(cobs, CRC32.digest()),
+        inner: CrcModifier::new(CobsWriter::new(buf), CRC32.digest()),
         mac: key.mac.clone(),
     };
-    postcard::serialize_with_flavor::<Message<N>, _, &mut [u8]>(msg, flavor)
-        .map(|out| out.len())
-        .map_err(map_ser)
+    postcard::serialize_with_flavor::<Message<N>, _, usize>(msg, flavor).map_err(map_ser)
 }
 
 /// Decodes a COBS frame written by [`encode_cobs_auth`], with or without its trailing `0x00`,

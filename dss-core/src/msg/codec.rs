@@ -63,7 +63,8 @@ pub const fn max_encoded_cobs_len(n: usize) -> usize {
     super::max_cobs_len(max_encoded_len(n)) + 1
 }
 
-fn map_ser(e: postcard::Error) -> EncodeError {
+/// Maps postcard's serializer errors to [`EncodeError`].
+pub(super) fn map_ser(e: postcard::Error) -> EncodeError {
     match e {
         postcard::Error::SerializeBufferFull => EncodeError::BufferTooSmall,
         _ => EncodeError::Serialize,

@@ -10,16 +10,17 @@
 //!    (CRC-32/ISO-HDLC, the zlib/Ethernet CRC) of those bytes, 4 bytes little-endian. This is the
 //!    *frame*. [`max_encoded_len`] bounds its length, [`wire_size`] gives it exactly.
 //! 2. [`encode_cobs`] / [`decode_cobs`] / [`CobsAccumulator`]: the frame COBS-stuffed and
-//!    followed by one `0x00` delimiter, for UARTs.
+//!    followed by one `0x00` delimiter, for UARTs; [`cobs_stuff`] / [`cobs_unstuff`] frame any
+//!    other bytes the same way.
 //! 3. [`fragment()`] / [`Fragmenter`] / [`Reassembler`]: the frame cut into fragments of at most
 //!    `mtu` bytes, each with a 10-byte header holding its own CRC-16 (see
 //!    [`fragment`](mod@fragment)), for radios.
 //!
 //! With the feature `auth`, `encode_auth` / `decode_auth` (and their COBS forms) write and check
 //! *authenticated frames* instead: the message, a 16-byte HMAC-SHA256 tag under a pre-shared
-//! `SwarmKey`, then the CRC-32 (see the `auth` module). They go through COBS and fragments
-//! unchanged. A receiver drops replayed and duplicate frames with a
-//! [`ReplayGuard`](crate::ReplayGuard).
+//! `SwarmKey`, then the CRC-32 (see the `auth` module); `open_auth` splits one into its message
+//! and tag without the key. They go through COBS and fragments unchanged. A receiver drops
+//! replayed and duplicate frames with a [`ReplayGuard`](crate::ReplayGuard).
 //!
 //! # Wire format of a message (version 1)
 //!
@@ -75,11 +76,15 @@ mod codec;
 mod error;
 pub mod fragment;
 
-pub use self::cobs::{decode_cobs, encode_cobs, max_cobs_len, CobsAccumulator, CobsFeed};
+pub use self::cobs::{
+    cobs_stuff, cobs_unstuff, decode_cobs, encode_cobs, max_cobs_len, CobsAccumulator, CobsFeed,
+    CobsWriter,
+};
 #[cfg(feature = "auth")]
 pub use auth::{
     check_auth, decode_auth, decode_cobs_auth, encode_auth, encode_cobs_auth, max_encoded_auth_len,
-    max_encoded_cobs_auth_len, wire_size_auth, SwarmKey, KEY_LEN, TAG_LEN,
+    max_encoded_cobs_auth_len, open_auth, wire_size_auth, OpenAuthFrame, SwarmKey, KEY_LEN,
+    TAG_LEN,
 };
 pub use codec::{
     decode, encode, max_encoded_cobs_len, max_encoded_len, wire_size, CheckedFrame, Front, CRC_LEN,
