@@ -1,0 +1,309 @@
+//! Scenario files (TOML): robots, starts, goals, obstacles, weights, search and radio settings.
+//!
+//! Every number of a run is in its file. An unknown key, a wrong type or a bad value is an error
+//! that names the file, the key and the line. See `scenarios/*.toml` and the README for the
+//! layouts.
+//!
+//! The file's serde layout is `schema`, its checks `validation`, the line and key of a TOML
+//! reading error `diagnostics`, the built-in scenario `presets`.
+
+mod diagnostics;
+mod presets;
+mod schema;
+mod validation;
+
+pub use diagnostics::ScenarioError;
+pub use presets::QUICK_DEFAULT;
+
+use crate::radio::RadioConfig;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Capacity limits of the simulator (const generics of the agent core).
+pub const MAX_NEIGHBOURS: usize = 8;
+/// Horizon capacity.
+pub const MAX_HORIZON: usize = 30;
+/// Sample capacity.
+pub const MAX_SAMPLES: usize = 1024;
+/// Obstacle capacity.
+pub const MAX_OBSTACLES: usize = 16;
+/// Agent capacity of the centralised mode.
+pub const MAX_AGENTS_CENTRALIZED: usize = 64;
+
+/// Robot model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum System {
+    /// Kinematic unicycle (3 states, 2 controls).
+    Unicycle,
+    /// Dubins car with speed state (4, 2).
+    Dubins,
+    /// Sabatino quadcopter (12, 4).
+    Quadcopter,
+}
+
+impl System {
+    /// (states, controls).
+    pub fn dims(self) -> (usize, usize) {
+        match self {
+            System::Unicycle => (3, 2),
+            System::Dubins => (4, 2),
+            System::Quadcopter => (12, 4),
+        }
+    }
+}
+
+/// Shape function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Optimizer {
+    /// MPPI.
+    Mppi,
+    /// Cross-entropy method (hard elite).
+    Cem,
+    /// Tsallis MPPI.
+    Tsallis,
+}
+
+impl Optimizer {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Optimizer::Mppi => "mppi",
+            Optimizer::Cem => "cem",
+            Optimizer::Tsallis => "tsallis",
+        }
+    }
+}
+
+/// Distributed (DSS) or centralised (one SS over every agent's controls).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// ADMM consensus between neighbours.
+    Distributed,
+    /// One search over the joint control.
+    Centralized,
+}
+
+impl Mode {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Distributed => "distributed",
+            Mode::Centralized => "centralized",
+        }
+    }
+}
+
+/// What goes wrong with an agent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FaultKind {
+    /// The controller stops for good: the robot brakes to a standstill where it is and never
+    /// transmits again.
+    Crash,
+    /// The controller restarts: the robot stands still and silent for `down_ticks`, then its
+    /// agent core starts afresh (no plan, no neighbours, no copies) and rejoins.
+    Reboot,
+}
+
+/// An agent fault at a tick (distributed mode).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Fault {
+    /// Agent index.
+    pub agent: usize,
+    /// Crash or reboot.
+    pub kind: FaultKind,
+    /// Tick at which it happens (the agent does not run in it).
+    pub tick: u32,
+    /// Ticks a reboot keeps the agent down (0 for a crash).
+    pub down_ticks: u32,
+}
+
+/// One robot's start and goal (full state vectors).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AgentSpec {
+    /// Start state.
+    pub start: Vec<f64>,
+    /// Goal state.
+    pub goal: Vec<f64>,
+}
+
+/// A static obstacle: a disc, or a vertical cylinder when `z` is given.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ObstacleSpec {
+    /// Centre `[x, y]`.
+    pub center: [f64; 2],
+    /// Radius.
+    pub radius: f64,
+    /// `[z_min, z_max]` for a cylinder.
+    pub z: Option<[f64; 2]>,
+}
+
+/// A validated scenario.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// What it is.
+    pub description: String,
+    /// Robot model.
+    pub system: System,
+    /// Control ticks.
+    pub ticks: u32,
+    /// Time step (s).
+    pub dt: f64,
+    /// Horizon (steps).
+    pub horizon: usize,
+    /// Samples per SS iteration.
+    pub samples: usize,
+    /// Agent radius (m).
+    pub agent_radius: f64,
+    /// Arrival tolerance on the position (m).
+    pub goal_tolerance: f64,
+    /// Neighbourhood radius (m).
+    pub neighbour_radius: f64,
+    /// Most neighbours per agent.
+    pub max_neighbours: usize,
+    /// Planner clearance between agents (m).
+    pub safety_margin: f64,
+    /// State weights.
+    pub q: Vec<f64>,
+    /// Terminal state weights.
+    pub qf: Vec<f64>,
+    /// Control weights.
+    pub r: Vec<f64>,
+    /// Reference control (default zero, hover thrust for quadcopters if given).
+    pub u_ref: Vec<f64>,
+    /// Shape function.
+    pub optimizer: Optimizer,
+    /// Sampling std.
+    pub sigma: Vec<f64>,
+    /// SS iterations per ADMM round.
+    pub ss_iterations: usize,
+    /// ADMM rounds per tick.
+    pub admm_rounds: usize,
+    /// State penalty.
+    pub rho: f64,
+    /// Control penalty.
+    pub mu: f64,
+    /// MPPI temperature.
+    pub mppi_eta: f64,
+    /// Elite fraction (Tsallis, CEM).
+    pub elite: f64,
+    /// Tsallis q.
+    pub tsallis_q: f64,
+    /// Centralised SS iterations per tick for [tsallis, cem, mppi].
+    pub centralized_iterations: [usize; 3],
+    /// Control bounds.
+    pub lower: Vec<f64>,
+    /// Control bounds.
+    pub upper: Vec<f64>,
+    /// Robots.
+    pub agents: Vec<AgentSpec>,
+    /// Obstacles.
+    pub obstacles: Vec<ObstacleSpec>,
+    /// Radio model.
+    pub radio: RadioConfig,
+    /// Quantised messages.
+    pub quantised: bool,
+    /// Ticks a silent former neighbour stays an obstacle (`dss_core::AgentConfig::silent_hold`).
+    pub silent_hold: u32,
+    /// Agent faults, in file order.
+    pub faults: Vec<Fault>,
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let name = path.display().to_string();
+        let src = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: name.clone(),
+            line: None,
+            key: String::new(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::parse(&name, &src)
+    }
+
+    /// Parses and validates scenario text; `file` names it in errors.
+    pub fn parse(file: &str, src: &str) -> Result<Self, ScenarioError> {
+        validation::validate(file, src)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::radio::Attack;
+
+    fn with(replace: &str, by: &str) -> Result<Scenario, ScenarioError> {
+        assert!(QUICK_DEFAULT.contains(replace), "{replace}");
+        Scenario::parse("t.toml", &QUICK_DEFAULT.replacen(replace, by, 1))
+    }
+
+    #[test]
+    fn the_built_in_default_is_valid() {
+        let s = Scenario::quick_default();
+        assert_eq!(s.agents.len(), 4);
+    }
+
+    #[test]
+    fn errors_name_file_key_and_line() {
+        let line_of = |needle: &str| {
+            QUICK_DEFAULT
+                .lines()
+                .position(|l| l.starts_with(needle))
+                .unwrap()
+                + 1
+        };
+        let e = with("samples = ", "samples = -").unwrap_err();
+        assert_eq!(
+            (e.key.as_str(), e.line),
+            ("samples", Some(line_of("samples = ")))
+        );
+        assert!(e.to_string().starts_with("t.toml:"), "{e}");
+        let e = with("dt = ", "dt = nan #").unwrap_err();
+        assert_eq!(e.key, "dt");
+        let e = with("ticks = ", "tickz = ").unwrap_err();
+        assert!(
+            e.message.contains("unknown key") || e.message.contains("missing"),
+            "{e}"
+        );
+        assert!(e.line.is_some(), "{e}");
+        let e = with("ticks = ", "ticks = \"many\" #").unwrap_err();
+        assert_eq!(e.line, Some(line_of("ticks = ")), "{e}");
+        let e = with("sigma = [", "sigma = [-1.0, ").unwrap_err();
+        assert_eq!(e.key, "search.sigma");
+        let e = with("elite = ", "elite = 1.5 #").unwrap_err();
+        assert_eq!(e.key, "search.elite");
+    }
+
+    #[test]
+    fn radio_security_options() {
+        let base = Scenario::quick_default();
+        assert!(!base.radio.auth && base.radio.attack.is_none());
+        let text = format!(
+            "{QUICK_DEFAULT}\n[radio]\nauth = true\nkey = \"{}\"\nattack = {{ forged = 2, replayed = 3 }}\n",
+            "0f".repeat(32)
+        );
+        let s = Scenario::parse("t.toml", &text).unwrap();
+        assert!(s.radio.auth);
+        assert_eq!(s.radio.key, [0x0f; 32]);
+        assert_eq!(
+            s.radio.attack,
+            Some(Attack {
+                forged: 2,
+                replayed: 3
+            })
+        );
+        let bad = format!(
+            "{QUICK_DEFAULT}\n[radio]\nauth = true\nkey = \"+f{}\"\n",
+            "0".repeat(62)
+        );
+        let e = Scenario::parse("t.toml", &bad).unwrap_err();
+        assert_eq!(e.key, "radio.key");
+        assert!(e.line.is_some(), "{e}");
+    }
+}

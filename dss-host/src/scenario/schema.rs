@@ -1,0 +1,157 @@
+//! The file as read: the serde layout of a scenario file, every number with its span, so
+//! that `validation` can name the line of a bad value.
+
+use super::{FaultKind, Optimizer, System};
+use serde::Deserialize;
+use toml::Spanned;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct File {
+    pub(super) name: String,
+    #[serde(default)]
+    pub(super) description: String,
+    pub(super) system: System,
+    pub(super) ticks: Spanned<i64>,
+    pub(super) dt: Spanned<f64>,
+    pub(super) horizon: Spanned<i64>,
+    pub(super) samples: Spanned<i64>,
+    pub(super) agent_radius: Spanned<f64>,
+    pub(super) goal_tolerance: Spanned<f64>,
+    pub(super) neighbour_radius: Spanned<f64>,
+    pub(super) max_neighbours: Spanned<i64>,
+    #[serde(default = "default_margin")]
+    pub(super) safety_margin: Spanned<f64>,
+    pub(super) cost: CostFile,
+    pub(super) search: SearchFile,
+    pub(super) bounds: BoundsFile,
+    pub(super) agents: Vec<AgentFile>,
+    #[serde(default)]
+    pub(super) obstacles: Vec<ObstacleFile>,
+    #[serde(default)]
+    pub(super) radio: RadioFile,
+    #[serde(default)]
+    pub(super) silent_hold: Option<Spanned<i64>>,
+    #[serde(default)]
+    pub(super) faults: Vec<FaultFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FaultFile {
+    pub(super) agent: Spanned<i64>,
+    pub(super) kind: FaultKind,
+    pub(super) tick: Spanned<i64>,
+    #[serde(default)]
+    pub(super) down_ticks: Option<Spanned<i64>>,
+}
+
+pub(super) fn default_margin() -> Spanned<f64> {
+    Spanned::new(0..0, 0.05)
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CostFile {
+    pub(super) q: Spanned<Vec<f64>>,
+    pub(super) qf: Spanned<Vec<f64>>,
+    pub(super) r: Spanned<Vec<f64>>,
+    #[serde(default)]
+    pub(super) u_ref: Option<Spanned<Vec<f64>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SearchFile {
+    pub(super) optimizer: Optimizer,
+    pub(super) sigma: Spanned<Vec<f64>>,
+    pub(super) ss_iterations: Spanned<i64>,
+    pub(super) admm_rounds: Spanned<i64>,
+    pub(super) rho: Spanned<f64>,
+    #[serde(default)]
+    pub(super) mu: Option<Spanned<f64>>,
+    pub(super) mppi_eta: Spanned<f64>,
+    pub(super) elite: Spanned<f64>,
+    pub(super) tsallis_q: Spanned<f64>,
+    pub(super) centralized_iterations: CentralFile,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CentralFile {
+    pub(super) tsallis: Spanned<i64>,
+    pub(super) cem: Spanned<i64>,
+    pub(super) mppi: Spanned<i64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct BoundsFile {
+    pub(super) lower: Spanned<Vec<f64>>,
+    pub(super) upper: Spanned<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct AgentFile {
+    pub(super) start: Spanned<Vec<f64>>,
+    pub(super) goal: Spanned<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ObstacleFile {
+    pub(super) center: Spanned<Vec<f64>>,
+    pub(super) radius: Spanned<f64>,
+    #[serde(default)]
+    pub(super) z: Option<Spanned<Vec<f64>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RadioFile {
+    #[serde(default)]
+    pub(super) loss: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub(super) burst: Option<BurstFile>,
+    #[serde(default)]
+    pub(super) range: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub(super) latency: Option<Spanned<i64>>,
+    #[serde(default)]
+    pub(super) duplication: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub(super) reorder: Option<bool>,
+    #[serde(default)]
+    pub(super) corruption: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub(super) mtu: Option<Spanned<i64>>,
+    #[serde(default)]
+    pub(super) bandwidth: Option<Spanned<i64>>,
+    #[serde(default)]
+    pub(super) quantised: Option<bool>,
+    #[serde(default)]
+    pub(super) auth: Option<bool>,
+    #[serde(default)]
+    pub(super) key: Option<Spanned<String>>,
+    #[serde(default)]
+    pub(super) attack: Option<AttackFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct AttackFile {
+    #[serde(default)]
+    pub(super) forged: Option<Spanned<i64>>,
+    #[serde(default)]
+    pub(super) replayed: Option<Spanned<i64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct BurstFile {
+    pub(super) good_to_bad: Spanned<f64>,
+    pub(super) bad_to_good: Spanned<f64>,
+    pub(super) loss_good: Spanned<f64>,
+    pub(super) loss_bad: Spanned<f64>,
+}

@@ -1,0 +1,425 @@
+//! Validation: every value of the file checked against its range and its shape (vector
+//! lengths from the system's dimensions, capacities of the agent core), in file order, the
+//! first bad one reported with its key and line.
+
+use super::diagnostics::{line_at, toml_error, ScenarioError};
+use super::schema::{
+    AgentFile, BoundsFile, CostFile, FaultFile, File, ObstacleFile, RadioFile, SearchFile,
+};
+use super::{
+    AgentSpec, Fault, FaultKind, ObstacleSpec, Scenario, MAX_HORIZON, MAX_NEIGHBOURS,
+    MAX_OBSTACLES, MAX_SAMPLES,
+};
+use crate::radio::{Attack, GilbertElliott, RadioConfig};
+use std::ops::Range;
+use toml::Spanned;
+
+/// Parses and validates scenario text; `file` names it in errors.
+pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError> {
+    let c = Checker { file, src };
+    let raw: File = toml::from_str(src).map_err(|e| toml_error(file, src, &e))?;
+    let (nx, nu) = raw.system.dims();
+    let ticks = c.count("ticks", &raw.ticks, 1, 1_000_000)? as u32;
+    let dt = c.number("dt", &raw.dt, 0.0, 10.0, true)?;
+    let horizon = c.count("horizon", &raw.horizon, 1, MAX_HORIZON as i64)?;
+    let samples = c.count("samples", &raw.samples, 1, MAX_SAMPLES as i64)?;
+    let agent_radius = c.number("agent_radius", &raw.agent_radius, 0.0, 100.0, false)?;
+    let goal_tolerance = c.number("goal_tolerance", &raw.goal_tolerance, 0.0, 100.0, true)?;
+    let neighbour_radius = c.number("neighbour_radius", &raw.neighbour_radius, 0.0, 1e6, false)?;
+    let max_neighbours = c.count(
+        "max_neighbours",
+        &raw.max_neighbours,
+        0,
+        MAX_NEIGHBOURS as i64,
+    )?;
+    let safety_margin = c.number("safety_margin", &raw.safety_margin, 0.0, 100.0, false)?;
+    let cost = c.cost(&raw.cost, nx, nu)?;
+    let search = c.search(&raw.search, nu)?;
+    let (lower, upper) = c.bounds(&raw.bounds, nu)?;
+    let agents = c.agents(&raw.agents, nx)?;
+    let obstacles = c.obstacles(&raw.obstacles)?;
+    let radio = c.radio(&raw.radio)?;
+    let silent_hold = match &raw.silent_hold {
+        Some(v) => c.count("silent_hold", v, 0, u32::MAX as i64)? as u32,
+        None => 500,
+    };
+    let faults = c.faults(&raw.faults, agents.len(), ticks)?;
+    Ok(Scenario {
+        name: raw.name,
+        description: raw.description,
+        system: raw.system,
+        ticks,
+        dt,
+        horizon,
+        samples,
+        agent_radius,
+        goal_tolerance,
+        neighbour_radius,
+        max_neighbours,
+        safety_margin,
+        q: cost.q,
+        qf: cost.qf,
+        r: cost.r,
+        u_ref: cost.u_ref,
+        optimizer: raw.search.optimizer,
+        sigma: search.sigma,
+        ss_iterations: search.ss_iterations,
+        admm_rounds: search.admm_rounds,
+        rho: search.rho,
+        mu: search.mu,
+        mppi_eta: search.mppi_eta,
+        elite: search.elite,
+        tsallis_q: search.tsallis_q,
+        centralized_iterations: search.centralized_iterations,
+        lower,
+        upper,
+        agents,
+        obstacles,
+        radio,
+        quantised: raw.radio.quantised.unwrap_or(false),
+        silent_hold,
+        faults,
+    })
+}
+
+/// The checked `[cost]` table.
+struct Cost {
+    q: Vec<f64>,
+    qf: Vec<f64>,
+    r: Vec<f64>,
+    u_ref: Vec<f64>,
+}
+
+/// The checked `[search]` table.
+struct Search {
+    sigma: Vec<f64>,
+    ss_iterations: usize,
+    admm_rounds: usize,
+    rho: f64,
+    mu: f64,
+    mppi_eta: f64,
+    elite: f64,
+    tsallis_q: f64,
+    centralized_iterations: [usize; 3],
+}
+
+pub(super) struct Checker<'a> {
+    pub(super) file: &'a str,
+    pub(super) src: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(&self, key: &str, span: Range<usize>, message: impl Into<String>) -> ScenarioError {
+        let line = (span.end > 0).then(|| line_at(self.src, span.start));
+        ScenarioError {
+            file: self.file.to_string(),
+            line,
+            key: key.to_string(),
+            message: message.into(),
+        }
+    }
+
+    fn count(&self, key: &str, v: &Spanned<i64>, lo: i64, hi: i64) -> Result<usize, ScenarioError> {
+        let x = *v.get_ref();
+        if x < lo || x > hi {
+            return Err(self.err(key, v.span(), format!("{x} is outside {lo}..={hi}")));
+        }
+        Ok(x as usize)
+    }
+
+    fn number(
+        &self,
+        key: &str,
+        v: &Spanned<f64>,
+        lo: f64,
+        hi: f64,
+        open_lo: bool,
+    ) -> Result<f64, ScenarioError> {
+        let x = *v.get_ref();
+        let below = if open_lo { x <= lo } else { x < lo };
+        if !fits_f32(x) || below || x > hi {
+            let range = if open_lo {
+                format!("({lo}, {hi}]")
+            } else {
+                format!("[{lo}, {hi}]")
+            };
+            let x = if x.is_finite() && x.abs() >= 1e9 {
+                format!("{x:e}")
+            } else {
+                x.to_string()
+            };
+            return Err(self.err(
+                key,
+                v.span(),
+                format!("{x} is not a finite number in {range}"),
+            ));
+        }
+        Ok(x)
+    }
+
+    fn vector(
+        &self,
+        key: &str,
+        v: &Spanned<Vec<f64>>,
+        len: usize,
+        non_negative: bool,
+    ) -> Result<Vec<f64>, ScenarioError> {
+        let x = v.get_ref();
+        if x.len() != len {
+            return Err(self.err(
+                key,
+                v.span(),
+                format!("needs {len} numbers, has {}", x.len()),
+            ));
+        }
+        for &e in x {
+            let why = if !e.is_finite() {
+                format!("{e} is not a finite number")
+            } else if !fits_f32(e) {
+                format!("{e:e} is outside the f32 range of the agents (|x| <= 3.4e38)")
+            } else if non_negative && e < 0.0 {
+                format!("{e} is negative (must be >= 0)")
+            } else {
+                continue;
+            };
+            return Err(self.err(key, v.span(), why));
+        }
+        Ok(x.clone())
+    }
+
+    fn cost(&self, f: &CostFile, nx: usize, nu: usize) -> Result<Cost, ScenarioError> {
+        Ok(Cost {
+            q: self.vector("cost.q", &f.q, nx, true)?,
+            qf: self.vector("cost.qf", &f.qf, nx, true)?,
+            r: self.vector("cost.r", &f.r, nu, true)?,
+            u_ref: match &f.u_ref {
+                Some(v) => self.vector("cost.u_ref", v, nu, false)?,
+                None => vec![0.0; nu],
+            },
+        })
+    }
+
+    fn search(&self, s: &SearchFile, nu: usize) -> Result<Search, ScenarioError> {
+        let sigma = self.vector("search.sigma", &s.sigma, nu, true)?;
+        if let Some(z) = sigma.iter().find(|v| **v <= 0.0) {
+            return Err(self.err("search.sigma", s.sigma.span(), format!("{z} is not > 0")));
+        }
+        let ss_iterations = self.count("search.ss_iterations", &s.ss_iterations, 1, 10_000)?;
+        let admm_rounds = self.count("search.admm_rounds", &s.admm_rounds, 1, 10_000)?;
+        let rho = self.number("search.rho", &s.rho, 0.0, 1e6, false)?;
+        let mu = match &s.mu {
+            Some(m) => self.number("search.mu", m, 0.0, 1e6, false)?,
+            None => rho,
+        };
+        let mppi_eta = self.number("search.mppi_eta", &s.mppi_eta, 0.0, 1e12, true)?;
+        let elite = self.number("search.elite", &s.elite, 0.0, 1.0, true)?;
+        let tsallis_q = self.number("search.tsallis_q", &s.tsallis_q, -1e6, 0.999_999, false)?;
+        let ci = &s.centralized_iterations;
+        let iterations = |name: &str, v| {
+            self.count(
+                &format!("search.centralized_iterations.{name}"),
+                v,
+                1,
+                10_000,
+            )
+        };
+        let centralized_iterations = [
+            iterations("tsallis", &ci.tsallis)?,
+            iterations("cem", &ci.cem)?,
+            iterations("mppi", &ci.mppi)?,
+        ];
+        Ok(Search {
+            sigma,
+            ss_iterations,
+            admm_rounds,
+            rho,
+            mu,
+            mppi_eta,
+            elite,
+            tsallis_q,
+            centralized_iterations,
+        })
+    }
+
+    fn bounds(&self, b: &BoundsFile, nu: usize) -> Result<(Vec<f64>, Vec<f64>), ScenarioError> {
+        let lower = self.vector("bounds.lower", &b.lower, nu, false)?;
+        let upper = self.vector("bounds.upper", &b.upper, nu, false)?;
+        if lower.iter().zip(&upper).any(|(l, u)| l > u) {
+            return Err(self.err(
+                "bounds.lower",
+                b.lower.span(),
+                "a lower bound exceeds its upper bound",
+            ));
+        }
+        Ok((lower, upper))
+    }
+
+    fn agents(&self, agents: &[AgentFile], nx: usize) -> Result<Vec<AgentSpec>, ScenarioError> {
+        if agents.is_empty() {
+            return Err(self.err("agents", 0..0, "at least one agent is needed"));
+        }
+        if agents.len() > u16::MAX as usize {
+            return Err(self.err("agents", 0..0, "too many agents"));
+        }
+        let mut out = Vec::new();
+        for (i, a) in agents.iter().enumerate() {
+            out.push(AgentSpec {
+                start: self.vector(&format!("agents[{i}].start"), &a.start, nx, false)?,
+                goal: self.vector(&format!("agents[{i}].goal"), &a.goal, nx, false)?,
+            });
+        }
+        Ok(out)
+    }
+
+    fn obstacles(&self, obstacles: &[ObstacleFile]) -> Result<Vec<ObstacleSpec>, ScenarioError> {
+        if obstacles.len() > MAX_OBSTACLES {
+            return Err(self.err(
+                "obstacles",
+                0..0,
+                format!("at most {MAX_OBSTACLES} obstacles"),
+            ));
+        }
+        let mut out = Vec::new();
+        for (i, o) in obstacles.iter().enumerate() {
+            let center = self.vector(&format!("obstacles[{i}].center"), &o.center, 2, false)?;
+            let radius =
+                self.number(&format!("obstacles[{i}].radius"), &o.radius, 0.0, 1e6, true)?;
+            let z = match &o.z {
+                Some(z) => {
+                    let v = self.vector(&format!("obstacles[{i}].z"), z, 2, false)?;
+                    if v[0] > v[1] {
+                        return Err(self.err(
+                            &format!("obstacles[{i}].z"),
+                            z.span(),
+                            "z_min exceeds z_max",
+                        ));
+                    }
+                    Some([v[0], v[1]])
+                }
+                None => None,
+            };
+            out.push(ObstacleSpec {
+                center: [center[0], center[1]],
+                radius,
+                z,
+            });
+        }
+        Ok(out)
+    }
+
+    fn radio(&self, rf: &RadioFile) -> Result<RadioConfig, ScenarioError> {
+        let c = self;
+        let mut radio = RadioConfig::default();
+        if let Some(v) = &rf.loss {
+            radio.loss = c.number("radio.loss", v, 0.0, 1.0, false)?;
+        }
+        if let Some(b) = &rf.burst {
+            radio.burst = Some(GilbertElliott {
+                good_to_bad: c.number("radio.burst.good_to_bad", &b.good_to_bad, 0.0, 1.0, true)?,
+                bad_to_good: c.number("radio.burst.bad_to_good", &b.bad_to_good, 0.0, 1.0, true)?,
+                loss_good: c.number("radio.burst.loss_good", &b.loss_good, 0.0, 1.0, false)?,
+                loss_bad: c.number("radio.burst.loss_bad", &b.loss_bad, 0.0, 1.0, false)?,
+            });
+        }
+        if let Some(v) = &rf.range {
+            radio.range = c.number("radio.range", v, 0.0, f64::MAX, true)?;
+        }
+        if let Some(v) = &rf.latency {
+            radio.latency = c.count("radio.latency", v, 0, 100)? as u32;
+        }
+        if let Some(v) = &rf.duplication {
+            radio.duplication = c.number("radio.duplication", v, 0.0, 1.0, false)?;
+        }
+        radio.reorder = rf.reorder.unwrap_or(false);
+        if let Some(v) = &rf.corruption {
+            radio.corruption = c.number("radio.corruption", v, 0.0, 1.0, false)?;
+        }
+        if let Some(v) = &rf.mtu {
+            radio.mtu = c.count("radio.mtu", v, 16, 4096)?;
+        }
+        if let Some(v) = &rf.bandwidth {
+            radio.bandwidth = Some(c.count("radio.bandwidth", v, 16, i64::MAX)?);
+        }
+        radio.auth = rf.auth.unwrap_or(false);
+        if let Some(k) = &rf.key {
+            radio.key = parse_key(k.get_ref()).ok_or_else(|| {
+                c.err(
+                    "radio.key",
+                    k.span(),
+                    "must be 64 hexadecimal digits (32 bytes)",
+                )
+            })?;
+        }
+        if let Some(a) = &rf.attack {
+            let count = |key: &str, v: &Option<Spanned<i64>>| match v {
+                Some(v) => c.count(key, v, 0, 1000),
+                None => Ok(0),
+            };
+            radio.attack = Some(Attack {
+                forged: count("radio.attack.forged", &a.forged)?,
+                replayed: count("radio.attack.replayed", &a.replayed)?,
+            });
+        }
+        Ok(radio)
+    }
+
+    fn faults(
+        &self,
+        faults: &[FaultFile],
+        agents: usize,
+        ticks: u32,
+    ) -> Result<Vec<Fault>, ScenarioError> {
+        let c = self;
+        let mut out: Vec<Fault> = Vec::new();
+        for (i, f) in faults.iter().enumerate() {
+            let key = |k: &str| format!("faults[{i}].{k}");
+            let agent = c.count(&key("agent"), &f.agent, 0, agents as i64 - 1)?;
+            let tick = c.count(&key("tick"), &f.tick, 0, ticks as i64 - 1)? as u32;
+            let down_ticks = match (f.kind, &f.down_ticks) {
+                (FaultKind::Reboot, Some(d)) => {
+                    c.count(&key("down_ticks"), d, 1, 1_000_000)? as u32
+                }
+                (FaultKind::Reboot, None) => {
+                    return Err(c.err(
+                        &key("down_ticks"),
+                        f.tick.span(),
+                        "a reboot needs down_ticks",
+                    ))
+                }
+                (FaultKind::Crash, Some(d)) => {
+                    return Err(c.err(&key("down_ticks"), d.span(), "a crash has no down_ticks"))
+                }
+                (FaultKind::Crash, None) => 0,
+            };
+            if out.iter().any(|g| g.agent == agent) {
+                return Err(c.err(&key("agent"), f.agent.span(), "at most one fault per agent"));
+            }
+            out.push(Fault {
+                agent,
+                kind: f.kind,
+                tick,
+                down_ticks,
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// Every number of a scenario goes to the agent core as `f32`: finite there, not only in `f64`.
+fn fits_f32(x: f64) -> bool {
+    x.is_finite() && (x as f32).is_finite()
+}
+
+/// 64 hexadecimal digits as 32 bytes.
+fn parse_key(hex: &str) -> Option<[u8; 32]> {
+    let digits = hex.as_bytes();
+    if digits.len() != 64 || !digits.iter().all(u8::is_ascii_hexdigit) {
+        return None;
+    }
+    let mut key = [0u8; 32];
+    for (k, pair) in digits.chunks(2).enumerate() {
+        let text = std::str::from_utf8(pair).ok()?;
+        key[k] = u8::from_str_radix(text, 16).ok()?;
+    }
+    Some(key)
+}
