@@ -13,8 +13,8 @@
 //! (nothing corrupted was delivered), and with the MAC on, every forged reception was refused
 //! and no replay was accepted.
 
+use crate::config::{Attack, GilbertElliott, RadioConfig};
 use crate::metrics::{InboxCounters, RunResult};
-use crate::radio::{Attack, GilbertElliott, RadioConfig};
 use crate::scenario::Scenario;
 use crate::swarm::{run, RunOptions};
 

@@ -4,11 +4,17 @@
 //! only by a seeded radio model ([`radio`]); scenario files ([`scenario`]); metrics and outputs
 //! ([`metrics`], [`plot`]); the single-agent MPC tasks ([`single`]); and the firmware swarm,
 //! agents as QEMU instances joined to the same radio over loopback TCP ([`firmware`]); the
-//! radio fault campaign ([`faults`]).
+//! radio fault campaign ([`faults`]); the output files ([`outputs`]).
+//!
+//! The modules import one way: [`config`] at the bottom (settings shared by the layers),
+//! [`scenario`] and [`radio`] on it, [`swarm`] (and [`firmware`], [`single`]) on those;
+//! [`metrics`], [`plot`] and [`outputs`] read results; [`faults`] runs campaigns on top.
 
+pub mod config;
 pub mod faults;
 pub mod firmware;
 pub mod metrics;
+pub mod outputs;
 pub mod plot;
 pub mod radio;
 pub mod scenario;

@@ -14,13 +14,11 @@
 //! - **Computation time**: wall time of the whole run.
 
 use crate::radio::RadioCounters;
-use crate::scenario::{Fault, Scenario};
-use crate::swarm::RunOptions;
+use crate::scenario::RunOptions;
+use crate::scenario::{goal_position, Fault, Scenario};
 use dss_core::cost::agents_meet;
 use dss_core::Obstacle;
 use serde::Serialize;
-use std::io::Write;
-use std::path::Path;
 
 /// One agent at the end of a run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -255,32 +253,5 @@ impl Metrics {
             faults: scenario.faults.clone(),
             trajectories: self.trajectories,
         }
-    }
-}
-
-/// The goal's position (the state's position components for each system).
-pub fn goal_position(scenario: &Scenario, goal: &[f64]) -> [f64; 3] {
-    use crate::scenario::System;
-    match scenario.system {
-        System::Unicycle | System::Dubins => [goal[0], goal[1], 0.0],
-        System::Quadcopter => [goal[0], goal[1], goal[2]],
-    }
-}
-
-impl RunResult {
-    /// `results.json`, `trajectories.csv`, `trajectories.svg` and `trajectories.png` in `dir`.
-    pub fn write(&self, scenario: &Scenario, dir: &Path) -> std::io::Result<()> {
-        std::fs::create_dir_all(dir)?;
-        let json = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
-        std::fs::write(dir.join("results.json"), json + "\n")?;
-        let mut csv = std::io::BufWriter::new(std::fs::File::create(dir.join("trajectories.csv"))?);
-        writeln!(csv, "agent,tick,x,y,z")?;
-        for (a, traj) in self.trajectories.iter().enumerate() {
-            for (t, p) in traj.iter().enumerate() {
-                writeln!(csv, "{a},{t},{},{},{}", p[0], p[1], p[2])?;
-            }
-        }
-        csv.flush()?;
-        crate::plot::draw(scenario, &self.trajectories, dir).map_err(std::io::Error::other)
     }
 }

@@ -2,8 +2,7 @@
 //! obstacles as circles, executed trajectories as lines, one colour per agent; SVG and PNG.
 //! Drawn without text, so that no font has to be installed.
 
-use crate::metrics::goal_position;
-use crate::scenario::Scenario;
+use crate::scenario::{goal_position, Scenario};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;

@@ -21,7 +21,8 @@
 //! jamming, which no MAC prevents), so when every injected frame is refused the swarm's run is
 //! exactly the run without it.
 
-use crate::swarm::MSG_CAPACITY;
+use crate::config::MSG_CAPACITY;
+pub use crate::config::{Attack, GilbertElliott, RadioConfig, DEFAULT_SWARM_KEY};
 use dss_core::msg::{
     decode, encode, encode_auth, fragment, fragment_count, max_encoded_auth_len, open_auth, Body,
     FragmentError, Message, Reassembler, SwarmKey, Values,
@@ -38,92 +39,6 @@ pub const MAX_FRAME: usize = 4096;
 const SLOTS: usize = 64;
 /// Messages the attacker remembers for replays.
 const CAPTURED: usize = 256;
-
-/// The swarm key of the simulations when a scenario names none (public: a demonstration).
-pub const DEFAULT_SWARM_KEY: [u8; 32] = *b"dss simulation swarm key (public";
-
-/// A foreign transmitter on the channel (see the module documentation).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-pub struct Attack {
-    /// Forged messages injected per exchange phase (alternately under the attacker's key and
-    /// with no MAC), each a captured message of the phase with its numbers changed and its
-    /// `seq` advanced by 2^20.
-    pub forged: usize,
-    /// Captured genuine messages re-transmitted verbatim per exchange phase, drawn uniformly
-    /// from the last 256 captured (this phase, earlier phases and earlier ticks).
-    pub replayed: usize,
-}
-
-/// Gilbert-Elliott bursty loss: a two-state Markov chain per link, stepped once per frame.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct GilbertElliott {
-    /// Probability of going from the good to the bad state.
-    pub good_to_bad: f64,
-    /// Probability of going from the bad to the good state.
-    pub bad_to_good: f64,
-    /// Loss probability in the good state.
-    pub loss_good: f64,
-    /// Loss probability in the bad state.
-    pub loss_bad: f64,
-}
-
-impl GilbertElliott {
-    /// Long-run loss rate.
-    pub fn mean_loss(&self) -> f64 {
-        let p_bad = self.good_to_bad / (self.good_to_bad + self.bad_to_good);
-        (1.0 - p_bad) * self.loss_good + p_bad * self.loss_bad
-    }
-}
-
-/// Radio model settings. `Default`: perfect delivery, MTU 251, no range limit.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct RadioConfig {
-    /// Independent per-frame loss probability (ignored when `burst` is set).
-    pub loss: f64,
-    /// Bursty loss instead of `loss`.
-    pub burst: Option<GilbertElliott>,
-    /// Range in metres; receivers farther away hear nothing.
-    pub range: f64,
-    /// Delay in exchange phases (0: delivered in the phase it was sent).
-    pub latency: u32,
-    /// Probability that a delivered frame arrives twice.
-    pub duplication: f64,
-    /// Whether frames due at a receiver in one phase arrive shuffled.
-    pub reorder: bool,
-    /// Probability that a delivered frame has one bit flipped.
-    pub corruption: f64,
-    /// Largest radio frame in bytes, fragment header included (32, 127 and 251 are common).
-    pub mtu: usize,
-    /// Bytes a sender may put on the air per exchange phase (`None`: unlimited).
-    pub bandwidth: Option<usize>,
-    /// Authenticated frames: every message carries an HMAC-SHA256 tag under `key`, and
-    /// receivers refuse frames whose tag does not verify.
-    pub auth: bool,
-    /// The pre-shared swarm key (used with `auth`; not written to results).
-    #[serde(skip)]
-    pub key: [u8; 32],
-    /// A foreign transmitter injecting forged and replayed messages.
-    pub attack: Option<Attack>,
-}
-
-impl Default for RadioConfig {
-    fn default() -> Self {
-        Self {
-            loss: 0.0,
-            burst: None,
-            range: f64::INFINITY,
-            latency: 0,
-            duplication: 0.0,
-            reorder: false,
-            corruption: 0.0,
-            mtu: 251,
-            bandwidth: None,
-            auth: false,
-            key: DEFAULT_SWARM_KEY,
-            attack: None,
-        }
-    }
-}
 
 /// Per-run radio counters (radio frames, i.e. fragments, unless said otherwise). The
 /// attacker's frames are counted only in `injected_*`.

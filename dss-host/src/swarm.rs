@@ -15,8 +15,10 @@
 //! rejoins. Its neighbours see it fall silent and keep clear of its last heard position
 //! (`dss_core::AgentConfig::silent_hold`).
 
+pub use crate::config::MSG_CAPACITY;
 use crate::metrics::{InboxCounters, Metrics, RunResult};
 use crate::radio::{Delivered, Radio, RadioCounters, Transport};
+pub use crate::scenario::RunOptions;
 use crate::scenario::{
     FaultKind, Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
     MAX_SAMPLES,
@@ -39,8 +41,6 @@ use std::time::Instant;
 const H: usize = crate::scenario::MAX_HORIZON;
 /// Blocks: the agent plus at most 8 neighbours.
 const B: usize = crate::scenario::MAX_NEIGHBOURS + 1;
-/// Message capacity: the largest block is H x NX = 360 values (quadcopter).
-pub const MSG_CAPACITY: usize = 360;
 /// Largest frame: a message of capacity MSG_CAPACITY with a MAC tag.
 const FRAME: usize = max_encoded_auth_len(MSG_CAPACITY);
 /// Senders each agent's replay guard holds: at least every agent it can hear in one tick
@@ -49,19 +49,6 @@ pub const GUARD_SENDERS: usize = 128;
 
 type SwarmAgent<D, const NX: usize, const NU: usize> =
     Agent<f32, D, NX, NU, MAX_OBSTACLES, B, H, MAX_SAMPLES>;
-
-/// Run settings that are not in the scenario file.
-#[derive(Clone, Copy, Debug)]
-pub struct RunOptions {
-    /// Distributed or centralised.
-    pub mode: Mode,
-    /// Shape function (overrides the scenario's).
-    pub optimizer: Optimizer,
-    /// Noise and radio seed.
-    pub seed: u64,
-    /// Worker threads (1 or more).
-    pub threads: usize,
-}
 
 /// Called after each tick with (ticks done, ticks in all).
 pub type Progress<'a> = &'a (dyn Fn(u32, u32) + Sync);

@@ -15,7 +15,7 @@ mod validation;
 pub use diagnostics::ScenarioError;
 pub use presets::QUICK_DEFAULT;
 
-use crate::radio::RadioConfig;
+use crate::config::RadioConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -214,6 +214,27 @@ pub struct Scenario {
     pub faults: Vec<Fault>,
 }
 
+/// Run settings that are not in the scenario file.
+#[derive(Clone, Copy, Debug)]
+pub struct RunOptions {
+    /// Distributed or centralised.
+    pub mode: Mode,
+    /// Shape function (overrides the scenario's).
+    pub optimizer: Optimizer,
+    /// Noise and radio seed.
+    pub seed: u64,
+    /// Worker threads (1 or more).
+    pub threads: usize,
+}
+
+/// The position of a state of `system` (its position components; `z = 0` for planar robots).
+pub fn goal_position(scenario: &Scenario, goal: &[f64]) -> [f64; 3] {
+    match scenario.system {
+        System::Unicycle | System::Dubins => [goal[0], goal[1], 0.0],
+        System::Quadcopter => [goal[0], goal[1], goal[2]],
+    }
+}
+
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
@@ -236,7 +257,7 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::radio::Attack;
+    use crate::config::Attack;
 
     fn with(replace: &str, by: &str) -> Result<Scenario, ScenarioError> {
         assert!(QUICK_DEFAULT.contains(replace), "{replace}");

@@ -10,7 +10,7 @@ use super::{
     AgentSpec, Fault, FaultKind, ObstacleSpec, Scenario, MAX_HORIZON, MAX_NEIGHBOURS,
     MAX_OBSTACLES, MAX_SAMPLES,
 };
-use crate::radio::{Attack, GilbertElliott, RadioConfig};
+use crate::config::{Attack, GilbertElliott, RadioConfig};
 use std::ops::Range;
 use toml::Spanned;
 

@@ -1,0 +1,24 @@
+//! A run's output files: `results.json`, `trajectories.csv` and the trajectory plots.
+
+use crate::metrics::RunResult;
+use crate::scenario::Scenario;
+use std::io::Write;
+use std::path::Path;
+
+impl RunResult {
+    /// `results.json`, `trajectories.csv`, `trajectories.svg` and `trajectories.png` in `dir`.
+    pub fn write(&self, scenario: &Scenario, dir: &Path) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        let json = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
+        std::fs::write(dir.join("results.json"), json + "\n")?;
+        let mut csv = std::io::BufWriter::new(std::fs::File::create(dir.join("trajectories.csv"))?);
+        writeln!(csv, "agent,tick,x,y,z")?;
+        for (a, traj) in self.trajectories.iter().enumerate() {
+            for (t, p) in traj.iter().enumerate() {
+                writeln!(csv, "{a},{t},{},{},{}", p[0], p[1], p[2])?;
+            }
+        }
+        csv.flush()?;
+        crate::plot::draw(scenario, &self.trajectories, dir).map_err(std::io::Error::other)
+    }
+}
