@@ -135,6 +135,15 @@ pub fn unsupported(scenario: &Scenario, options: &RunOptions) -> Option<String> 
     if scenario.radio.auth || scenario.radio.attack.is_some() {
         return Some("the firmware swarm agent sends plain frames (no auth, no attack)".into());
     }
+    let mut published = scenario.clone();
+    published.as_published();
+    if published != *scenario {
+        return Some(
+            "the firmware agent runs the method as published: remove plan_dt, avoid_globals, \
+             escape_contacts and [interaction] from the scenario"
+                .into(),
+        );
+    }
     None
 }
 

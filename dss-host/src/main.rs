@@ -44,6 +44,11 @@ enum Command {
         /// Seed of the noise and of the radio.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Run the method as published: planning at the control period, no interaction terms,
+        /// no check against announced globals, every contact counted (the scenario's
+        /// `plan_dt`, `[interaction]`, `avoid_globals` and `escape_contacts` are ignored).
+        #[arg(long)]
+        paper: bool,
         /// Worker threads (results do not depend on it).
         #[arg(long, default_value_t = 2)]
         threads: usize,
@@ -85,6 +90,9 @@ enum Command {
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Run the method as published (see `dss run --paper`).
+        #[arg(long)]
+        paper: bool,
         /// Worker threads.
         #[arg(long, default_value_t = 2)]
         threads: usize,
@@ -183,6 +191,7 @@ fn main() -> ExitCode {
             loss,
             auth,
             seed,
+            paper,
             threads,
             out,
         } => {
@@ -190,6 +199,9 @@ fn main() -> ExitCode {
                 Ok(s) => s,
                 Err(code) => return code,
             };
+            if paper {
+                scn.as_published();
+            }
             if let Err(code) = override_loss(&mut scn, loss) {
                 return code;
             }
@@ -233,15 +245,19 @@ fn main() -> ExitCode {
             optimizers,
             modes,
             seed,
+            paper,
             threads,
             out,
         } => {
             let mut rows = Vec::new();
             for path in &scenarios {
-                let scn = match load(Some(path)) {
+                let mut scn = match load(Some(path)) {
                     Ok(s) => s,
                     Err(code) => return code,
                 };
+                if paper {
+                    scn.as_published();
+                }
                 for &mode in &modes {
                     if check_centralized(&scn, mode).is_some() {
                         continue;

@@ -24,14 +24,15 @@ use crate::scenario::{
     MAX_SAMPLES,
 };
 use dss_core::cost::agents_meet_lanes;
+use dss_core::interaction::closing_contact_lanes;
 use dss_core::msg::{
     check_auth, encode, encode_auth, max_encoded_auth_len, CheckedFrame, DecodeError, Message,
     SwarmKey,
 };
 use dss_core::{
-    Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, Inbox, InboxError, LaneScores,
-    Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Rollout, Shape, SolveError, Solver,
-    SsConfig, TickDriver, TrackingCost, Unicycle, LANES,
+    Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, Inbox, InboxError, Interaction,
+    LaneScores, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Rollout, Shape,
+    SolveError, Solver, SsConfig, TickDriver, TrackingCost, Unicycle, LANES,
 };
 use rayon::prelude::*;
 use std::convert::Infallible;
@@ -201,8 +202,12 @@ pub(crate) fn agent_config<const NU: usize>(
     let mut config = AgentConfig::new(
         i as u16,
         ss_config(scenario, optimizer, scenario.ss_iterations),
-        scenario.dt as f32,
+        scenario.plan_dt() as f32,
     );
+    config.ticks_per_step = scenario.ticks_per_step;
+    config.interaction = interaction(scenario);
+    config.avoid_globals = scenario.avoid_globals;
+    config.escape_contacts = scenario.escape_contacts;
     config.rounds = scenario.admm_rounds;
     config.rho = scenario.rho as f32;
     config.mu = scenario.mu as f32;
@@ -392,8 +397,10 @@ fn run_centralized<D, const NX: usize, const NU: usize>(
             dynamics,
             costs: &costs,
             x0: states,
-            dt: scenario.dt as f32,
+            dt: scenario.plan_dt() as f32,
             reach: (2.0 * scenario.agent_radius + scenario.safety_margin) as f32,
+            interaction: interaction(scenario),
+            escape_contacts: scenario.escape_contacts,
         };
         let key = NoiseKey {
             tick,
@@ -404,7 +411,10 @@ fn run_centralized<D, const NX: usize, const NU: usize>(
         let controls: Vec<Option<[f32; NU]>> = (0..states.len())
             .map(|b| Some(solver.first_control(b)))
             .collect();
-        solver.shift();
+        // The plan advances one planning step every `ticks_per_step` ticks.
+        if (tick + 1) % scenario.ticks_per_step == 0 {
+            solver.shift();
+        }
         step_all(dynamics, scenario, states, &controls, metrics);
         (world.progress)(tick + 1, scenario.ticks);
     }
@@ -566,6 +576,18 @@ struct Joint<'a, D, const NX: usize, const NU: usize> {
     x0: &'a [[f32; NX]],
     dt: f32,
     reach: f32,
+    interaction: Interaction<f32>,
+    escape_contacts: bool,
+}
+
+/// The scenario's interaction terms in the core's type.
+fn interaction(scenario: &Scenario) -> Interaction<f32> {
+    let i = scenario.interaction;
+    Interaction {
+        proximity: i.proximity as f32,
+        rotation: i.rotation as f32,
+        band: i.band as f32,
+    }
 }
 
 impl<D, const NX: usize, const NU: usize> Rollout<f32, NU, MAX_AGENTS_CENTRALIZED>
@@ -620,10 +642,17 @@ where
         }
         for a in 0..n {
             for b in a + 1..n {
-                let hits =
-                    agents_meet_lanes(&before[a], &after[a], &before[b], &after[b], self.reach);
+                let (a0, a1, b0, b1) = (&before[a], &after[a], &before[b], &after[b]);
+                let hits = if self.escape_contacts {
+                    closing_contact_lanes(a0, a1, b0, b1, self.reach)
+                } else {
+                    agents_meet_lanes(a0, a1, b0, b1, self.reach)
+                };
                 for l in 0..LANES {
                     scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
+                }
+                if self.interaction.is_on() {
+                    scores.add_costs(&self.interaction.step_lanes(a0, a1, b0, b1, self.reach));
                 }
             }
         }

@@ -204,6 +204,14 @@ where
         &self.dynamics
     }
 
+    /// The control period: the planning step over the control ticks it spans.
+    fn control_dt(&self) -> S {
+        match self.config.ticks_per_step {
+            1 => self.config.dt,
+            k => self.config.dt / S::from_u32(k),
+        }
+    }
+
     /// Starts a tick from the measured state: shifts the plans, globals and duals by one step
     /// (warm start) unless this is the first tick, and forgets the states heard last tick.
     /// Returns the state to broadcast for discovery.
@@ -212,22 +220,29 @@ where
             return Err(SolveError::NonFiniteInput);
         }
         let horizon = self.config.ss.horizon;
+        let per_step = self.config.ticks_per_step;
         if tick != self.tick {
             // Each neighbour's predicted state for this tick, in case its state message is lost:
-            // the first step of its global if fresh, else its copy's first step.
+            // the first step of its global if fresh, else its copy's first step (one control
+            // tick of it when a planning step spans several).
             for k in 0..self.neighbours.len() {
                 let n = self.neighbours[k];
                 let fresh = n
                     .global
                     .filter(|g| self.tick.wrapping_sub(g.tick) <= self.config.max_age);
                 self.neighbours[k].x0 = match fresh {
-                    Some(g) => g.value.x[0],
-                    None => {
-                        self.dynamics
-                            .step(&n.x0, &self.solver.first_control(k + 1), self.config.dt)
-                    }
+                    Some(g) if per_step == 1 => g.value.x[0],
+                    Some(g) => self.dynamics.step(&n.x0, &g.value.u[0], self.control_dt()),
+                    None => self.dynamics.step(
+                        &n.x0,
+                        &self.solver.first_control(k + 1),
+                        self.control_dt(),
+                    ),
                 };
             }
+        }
+        // The plans advance one planning step every `ticks_per_step` ticks.
+        if tick / per_step != self.tick / per_step {
             self.solver.shift();
             self.global.shift(horizon);
             for n in self.neighbours.iter_mut() {

@@ -1,6 +1,7 @@
 //! The settings of an ADMM agent and their validation.
 
 use crate::error::ConfigError;
+use crate::interaction::Interaction;
 use crate::scalar::Scalar;
 use crate::ss::SsConfig;
 
@@ -36,8 +37,26 @@ pub struct AgentConfig<S, const NU: usize> {
     /// an obstacle at its last heard position, unless heard again first (default 500, 10 s at
     /// the paper's 0.02 s): a robot that crashed or lost its radio is still there.
     pub silent_hold: u32,
-    /// Time step in seconds.
+    /// Planning step in seconds: the rollouts' Euler step. The plan's first step is applied for
+    /// `ticks_per_step` control ticks, so the horizon covers `H * dt` seconds whatever the
+    /// control period.
     pub dt: S,
+    /// Control ticks per planning step (default 1: the paper, planning at the control period).
+    /// With `k > 1` the control period is `dt / k`; the agent still plans every tick, and its
+    /// plans, globals and duals shift by one step every `k` ticks.
+    pub ticks_per_step: u32,
+    /// Soft interaction terms between agents (default [`Interaction::OFF`], the paper's cost).
+    pub interaction: Interaction<S>,
+    /// Whether the own plan must also stay clear of each neighbour's announced global
+    /// trajectory, not only of the copy this agent proposes for it (default `false`: the
+    /// paper). The copies are free variables held to the globals only by `rho`, so with few
+    /// rounds each agent can plan that the other gives way and both drive on; checking the
+    /// announced plans too makes each agent keep clear of what the other said it would do.
+    pub avoid_globals: bool,
+    /// Whether a pair of agents already within the planning reach counts as colliding only
+    /// while it closes in ([`crate::interaction::closing_contact_lanes`]; default `false`: the
+    /// paper's test, every step in contact counts).
+    pub escape_contacts: bool,
 }
 
 impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
@@ -57,6 +76,10 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             max_age: 2,
             silent_hold: 500,
             dt,
+            ticks_per_step: 1,
+            interaction: Interaction::OFF,
+            avoid_globals: false,
+            escape_contacts: false,
         }
     }
 
@@ -76,6 +99,10 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             max_age: 0,
             silent_hold: 0,
             dt: S::ZERO,
+            ticks_per_step: 1,
+            interaction: Interaction::OFF,
+            avoid_globals: false,
+            escape_contacts: false,
         }
     }
 
@@ -108,6 +135,11 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
         if !self.dt.is_finite() || self.dt <= S::ZERO {
             return Err(ConfigError::NotPositive { field: "dt" });
         }
-        Ok(())
+        if self.ticks_per_step == 0 {
+            return Err(ConfigError::NotPositive {
+                field: "ticks_per_step",
+            });
+        }
+        self.interaction.validate()
     }
 }

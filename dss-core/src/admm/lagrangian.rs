@@ -7,6 +7,7 @@ use super::trajectory::Trajectory;
 use crate::cost::{agents_meet_lanes, TrackingCost};
 use crate::dynamics::Dynamics;
 use crate::error::SolveError;
+use crate::interaction::closing_contact_lanes;
 use crate::noise::NoiseKey;
 use crate::scalar::Scalar;
 use crate::ss::{LaneScores, Rollout, SsStatus, LANES};
@@ -222,22 +223,51 @@ where
         }
         // Collisions with each copy, continuously over the step (relative motion is linear).
         let reach = self.config.agent_radius + self.config.agent_radius + self.config.safety_margin;
+        let interaction = &self.config.interaction;
+        let meet = |a0: &_, a1: &_, b0: &_, b1: &_| {
+            if self.config.escape_contacts {
+                closing_contact_lanes(a0, a1, b0, b1, reach)
+            } else {
+                agents_meet_lanes(a0, a1, b0, b1, reach)
+            }
+        };
         for b in 1..self.blocks {
             let before_copy = self.dynamics.position_lanes(&state[b]);
             self.dynamics
                 .step_lanes(&mut state[b], &u[b], self.config.dt);
             let after_copy = self.dynamics.position_lanes(&state[b]);
-            let hits = agents_meet_lanes(&before, &after, &before_copy, &after_copy, reach);
+            let hits = meet(&before, &after, &before_copy, &after_copy);
             for l in 0..LANES {
                 scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
+            }
+            if interaction.is_on() {
+                scores.add_costs(&interaction.step_lanes(
+                    &before,
+                    &after,
+                    &before_copy,
+                    &after_copy,
+                    reach,
+                ));
+            }
+            if let Some(g) = self.targets[b].filter(|_| self.config.avoid_globals) {
+                let from = if t == 0 { &self.x0[b] } else { &g.x[t - 1] };
+                let p0 = self.dynamics.position(from).map(|v| [v; LANES]);
+                let p1 = self.dynamics.position(&g.x[t]).map(|v| [v; LANES]);
+                let hits = meet(&before, &after, &p0, &p1);
+                for l in 0..LANES {
+                    scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
+                }
             }
         }
         // Silent former neighbours stand still where they were last heard.
         for p in self.silent {
             let at = p.map(|v| [v; LANES]);
-            let hits = agents_meet_lanes(&before, &after, &at, &at, reach);
+            let hits = meet(&before, &after, &at, &at);
             for l in 0..LANES {
                 scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
+            }
+            if interaction.is_on() {
+                scores.add_costs(&interaction.step_lanes(&before, &after, &at, &at, reach));
             }
         }
         // Consensus terms: lam' (x - y) + rho/2 |x - y|^2 + xi' (u - z) + mu/2 |u - z|^2.

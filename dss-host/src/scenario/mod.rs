@@ -210,6 +210,17 @@ pub struct Scenario {
     pub quantised: bool,
     /// Ticks a silent former neighbour stays an obstacle (`dss_core::AgentConfig::silent_hold`).
     pub silent_hold: u32,
+    /// Control ticks per planning step: the planner's Euler step is `plan_dt = dt *
+    /// ticks_per_step` (key `plan_dt`, default `dt`), its horizon `horizon * plan_dt` seconds.
+    pub ticks_per_step: u32,
+    /// Soft interaction terms (key `[interaction]`, default off: the paper's cost).
+    pub interaction: InteractionSpec,
+    /// Plans also keep clear of the neighbours' announced globals
+    /// (`dss_core::AgentConfig::avoid_globals`; default false, the paper).
+    pub avoid_globals: bool,
+    /// Pairs within the planning reach count as colliding only while closing in
+    /// (`dss_core::AgentConfig::escape_contacts`; default false, the paper).
+    pub escape_contacts: bool,
     /// Agent faults, in file order.
     pub faults: Vec<Fault>,
 }
@@ -235,7 +246,32 @@ pub fn goal_position(scenario: &Scenario, goal: &[f64]) -> [f64; 3] {
     }
 }
 
+/// The soft interaction terms (`dss_core::Interaction`): weights per step and range in metres.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct InteractionSpec {
+    /// Proximity weight.
+    pub proximity: f64,
+    /// Clockwise-passing weight.
+    pub rotation: f64,
+    /// Range in metres.
+    pub band: f64,
+}
+
 impl Scenario {
+    /// The method as published: planning at the control period, no interaction terms, no
+    /// check against announced globals, every contact counted.
+    pub fn as_published(&mut self) {
+        self.ticks_per_step = 1;
+        self.interaction = InteractionSpec::default();
+        self.avoid_globals = false;
+        self.escape_contacts = false;
+    }
+
+    /// The planner's Euler step in seconds: `dt * ticks_per_step`.
+    pub fn plan_dt(&self) -> f64 {
+        self.dt * self.ticks_per_step as f64
+    }
+
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let name = path.display().to_string();

@@ -34,6 +34,22 @@ pub(super) struct File {
     pub(super) silent_hold: Option<Spanned<i64>>,
     #[serde(default)]
     pub(super) faults: Vec<FaultFile>,
+    #[serde(default)]
+    pub(super) plan_dt: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub(super) avoid_globals: bool,
+    #[serde(default)]
+    pub(super) escape_contacts: bool,
+    #[serde(default)]
+    pub(super) interaction: Option<InteractionFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct InteractionFile {
+    pub(super) proximity: Spanned<f64>,
+    pub(super) rotation: Spanned<f64>,
+    pub(super) band: Spanned<f64>,
 }
 
 #[derive(Deserialize)]

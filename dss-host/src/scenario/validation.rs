@@ -4,11 +4,12 @@
 
 use super::diagnostics::{line_at, toml_error, ScenarioError};
 use super::schema::{
-    AgentFile, BoundsFile, CostFile, FaultFile, File, ObstacleFile, RadioFile, SearchFile,
+    AgentFile, BoundsFile, CostFile, FaultFile, File, InteractionFile, ObstacleFile, RadioFile,
+    SearchFile,
 };
 use super::{
-    AgentSpec, Fault, FaultKind, ObstacleSpec, Scenario, MAX_HORIZON, MAX_NEIGHBOURS,
-    MAX_OBSTACLES, MAX_SAMPLES,
+    AgentSpec, Fault, FaultKind, InteractionSpec, ObstacleSpec, Scenario, MAX_HORIZON,
+    MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_SAMPLES,
 };
 use crate::config::{Attack, GilbertElliott, RadioConfig};
 use std::ops::Range;
@@ -44,6 +45,8 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         None => 500,
     };
     let faults = c.faults(&raw.faults, agents.len(), ticks)?;
+    let ticks_per_step = c.ticks_per_step(&raw.plan_dt, dt)?;
+    let interaction = c.interaction(&raw.interaction)?;
     Ok(Scenario {
         name: raw.name,
         description: raw.description,
@@ -79,6 +82,10 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         quantised: raw.radio.quantised.unwrap_or(false),
         silent_hold,
         faults,
+        ticks_per_step,
+        interaction,
+        avoid_globals: raw.avoid_globals,
+        escape_contacts: raw.escape_contacts,
     })
 }
 
@@ -361,6 +368,39 @@ impl Checker<'_> {
             });
         }
         Ok(radio)
+    }
+
+    /// Control ticks per planning step from the `plan_dt` key (a whole multiple of `dt`).
+    fn ticks_per_step(
+        &self,
+        plan_dt: &Option<Spanned<f64>>,
+        dt: f64,
+    ) -> Result<u32, ScenarioError> {
+        let Some(v) = plan_dt else {
+            return Ok(1);
+        };
+        let plan_dt = self.number("plan_dt", v, 0.0, 10.0, true)?;
+        let k = (plan_dt / dt).round();
+        if !(1.0..=1000.0).contains(&k) || (k * dt - plan_dt).abs() > 1e-9 * plan_dt.max(1.0) {
+            return Err(self.err(
+                "plan_dt",
+                v.span(),
+                format!("{plan_dt} is not a whole multiple (1 to 1000) of dt = {dt}"),
+            ));
+        }
+        Ok(k as u32)
+    }
+
+    /// The checked `[interaction]` table (absent: off).
+    fn interaction(&self, i: &Option<InteractionFile>) -> Result<InteractionSpec, ScenarioError> {
+        let Some(i) = i else {
+            return Ok(InteractionSpec::default());
+        };
+        Ok(InteractionSpec {
+            proximity: self.number("interaction.proximity", &i.proximity, 0.0, 1e9, false)?,
+            rotation: self.number("interaction.rotation", &i.rotation, 0.0, 1e9, false)?,
+            band: self.number("interaction.band", &i.band, 0.0, 100.0, false)?,
+        })
     }
 
     fn faults(
