@@ -70,8 +70,10 @@ impl<S: Scalar> Interaction<S> {
 
     /// The cost of one step for `L` pairs side by side: own positions `a0 -> a1`, the other's
     /// `b0 -> b1` (as `[coordinate][lane]`, planar terms: `z` is ignored), `reach` the contact
-    /// distance (it bounds the rotation term's denominator away from zero).
-    #[inline(always)]
+    /// distance (it bounds the rotation term's denominator away from zero). Out of line: the
+    /// paper's method never calls it, and inlined into every rollout step it would cost the
+    /// firmware its flash.
+    #[inline(never)]
     pub fn step_lanes<const L: usize>(
         &self,
         a0: &[[S; L]; 3],
@@ -100,8 +102,9 @@ impl<S: Scalar> Interaction<S> {
 /// Once a pair is inside the planning reach (the safety margin, after a disturbance or a plan
 /// the other did not follow) every sample of the plain test collides at every step, the penalty
 /// no longer ranks anything, and the search can drive them further in; with this test only the
-/// samples that close in pay, so the plan backs out.
-#[inline(always)]
+/// samples that close in pay, so the plan backs out. Out of line, like
+/// [`Interaction::step_lanes`].
+#[inline(never)]
 pub fn closing_contact_lanes<S: Scalar, const L: usize>(
     a0: &[[S; L]; 3],
     a1: &[[S; L]; 3],

@@ -207,7 +207,8 @@ where
     /// The control period: the planning step over the control ticks it spans.
     fn control_dt(&self) -> S {
         match self.config.ticks_per_step {
-            1 => self.config.dt,
+            _ if !cfg!(feature = "interaction") => self.config.dt,
+            0 | 1 => self.config.dt,
             k => self.config.dt / S::from_u32(k),
         }
     }
@@ -220,7 +221,11 @@ where
             return Err(SolveError::NonFiniteInput);
         }
         let horizon = self.config.ss.horizon;
-        let per_step = self.config.ticks_per_step;
+        // At least 1: the all-zero unconfigured agent (a `static` in `.bss`) holds 0.
+        let per_step = match cfg!(feature = "interaction") {
+            true => self.config.ticks_per_step.max(1),
+            false => 1,
+        };
         if tick != self.tick {
             // Each neighbour's predicted state for this tick, in case its state message is lost:
             // the first step of its global if fresh, else its copy's first step (one control

@@ -99,7 +99,7 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             max_age: 0,
             silent_hold: 0,
             dt: S::ZERO,
-            ticks_per_step: 1,
+            ticks_per_step: 0,
             interaction: Interaction::OFF,
             avoid_globals: false,
             escape_contacts: false,
@@ -140,6 +140,17 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
                 field: "ticks_per_step",
             });
         }
-        self.interaction.validate()
+        self.interaction.validate()?;
+        let published = self.ticks_per_step == 1
+            && !self.interaction.is_on()
+            && !self.avoid_globals
+            && !self.escape_contacts;
+        if !cfg!(feature = "interaction") && !published {
+            return Err(ConfigError::OutOfRange {
+                field: "ticks_per_step, interaction, avoid_globals, escape_contacts",
+                valid: "their defaults without dss-core's `interaction` feature",
+            });
+        }
+        Ok(())
     }
 }

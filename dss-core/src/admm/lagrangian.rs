@@ -225,7 +225,7 @@ where
         let reach = self.config.agent_radius + self.config.agent_radius + self.config.safety_margin;
         let interaction = &self.config.interaction;
         let meet = |a0: &_, a1: &_, b0: &_, b1: &_| {
-            if self.config.escape_contacts {
+            if cfg!(feature = "interaction") && self.config.escape_contacts {
                 closing_contact_lanes(a0, a1, b0, b1, reach)
             } else {
                 agents_meet_lanes(a0, a1, b0, b1, reach)
@@ -240,7 +240,7 @@ where
             for l in 0..LANES {
                 scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
             }
-            if interaction.is_on() {
+            if cfg!(feature = "interaction") && interaction.is_on() {
                 scores.add_costs(&interaction.step_lanes(
                     &before,
                     &after,
@@ -249,14 +249,10 @@ where
                     reach,
                 ));
             }
-            if let Some(g) = self.targets[b].filter(|_| self.config.avoid_globals) {
-                let from = if t == 0 { &self.x0[b] } else { &g.x[t - 1] };
-                let p0 = self.dynamics.position(from).map(|v| [v; LANES]);
-                let p1 = self.dynamics.position(&g.x[t]).map(|v| [v; LANES]);
-                let hits = meet(&before, &after, &p0, &p1);
-                for l in 0..LANES {
-                    scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
-                }
+            if let Some(g) = self.targets[b]
+                .filter(|_| cfg!(feature = "interaction") && self.config.avoid_globals)
+            {
+                self.add_global_hits(t, b, g, &before, &after, reach, scores);
             }
         }
         // Silent former neighbours stand still where they were last heard.
@@ -266,7 +262,7 @@ where
             for l in 0..LANES {
                 scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
             }
-            if interaction.is_on() {
+            if cfg!(feature = "interaction") && interaction.is_on() {
                 scores.add_costs(&interaction.step_lanes(&before, &after, &at, &at, reach));
             }
         }
@@ -299,5 +295,40 @@ where
 
     fn terminal(&self, state: &Self::State, scores: &mut LaneScores<S>) {
         scores.add_costs(&self.cost.terminal_lanes(&state[0]));
+    }
+}
+
+impl<S, D, const NX: usize, const NU: usize, const NO: usize, const B: usize, const H: usize>
+    Augmented<'_, S, D, NX, NU, NO, B, H>
+where
+    S: Scalar,
+    D: Dynamics<S, NX, NU>,
+{
+    /// Collisions of the own motion `before -> after` over step `t` with the announced global
+    /// `g` of block `b` ([`AgentConfig::avoid_globals`]). Out of line: the paper's method never
+    /// calls it, and inlined into every rollout step it would cost the firmware its flash.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn add_global_hits(
+        &self,
+        t: usize,
+        b: usize,
+        g: &Trajectory<S, NX, NU, H>,
+        before: &[[S; LANES]; 3],
+        after: &[[S; LANES]; 3],
+        reach: S,
+        scores: &mut LaneScores<S>,
+    ) {
+        let from = if t == 0 { &self.x0[b] } else { &g.x[t - 1] };
+        let p0 = self.dynamics.position(from).map(|v| [v; LANES]);
+        let p1 = self.dynamics.position(&g.x[t]).map(|v| [v; LANES]);
+        let hits = if self.config.escape_contacts {
+            closing_contact_lanes(before, after, &p0, &p1, reach)
+        } else {
+            agents_meet_lanes(before, after, &p0, &p1, reach)
+        };
+        for l in 0..LANES {
+            scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
+        }
     }
 }
