@@ -438,9 +438,9 @@ impl<S: Scalar, const NX: usize, const NU: usize, const NO: usize> TrackingCost<
         // Most obstacles of a field are far from every lane of a chunk: one test of the box
         // skips them. The box costs about the swept tests against one obstacle, so it is only
         // drawn for fields of more than two (one nearby obstacle: 9 % more instructions), and
-        // only on x86-64 hosts, like the 16 lanes: skipping changes no result, and the
+        // only with the `host` feature, like the 16 lanes: skipping changes no result, and the
         // firmware keeps its flash (the reference Cortex-M4F build is 64 KiB to the byte).
-        let motion = (cfg!(target_arch = "x86_64") && self.obstacles.len() > 2)
+        let motion = (cfg!(feature = "host") && self.obstacles.len() > 2)
             .then(|| LaneBox::of_motion(p0, p1));
         for obstacle in self.obstacles.iter() {
             let (center, radius) = match *obstacle {

@@ -15,7 +15,7 @@
 //!   sample).
 //! - [`shape`]: the shape functions MPPI, Tsallis and CEM (hard and soft).
 //! - [`ss`]: the stochastic search itself, streaming in two passes so that memory does not grow
-//!   with `M x H`.
+//!   with `M x H`; [`isa`]: the instruction sets it is compiled for, chosen at run time.
 //! - [`mpc`]: single-agent receding-horizon control on top of it.
 //! - [`admm`]: the ADMM agent core ([`Agent`]): neighbour copies, globals, duals, the three
 //!   phases of a round as a step API driven by the caller, and the fallbacks for lost messages.
@@ -50,6 +50,7 @@ pub mod dynamics;
 pub mod error;
 pub mod fixed;
 pub mod interaction;
+pub mod isa;
 pub mod mpc;
 pub mod msg;
 pub mod noise;
@@ -66,6 +67,7 @@ pub use dynamics::{Dubins, Dynamics, Quadcopter, Unicycle};
 pub use error::{ConfigError, InboxError, SolveError};
 pub use fixed::{Fix32, Fix64};
 pub use interaction::Interaction;
+pub use isa::Isa;
 pub use mpc::{Mpc, SingleAgent, Solution};
 pub use noise::{NoiseKey, NoiseStream};
 pub use replay::ReplayGuard;

@@ -26,20 +26,21 @@
 
 use crate::cost::ControlBounds;
 use crate::error::{ConfigError, SolveError};
+use crate::isa::Isa;
 use crate::noise::{LaneStreams, NoiseKey, NORMAL_FRAC_BITS};
 use crate::scalar::Scalar;
 use crate::shape::Shape;
 
 /// Samples whose noise is drawn and rolled out side by side. Any value gives the same results
-/// (each sample has its own stream, sums run in sample order): 16 on x86-64 (two AVX2 registers
-/// of `f32`; the faster width on the host, see docs/performance.md), 8 elsewhere (a smaller
-/// stack for firmware).
-#[cfg(target_arch = "x86_64")]
+/// (each sample has its own stream, sums run in sample order): 16 with the `host` feature (two
+/// AVX2 registers or one AVX-512 register of `f32`; the faster width on the host, see
+/// docs/performance.md), 8 without (a smaller stack for firmware).
+#[cfg(feature = "host")]
 pub const LANES: usize = 16;
 /// Samples whose noise is drawn and rolled out side by side. Any value gives the same results
-/// (each sample has its own stream, sums run in sample order): 16 on x86-64, 8 elsewhere (a
-/// smaller stack for firmware).
-#[cfg(not(target_arch = "x86_64"))]
+/// (each sample has its own stream, sums run in sample order): 16 with the `host` feature, 8
+/// without (a smaller stack for firmware).
+#[cfg(not(feature = "host"))]
 pub const LANES: usize = 8;
 
 /// Scores of one chunk of `LANES` samples: cost and collision count per lane.
@@ -383,9 +384,21 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
     }
 
     /// Runs [`SsConfig::iterations`] iterations on `problem`, drawing noise from `key` (its
-    /// `iteration` field is set per iteration).
+    /// `iteration` field is set per iteration), with the iteration compiled for the widest
+    /// instruction set the CPU has ([`Isa::best`]).
     pub fn solve<R: Rollout<S, NU, B>>(
         &mut self,
+        problem: &R,
+        key: NoiseKey,
+    ) -> Result<SsStatus<S>, SolveError> {
+        self.solve_on(Isa::best(), problem, key)
+    }
+
+    /// [`Solver::solve`] with the iteration compiled for `isa`, or for the baseline where `isa`
+    /// is not [available](Isa::available). Every level gives the same bits.
+    pub fn solve_on<R: Rollout<S, NU, B>>(
+        &mut self,
+        isa: Isa,
         problem: &R,
         key: NoiseKey,
     ) -> Result<SsStatus<S>, SolveError> {
@@ -400,12 +413,69 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         let mut status = SsStatus::default();
         for iteration in 0..self.config.iterations {
             let digest = key.with_iteration(iteration as u32).digest();
-            self.iterate(problem, blocks, digest, &mut status);
+            self.iterate_on(isa, problem, blocks, digest, &mut status);
             status.iterations += 1;
         }
         Ok(status)
     }
 
+    /// One iteration, compiled for `isa` if the CPU has it, else for the baseline.
+    #[allow(unsafe_code)]
+    #[inline]
+    fn iterate_on<R: Rollout<S, NU, B>>(
+        &mut self,
+        isa: Isa,
+        problem: &R,
+        blocks: usize,
+        digest: u64,
+        status: &mut SsStatus<S>,
+    ) {
+        #[cfg(all(feature = "host", target_arch = "x86_64"))]
+        {
+            if isa == Isa::Avx512 && isa.available() {
+                // SAFETY: `available` has just checked that the CPU has every feature the
+                // function is compiled for; nothing else about the call is unsafe.
+                return unsafe { self.iterate_avx512(problem, blocks, digest, status) };
+            }
+            if isa == Isa::Avx2 && isa.available() {
+                // SAFETY: as above, for AVX2.
+                return unsafe { self.iterate_avx2(problem, blocks, digest, status) };
+            }
+        }
+        let _ = isa;
+        self.iterate(problem, blocks, digest, status);
+    }
+
+    /// [`Solver::iterate`] compiled for AVX2 (no `fma`: see [`crate::isa`]).
+    #[cfg(all(feature = "host", target_arch = "x86_64"))]
+    #[target_feature(enable = "avx2")]
+    fn iterate_avx2<R: Rollout<S, NU, B>>(
+        &mut self,
+        problem: &R,
+        blocks: usize,
+        digest: u64,
+        status: &mut SsStatus<S>,
+    ) {
+        self.iterate(problem, blocks, digest, status);
+    }
+
+    /// [`Solver::iterate`] compiled for AVX-512 (LLVM counts `fma` in it, but Rust's float
+    /// operations are never contracted into fused ones: see [`crate::isa`]).
+    #[cfg(all(feature = "host", target_arch = "x86_64"))]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]
+    fn iterate_avx512<R: Rollout<S, NU, B>>(
+        &mut self,
+        problem: &R,
+        blocks: usize,
+        digest: u64,
+        status: &mut SsStatus<S>,
+    ) {
+        self.iterate(problem, blocks, digest, status);
+    }
+
+    /// One iteration: score every sample, weigh them, move the plan. Inlined into each of the
+    /// instruction-set wrappers, so that each compiles it (and the rollout) for its features.
+    #[inline(always)]
     fn iterate<R: Rollout<S, NU, B>>(
         &mut self,
         problem: &R,
@@ -413,13 +483,33 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         digest: u64,
         status: &mut SsStatus<S>,
     ) {
-        let samples = self.config.samples;
-        let horizon = self.config.horizon;
         // A constant for single-agent solvers, so that the block loops vanish.
         let blocks = if B == 1 { 1 } else { blocks };
+        self.score_samples(problem, blocks, digest);
+        let Some(weight_sum) = self.weigh_samples(status) else {
+            status.skipped_iterations += 1;
+            return;
+        };
+        self.accumulate_weighted(blocks, digest);
+        // The best sample's weight is positive (see `shape`), so weight_sum > 0 here.
+        if weight_sum > S::ZERO {
+            let gain = self.config.alpha / weight_sum;
+            for b in 0..blocks {
+                for t in 0..self.config.horizon {
+                    for j in 0..NU {
+                        self.ws.plan[b][t][j] += gain * self.ws.step_sum[b][t][j];
+                    }
+                }
+            }
+        }
+    }
 
-        // Pass 1: roll out, keep only the scores. Samples go in chunks of LANES whose noise is
-        // drawn side by side (vectorised); each sample's numbers are those of its own stream.
+    /// Pass 1: rolls out every sample and keeps only its scores. Samples go in chunks of
+    /// LANES whose noise is drawn side by side (vectorised); each sample's numbers are those
+    /// of its own stream.
+    #[inline(always)]
+    fn score_samples<R: Rollout<S, NU, B>>(&mut self, problem: &R, blocks: usize, digest: u64) {
+        let samples = self.config.samples;
         for first in (0..samples).step_by(LANES) {
             let count = (samples - first).min(LANES);
             let mut streams = LaneStreams::<LANES>::new(digest, first as u32);
@@ -427,7 +517,7 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             let mut scores = LaneScores::new();
             let mut eps = [[[S::ZERO; LANES]; NU]; B];
             let mut u = [[[S::ZERO; LANES]; NU]; B];
-            for t in 0..horizon {
+            for t in 0..self.config.horizon {
                 self.draw_noise(&mut eps, &mut streams, blocks, first == 0);
                 self.sample_controls(&mut u, &eps, blocks, t);
                 problem.step(t, &mut state, &u, &mut scores);
@@ -439,8 +529,14 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
                     scores.collisions[lane].min(u16::MAX as u32) as u16;
             }
         }
+    }
 
-        // Best valid sample, lexicographic in (collisions, cost).
+    /// The best valid sample (lexicographic in collisions, cost), the elite threshold and every
+    /// sample's weight, into the selection buffer; the weight sum, or `None` if no sample is
+    /// valid.
+    #[inline(always)]
+    fn weigh_samples(&mut self, status: &mut SsStatus<S>) -> Option<S> {
+        let samples = self.config.samples;
         let mut best: Option<(u16, S)> = None;
         let mut valid = 0u32;
         for (&c, &n) in self.ws.costs[..samples]
@@ -457,26 +553,20 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             };
         }
         status.rejected_samples += samples as u32 - valid;
-        let Some((best_n, best_c)) = best else {
-            status.skipped_iterations += 1;
-            return;
-        };
+        let (best_n, best_c) = best?;
         status.best_cost = best_c;
         status.best_collisions = best_n as u32;
 
         // Threshold at the elite quantile of the shifted costs (invalid samples sort last).
         let penalty = self.config.collision_penalty;
+        let shifted = |ws: &Workspace<S, NU, B, H, M>, m: usize| {
+            shifted_cost(ws.costs[m], ws.collisions[m], best_c, best_n, penalty)
+        };
         let gamma = match self.config.shape.elite() {
             None => S::ZERO,
             Some(elite) => {
                 for m in 0..samples {
-                    self.ws.shifted[m] = shifted_cost(
-                        self.ws.costs[m],
-                        self.ws.collisions[m],
-                        best_c,
-                        best_n,
-                        penalty,
-                    );
+                    self.ws.shifted[m] = shifted(&self.ws, m);
                 }
                 let rank = elite_rank(elite, valid);
                 let shifted = &mut self.ws.shifted[..samples];
@@ -491,13 +581,7 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         let mut weight_sum = S::ZERO;
         let mut weighted = 0u32;
         for m in 0..samples {
-            let dj = shifted_cost(
-                self.ws.costs[m],
-                self.ws.collisions[m],
-                best_c,
-                best_n,
-                penalty,
-            );
+            let dj = shifted(&self.ws, m);
             let w = if dj == S::MAX {
                 S::ZERO
             } else {
@@ -513,53 +597,47 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             self.ws.shifted[m] = w;
         }
         status.weighted_samples = weighted;
+        Some(weight_sum)
+    }
 
-        // Pass 2: regenerate the weighted samples' noise and accumulate sum w (u - zeta). The
-        // weighted samples are gathered, in sample order, into chunks of LANES (an elite shape
-        // weighs a tenth of them), so the sums run in the same order as over all samples.
+    /// Pass 2: regenerates the weighted samples' noise into the step sums `sum w (u - zeta)`.
+    /// The weighted samples are gathered, in sample order, into chunks of LANES (an elite
+    /// shape weighs a tenth of them), so the sums run in the same order as over all samples.
+    #[inline(always)]
+    fn accumulate_weighted(&mut self, blocks: usize, digest: u64) {
         for block in self.ws.step_sum[..blocks].iter_mut() {
             *block = [[S::ZERO; NU]; H];
         }
         let mut picked = [0u32; LANES];
         let mut w = [S::ZERO; LANES];
         let mut count = 0;
+        let samples = self.config.samples;
         for m in 0..samples {
             let weight = self.ws.shifted[m];
-            if weight <= S::ZERO {
-                continue;
+            if weight > S::ZERO {
+                picked[count] = m as u32;
+                w[count] = weight;
+                count += 1;
             }
-            picked[count] = m as u32;
-            w[count] = weight;
-            count += 1;
-            if count == LANES {
+            // One call site, so that the rollout is inlined (into each instruction set's
+            // iteration) once.
+            if count == LANES || (count > 0 && m + 1 == samples) {
+                // Unused lanes of the last chunk repeat a picked sample with no weight.
+                for lane in count..LANES {
+                    picked[lane] = picked[0];
+                    w[lane] = S::ZERO;
+                }
                 self.accumulate_steps(&picked, &w, count, blocks, digest);
                 count = 0;
-            }
-        }
-        if count > 0 {
-            // Unused lanes repeat a picked sample with no weight.
-            for lane in count..LANES {
-                picked[lane] = picked[0];
-                w[lane] = S::ZERO;
-            }
-            self.accumulate_steps(&picked, &w, count, blocks, digest);
-        }
-
-        // The best sample's weight is positive (see `shape`), so weight_sum > 0 here.
-        if weight_sum > S::ZERO {
-            let gain = self.config.alpha / weight_sum;
-            for b in 0..blocks {
-                for t in 0..horizon {
-                    for j in 0..NU {
-                        self.ws.plan[b][t][j] += gain * self.ws.step_sum[b][t][j];
-                    }
-                }
             }
         }
     }
 
     /// Adds `w (u - zeta)` of the first `count` lanes to the step sums, for the samples
-    /// `picked` (ascending) with their weights `w`.
+    /// `picked` (ascending) with their weights `w`. Firmware keeps it out of line: inlined
+    /// into its one call site it costs 200 B of flash at opt-level "s".
+    #[cfg_attr(feature = "host", inline(always))]
+    #[cfg_attr(not(feature = "host"), inline(never))]
     fn accumulate_steps(
         &mut self,
         picked: &[u32; LANES],
