@@ -20,6 +20,7 @@
 //! Both weights zero (the default) leaves the paper's cost: the terms are then skipped, not
 //! added as zeros, so results are bit-identical to a build without them.
 
+use crate::cost::agents_meet_lanes;
 use crate::scalar::Scalar;
 
 /// Weights and range of the interaction terms; [`Interaction::OFF`] is the paper's cost.
@@ -112,22 +113,17 @@ pub fn closing_contact_lanes<S: Scalar, const L: usize>(
     b1: &[[S; L]; 3],
     reach: S,
 ) -> [bool; L] {
+    // The swept test already requires closing in for a contact that starts outside; inside,
+    // it counts every step. `meet & closing` keeps the first and drops the second.
+    let meet = agents_meet_lanes(a0, a1, b0, b1, reach);
     core::array::from_fn(|l| {
-        let (mut dd, mut dv, mut vv) = (S::ZERO, S::ZERO, S::ZERO);
+        let mut dv = S::ZERO;
         for k in 0..3 {
             let d = a0[k][l] - b0[k][l];
             let v = (a1[k][l] - b1[k][l]) - d;
-            dd += d * d;
             dv += d * v;
-            vv += v * v;
         }
-        let outside = dd - reach * reach;
-        let approaching = dv < S::ZERO;
-        let end_closest = -dv >= vv;
-        let end_inside = outside + dv + dv + vv < S::ZERO;
-        let interior_inside = outside * vv < dv * dv;
-        approaching
-            & ((outside < S::ZERO) | (end_closest & end_inside) | (!end_closest & interior_inside))
+        meet[l] & (dv < S::ZERO)
     })
 }
 
