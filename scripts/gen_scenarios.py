@@ -82,20 +82,20 @@ def grid(rows, cols, spacing, x0, y0):
     return [(x0 + c * spacing, y0 + (r - (rows - 1) / 2) * spacing) for r in range(rows) for c in range(cols)]
 
 
+def at_rest(system, x, y):
+    """The full state of a robot at rest at (x, y), heading +x (quadcopters hover at 1.5 m)."""
+    if system == "unicycle":
+        return [x, y, 0.0]
+    if system == "dubins":
+        return [x, y, 0.0, 0.0]
+    return [x, y, 1.5] + [0.0] * 9
+
+
 def formation(rows, cols, spacing, gap, system):
     width = (cols - 1) * spacing
     starts = grid(rows, cols, spacing, -gap / 2 - width, 0.0)
     goals = grid(rows, cols, spacing, gap / 2, 0.0)
-    out = []
-    for (sx, sy), (gx, gy) in zip(starts, goals):
-        if system == "unicycle":
-            out.append(([sx, sy, 0.0], [gx, gy, 0.0]))
-        elif system == "dubins":
-            out.append(([sx, sy, 0.0, 0.0], [gx, gy, 0.0, 0.0]))
-        else:
-            z = 1.5
-            out.append(([sx, sy, z] + [0.0] * 9, [gx, gy, z] + [0.0] * 9))
-    return out
+    return [(at_rest(system, sx, sy), at_rest(system, gx, gy)) for (sx, sy), (gx, gy) in zip(starts, goals)]
 
 
 def field(columns, rows, spacing_x, spacing_y, radius, z=None):
@@ -135,17 +135,7 @@ def crossing(rows, cols, spacing, gap, system):
     passes through the centre."""
     width = (cols - 1) * spacing
     starts = grid(rows, cols, spacing, -gap / 2 - width, 0.0)
-    out = []
-    for sx, sy in starts:
-        gx, gy = -sx, -sy
-        if system == "unicycle":
-            out.append(([sx, sy, 0.0], [gx, gy, 0.0]))
-        elif system == "dubins":
-            out.append(([sx, sy, 0.0, 0.0], [gx, gy, 0.0, 0.0]))
-        else:
-            z = 1.5
-            out.append(([sx, sy, z] + [0.0] * 9, [gx, gy, z] + [0.0] * 9))
-    return out
+    return [(at_rest(system, sx, sy), at_rest(system, -sx, -sy)) for sx, sy in starts]
 
 
 def circle(n, radius):
