@@ -56,6 +56,7 @@ pub mod msg;
 pub mod noise;
 pub mod replay;
 pub mod scalar;
+mod select;
 pub mod shape;
 pub mod ss;
 pub mod tick;

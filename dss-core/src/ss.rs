@@ -29,6 +29,7 @@ use crate::error::{ConfigError, SolveError};
 use crate::isa::Isa;
 use crate::noise::{LaneStreams, NoiseKey, NORMAL_FRAC_BITS};
 use crate::scalar::Scalar;
+use crate::select::select_nth;
 use crate::shape::Shape;
 
 /// Samples whose noise is drawn and rolled out side by side. Any value gives the same results
@@ -569,11 +570,7 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
                     self.ws.shifted[m] = shifted(&self.ws, m);
                 }
                 let rank = elite_rank(elite, valid);
-                let shifted = &mut self.ws.shifted[..samples];
-                let (_, gamma, _) = shifted.select_nth_unstable_by(rank, |a, b| {
-                    a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal)
-                });
-                *gamma
+                select_nth(&mut self.ws.shifted[..samples], rank).unwrap_or(S::ZERO)
             }
         };
 
