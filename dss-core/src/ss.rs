@@ -15,6 +15,12 @@
 //!    storage) and accumulate `sum w_m (u_m - zeta)`; then
 //!    `zeta <- zeta + alpha * sum w_m (u_m - zeta) / sum w_m`.
 //!
+//! **MPPI in one pass.** MPPI weighs every sample, so pass 2 would draw all of them again.
+//! Instead pass 1 keeps each chunk's controls and adds its samples to the sums at once, with
+//! weights relative to the best sample so far, rescaling the sums when a better one turns up
+//! (online log-sum-exp). Only samples with more collisions than the final best, which no
+//! penalty near the default gives any weight, are left to pass 2.
+//!
 //! The workspace is `O(M + B H NU)`: costs, collision counts and a selection buffer per sample
 //! and two `B x H x NU` arrays. For the unicycle at M = 1024, H = 30 in `f32` it is about 12 KiB.
 //!
@@ -23,6 +29,8 @@
 //! [`SsStatus::rejected_samples`]. If every sample of an iteration is excluded the plan is left
 //! as it was and the iteration is counted in [`SsStatus::skipped_iterations`]. The plan is
 //! therefore always finite. A non-finite *input* (initial state) is a [`SolveError`].
+
+use core::ops::Range;
 
 use crate::cost::ControlBounds;
 use crate::error::{ConfigError, SolveError};
@@ -43,6 +51,14 @@ pub const LANES: usize = 16;
 /// without (a smaller stack for firmware).
 #[cfg(not(feature = "host"))]
 pub const LANES: usize = 8;
+
+/// One step's controls of a chunk's samples, lane-wise: `[block][control][lane]`.
+type StepControls<S, const NU: usize, const B: usize> = [[[S; LANES]; NU]; B];
+
+/// The controls of one chunk's samples over the horizon, step by step (MPPI keeps them for its
+/// one pass).
+type ChunkControls<S, const NU: usize, const B: usize, const H: usize> =
+    [StepControls<S, NU, B>; H];
 
 /// Scores of one chunk of `LANES` samples: cost and collision count per lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -474,9 +490,10 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         self.iterate(problem, blocks, digest, status);
     }
 
-    /// One iteration: score every sample, weigh them, move the plan. Inlined into each of the
-    /// instruction-set wrappers, so that each compiles it (and the rollout) for its features.
-    #[inline(always)]
+    /// One iteration: score every sample, weigh them, move the plan. With `host`, inlined into
+    /// each of the instruction-set wrappers, so that each compiles it (and the rollout) for its
+    /// features; firmware leaves the inlining to the compiler (flash).
+    #[cfg_attr(feature = "host", inline(always))]
     fn iterate<R: Rollout<S, NU, B>>(
         &mut self,
         problem: &R,
@@ -486,11 +503,35 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
     ) {
         // A constant for single-agent solvers, so that the block loops vanish.
         let blocks = if B == 1 { 1 } else { blocks };
-        self.score_samples(problem, blocks, digest);
-        let Some(weight_sum) = self.weigh_samples(status) else {
+        for block in self.ws.step_sum[..blocks].iter_mut() {
+            *block = [[S::ZERO; NU]; H];
+        }
+        let mppi = match self.config.shape {
+            Shape::Mppi { eta } => Some(eta),
+            _ => None,
+        };
+        match mppi {
+            Some(eta) => self.score_and_accumulate(problem, blocks, digest, eta),
+            None => self.score_samples(
+                problem,
+                blocks,
+                digest,
+                &mut [[[[S::ZERO; LANES]; NU]; B]],
+                None,
+            ),
+        }
+        let Some((weight_sum, best_collisions)) = self.weigh_samples(status) else {
             status.skipped_iterations += 1;
             return;
         };
+        if mppi.is_some() {
+            // The samples at the best collision count are in the step sums already.
+            for m in 0..self.config.samples {
+                if self.ws.collisions[m] == best_collisions {
+                    self.ws.shifted[m] = S::ZERO;
+                }
+            }
+        }
         self.accumulate_weighted(blocks, digest);
         // The best sample's weight is positive (see `shape`), so weight_sum > 0 here.
         if weight_sum > S::ZERO {
@@ -505,23 +546,52 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         }
     }
 
-    /// Pass 1: rolls out every sample and keeps only its scores. Samples go in chunks of
-    /// LANES whose noise is drawn side by side (vectorised); each sample's numbers are those
-    /// of its own stream.
-    #[inline(always)]
-    fn score_samples<R: Rollout<S, NU, B>>(&mut self, problem: &R, blocks: usize, digest: u64) {
+    /// MPPI's pass: [`Solver::score_samples`] with each chunk's controls kept, so that every
+    /// sample at the best collision count so far enters the step sums as soon as it is scored
+    /// (see [`Solver::accumulate_chunk`]); no sample is drawn twice. Its own frame on firmware,
+    /// so that the chunk's controls (`LANES x B x H x NU` numbers: 17,280 B for the paper-size
+    /// firmware agent) take stack only under MPPI.
+    #[cfg_attr(feature = "host", inline(always))]
+    #[cfg_attr(not(feature = "host"), inline(never))]
+    fn score_and_accumulate<R: Rollout<S, NU, B>>(
+        &mut self,
+        problem: &R,
+        blocks: usize,
+        digest: u64,
+        eta: S,
+    ) {
+        let mut controls: ChunkControls<S, NU, B, H> = [[[[S::ZERO; LANES]; NU]; B]; H];
+        self.score_samples(problem, blocks, digest, &mut controls, Some(eta));
+    }
+
+    /// Pass 1: rolls out every sample and keeps its scores; under MPPI (`mppi` is its `eta`)
+    /// each step's controls go to `controls[t]` and the chunk then enters the step sums,
+    /// otherwise `controls[0]` holds the step being rolled out. Samples go in chunks of LANES
+    /// whose noise is drawn side by side (vectorised); each sample's numbers are those of its
+    /// own stream. One copy on firmware for both callers (flash).
+    #[cfg_attr(feature = "host", inline(always))]
+    #[cfg_attr(not(feature = "host"), inline(never))]
+    fn score_samples<R: Rollout<S, NU, B>>(
+        &mut self,
+        problem: &R,
+        blocks: usize,
+        digest: u64,
+        controls: &mut [StepControls<S, NU, B>],
+        mppi: Option<S>,
+    ) {
         let samples = self.config.samples;
+        let mut best = None;
         for first in (0..samples).step_by(LANES) {
             let count = (samples - first).min(LANES);
             let mut streams = LaneStreams::<LANES>::new(digest, first as u32);
             let mut state = problem.initial();
             let mut scores = LaneScores::new();
             let mut eps = [[[S::ZERO; LANES]; NU]; B];
-            let mut u = [[[S::ZERO; LANES]; NU]; B];
             for t in 0..self.config.horizon {
                 self.draw_noise(&mut eps, &mut streams, blocks, first == 0);
-                self.sample_controls(&mut u, &eps, blocks, t);
-                problem.step(t, &mut state, &u, &mut scores);
+                let u = &mut controls[if mppi.is_some() { t } else { 0 }];
+                self.sample_controls(u, &eps, blocks, t);
+                problem.step(t, &mut state, u, &mut scores);
             }
             problem.terminal(&state, &mut scores);
             for lane in 0..count {
@@ -529,14 +599,92 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
                 self.ws.collisions[first + lane] =
                     scores.collisions[lane].min(u16::MAX as u32) as u16;
             }
+            if let Some(eta) = mppi {
+                self.accumulate_chunk(controls, first, count, blocks, eta, &mut best);
+            }
+        }
+    }
+
+    /// MPPI in one pass: adds `w (u - zeta)` of each of a chunk's samples, in sample order, to
+    /// the step sums, with `w = exp(-dj / eta)` relative to the best sample so far, `best`
+    /// (lexicographic in collisions, cost). A new best at the same collision count rescales the
+    /// sums by its weight relative to the old best (the online log-sum-exp rescaling), one with
+    /// fewer collisions restarts them; samples with more collisions than the best are left out
+    /// here and, if the final best gives them any weight (not under the default 1e10
+    /// penalty), regenerated in pass 2. Each sum sees the same additions and rescalings in the
+    /// same sample order whatever LANES is, so the result does not depend on it. Out of line on
+    /// firmware (flash).
+    #[cfg_attr(feature = "host", inline(always))]
+    #[cfg_attr(not(feature = "host"), inline(never))]
+    fn accumulate_chunk(
+        &mut self,
+        controls: &[StepControls<S, NU, B>],
+        first: usize,
+        count: usize,
+        blocks: usize,
+        eta: S,
+        best: &mut Option<(u16, S)>,
+    ) {
+        // Within one collision count the shifted cost is the cost difference.
+        let weight = |cost: S, best_cost: S| mppi_weight(cost - best_cost, eta);
+        let mut w = [S::ZERO; LANES];
+        // Lanes before `pending` are in the sums.
+        let mut pending = 0;
+        for lane in 0..count {
+            let (c, n) = (
+                self.ws.costs[first + lane],
+                self.ws.collisions[first + lane],
+            );
+            if !c.is_finite() {
+                continue;
+            }
+            let rescale = match *best {
+                Some((bn, _)) if n > bn => continue,
+                Some((bn, bc)) if n == bn && bc <= c => None,
+                Some((bn, bc)) if n == bn => Some(weight(bc, c)),
+                // Fewer collisions than every sample so far: none of those keeps any weight.
+                _ => Some(S::ZERO),
+            };
+            if let Some(rescale) = rescale {
+                // The lanes so far are added at the old scale, then everything is rescaled.
+                self.add_chunk(controls, &w, pending..lane, blocks);
+                pending = lane;
+                for block in self.ws.step_sum[..blocks].iter_mut() {
+                    for v in block[..self.config.horizon].as_flattened_mut() {
+                        *v *= rescale;
+                    }
+                }
+                *best = Some((n, c));
+            }
+            let Some((_, bc)) = *best else { continue };
+            let wl = weight(c, bc);
+            if wl > S::ZERO && wl.is_finite() {
+                w[lane] = wl;
+            }
+        }
+        self.add_chunk(controls, &w, pending..count, blocks);
+    }
+
+    /// Adds `w (u - zeta)` of the `lanes` of a kept chunk to the step sums, every step.
+    #[cfg_attr(feature = "host", inline(always))]
+    #[cfg_attr(not(feature = "host"), inline(never))]
+    fn add_chunk(
+        &mut self,
+        controls: &[StepControls<S, NU, B>],
+        w: &[S; LANES],
+        lanes: Range<usize>,
+        blocks: usize,
+    ) {
+        for (t, u) in controls[..self.config.horizon].iter().enumerate() {
+            self.add_step(t, u, w, lanes.clone(), blocks);
         }
     }
 
     /// The best valid sample (lexicographic in collisions, cost), the elite threshold and every
-    /// sample's weight, into the selection buffer; the weight sum, or `None` if no sample is
-    /// valid.
-    #[inline(always)]
-    fn weigh_samples(&mut self, status: &mut SsStatus<S>) -> Option<S> {
+    /// sample's weight, into the selection buffer; the weight sum and the best sample's
+    /// collisions, or `None` if no sample is valid.
+    #[cfg_attr(feature = "host", inline(always))]
+    fn weigh_samples(&mut self, status: &mut SsStatus<S>) -> Option<(S, u16)> {
         let samples = self.config.samples;
         let mut best: Option<(u16, S)> = None;
         let mut valid = 0u32;
@@ -594,17 +742,14 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             self.ws.shifted[m] = w;
         }
         status.weighted_samples = weighted;
-        Some(weight_sum)
+        Some((weight_sum, best_n))
     }
 
     /// Pass 2: regenerates the weighted samples' noise into the step sums `sum w (u - zeta)`.
     /// The weighted samples are gathered, in sample order, into chunks of LANES (an elite
     /// shape weighs a tenth of them), so the sums run in the same order as over all samples.
-    #[inline(always)]
+    #[cfg_attr(feature = "host", inline(always))]
     fn accumulate_weighted(&mut self, blocks: usize, digest: u64) {
-        for block in self.ws.step_sum[..blocks].iter_mut() {
-            *block = [[S::ZERO; NU]; H];
-        }
         let mut picked = [0u32; LANES];
         let mut w = [S::ZERO; LANES];
         let mut count = 0;
@@ -649,12 +794,26 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         for t in 0..self.config.horizon {
             self.draw_noise(&mut eps, &mut streams, blocks, picked[0] == 0);
             self.sample_controls(&mut u, &eps, blocks, t);
-            for lane in 0..count {
-                for b in 0..blocks {
-                    for j in 0..NU {
-                        self.ws.step_sum[b][t][j] +=
-                            w[lane] * (u[b][j][lane] - self.ws.plan[b][t][j]);
-                    }
+            self.add_step(t, &u, w, 0..count, blocks);
+        }
+    }
+
+    /// Adds `w (u - zeta)` of step `t` of the `lanes`, in lane order, to the step sums. One
+    /// copy on firmware for both passes (flash).
+    #[cfg_attr(feature = "host", inline(always))]
+    #[cfg_attr(not(feature = "host"), inline(never))]
+    fn add_step(
+        &mut self,
+        t: usize,
+        u: &StepControls<S, NU, B>,
+        w: &[S; LANES],
+        lanes: Range<usize>,
+        blocks: usize,
+    ) {
+        for lane in lanes {
+            for b in 0..blocks {
+                for j in 0..NU {
+                    self.ws.step_sum[b][t][j] += w[lane] * (u[b][j][lane] - self.ws.plan[b][t][j]);
                 }
             }
         }
@@ -713,6 +872,14 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             }
         }
     }
+}
+
+/// MPPI's weight `exp(-dj / eta)` of a cost difference `dj >= 0`. One copy on firmware for the
+/// one pass's two uses (flash).
+#[cfg_attr(feature = "host", inline(always))]
+#[cfg_attr(not(feature = "host"), inline(never))]
+fn mppi_weight<S: Scalar>(dj: S, eta: S) -> S {
+    Shape::Mppi { eta }.weight(dj, S::ZERO)
 }
 
 /// `dj` of a sample (see the module docs); `S::MAX` for an excluded (non-finite) sample.

@@ -417,3 +417,115 @@ fn shift_drops_the_first_step_and_repeats_the_last() {
         "a block beyond capacity reads as zeros"
     );
 }
+
+/// Records every sample's controls (chunks in order, `LANES` a chunk) and scores the bowl with
+/// a collision for each step whose first control is above `wall`.
+struct Recorder {
+    target: [f64; 2],
+    wall: f64,
+    samples: core::cell::RefCell<Vec<[[f64; 2]; H]>>,
+}
+
+impl Recorder {
+    /// Cost and collisions of a recorded sample, as `step` scores them.
+    fn score(&self, u: &[[f64; 2]; H]) -> (f64, u32) {
+        let cost = u
+            .iter()
+            .map(|u| (u[0] - self.target[0]).powi(2) + (u[1] - self.target[1]).powi(2))
+            .fold(0.0, |a, b| a + b);
+        (cost, u.iter().filter(|u| u[0] > self.wall).count() as u32)
+    }
+}
+
+impl Rollout<f64, 2, 1> for Recorder {
+    type State = usize;
+    fn check_input(&self) -> Result<(), SolveError> {
+        Ok(())
+    }
+    fn initial(&self) -> usize {
+        let mut samples = self.samples.borrow_mut();
+        samples.extend([[[0.0; 2]; H]; LANES]);
+        samples.len() - LANES
+    }
+    fn step(
+        &self,
+        t: usize,
+        first: &mut usize,
+        u: &[[[f64; LANES]; 2]; 1],
+        scores: &mut LaneScores<f64>,
+    ) {
+        let mut samples = self.samples.borrow_mut();
+        for l in 0..LANES {
+            samples[*first + l][t] = [u[0][0][l], u[0][1][l]];
+        }
+        for (l, u) in samples[*first..*first + LANES].iter().enumerate() {
+            let (d0, d1) = (u[t][0] - self.target[0], u[t][1] - self.target[1]);
+            scores.cost[l] += d0 * d0 + d1 * d1;
+            scores.collisions[l] += (u[t][0] > self.wall) as u32;
+        }
+    }
+    fn terminal(&self, _first: &usize, _scores: &mut LaneScores<f64>) {}
+}
+
+#[test]
+fn mppi_moves_the_plan_by_the_weighted_mean_of_every_sample() {
+    // MPPI adds the samples at the best collision count in one pass, rescaling its sums as
+    // better samples turn up, and regenerates those with more collisions that still carry
+    // weight (a small penalty gives them some): the plan must move by the definition,
+    // sum w (u - zeta) / sum w with w = exp(-dj / eta), over every sample.
+    for (eta, penalty) in [(0.5, 0.3), (2.0, 1.0), (0.05, 1e10)] {
+        let problem = Recorder {
+            target: [1.0, -0.5],
+            wall: 0.4,
+            samples: Default::default(),
+        };
+        let mut config = SsConfig::new(M, H, 1, [0.5, 0.5]);
+        config.shape = Shape::Mppi { eta };
+        config.collision_penalty = penalty;
+        config.alpha = 0.7;
+        let mut s = Solver::<f64, 2, 1, H, M>::new(config).expect("valid");
+        let start = [[0.1, 0.2], [0.2, 0.1], [0.3, 0.0], [0.4, -0.1], [0.5, -0.2]];
+        s.plan_mut(0).copy_from_slice(&start);
+        let status = s.solve(&problem, NoiseKey::new(5)).expect("finite input");
+
+        let samples = problem.samples.take();
+        assert_eq!(samples.len(), M, "each sample rolled out once");
+        let scores: Vec<_> = samples.iter().map(|u| problem.score(u)).collect();
+        let (best_c, best_n) = scores
+            .iter()
+            .map(|&(c, n)| (n, c))
+            .min_by(|a, b| a.partial_cmp(b).unwrap())
+            .map(|(n, c)| (c, n))
+            .unwrap();
+        assert_eq!(status.best_collisions, best_n);
+        let (mut sum, mut weight_sum) = ([[0.0f64; 2]; H], 0.0);
+        let mut heavier = 0;
+        for (u, &(c, n)) in samples.iter().zip(&scores) {
+            let dj = f64::from(n - best_n) * penalty + (c - best_c).max(0.0);
+            let w = (-dj / eta).exp();
+            weight_sum += w;
+            heavier += (n > best_n && w > 1e-3) as u32;
+            for t in 0..H {
+                for j in 0..2 {
+                    sum[t][j] += w * (u[t][j] - start[t][j]);
+                }
+            }
+        }
+        if penalty < 1.0 {
+            assert!(
+                heavier > 10,
+                "samples with more collisions weigh: {heavier}"
+            );
+        }
+        for t in 0..H {
+            for j in 0..2 {
+                let expected = start[t][j] + 0.7 * sum[t][j] / weight_sum;
+                let got = s.plan(0)[t][j];
+                assert!(
+                    (got - expected).abs() < 1e-9,
+                    "eta {eta} penalty {penalty} t {t} j {j}: {got} vs {expected}"
+                );
+            }
+        }
+    }
+}
