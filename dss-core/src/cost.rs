@@ -162,18 +162,18 @@ pub fn segment_enters_ball<S: Scalar, const D: usize>(
 /// segment from `p0` to `p1`): a chunk of samples far from an obstacle or another robot skips
 /// the per-lane swept tests, which cannot find a hit there.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LaneBox<S> {
+pub(crate) struct LaneBox<S> {
     /// Least `x`, `y` over the lanes and both ends.
-    pub lo: [S; 2],
+    pub(crate) lo: [S; 2],
     /// Greatest `x`, `y` over the lanes and both ends.
-    pub hi: [S; 2],
+    pub(crate) hi: [S; 2],
 }
 
 impl<S: Scalar> LaneBox<S> {
     /// The box of every lane's segment `p0 -> p1` (positions as `[coordinate][lane]`). A NaN
     /// lane may be left out: its swept tests find no hit anyway.
     #[inline(always)]
-    pub fn of_motion<const L: usize>(p0: &[[S; L]; 3], p1: &[[S; L]; 3]) -> Self {
+    pub(crate) fn of_motion<const L: usize>(p0: &[[S; L]; 3], p1: &[[S; L]; 3]) -> Self {
         let bound = |k: usize| {
             let mut lo = [S::ZERO; L];
             let mut hi = [S::ZERO; L];
@@ -201,13 +201,20 @@ impl<S: Scalar> LaneBox<S> {
     /// point), so that skipping them never drops a hit they would find. Unordered values
     /// (NaN) give `false`.
     #[inline(always)]
-    pub fn clear_of(&self, c: &[S; 2], reach: S) -> bool {
+    pub(crate) fn clear_of(&self, c: &[S; 2], reach: S) -> bool {
         let gap = reach + reach * S::from_f64(0.25) + S::from_f64(0.01);
         (self.lo[0] - c[0] > gap)
             | (c[0] - self.hi[0] > gap)
             | (self.lo[1] - c[1] > gap)
             | (c[1] - self.hi[1] > gap)
     }
+}
+
+/// The centre distance below which two agents of radii `a` and `b` count as colliding: both
+/// radii plus the clearance `safety_margin` a planner keeps on top of them.
+#[inline]
+pub(crate) fn collision_reach<S: Scalar>(a: S, b: S, safety_margin: S) -> S {
+    a + b + safety_margin
 }
 
 /// Whether two agents moving linearly over one step, `a0 -> a1` and `b0 -> b1`, come closer than
@@ -228,7 +235,7 @@ pub fn agents_meet<S: Scalar>(
 
 /// [`agents_meet`] for `L` pairs side by side (positions as `[coordinate][lane]`).
 #[inline(always)]
-pub fn agents_meet_lanes<S: Scalar, const L: usize>(
+pub(crate) fn agents_meet_lanes<S: Scalar, const L: usize>(
     a0: &[[S; L]; 3],
     a1: &[[S; L]; 3],
     b0: &[[S; L]; 3],

@@ -78,6 +78,13 @@ pub enum SolveError {
         /// Workspace capacity.
         capacity: usize,
     },
+    /// A joint problem given a different number of states than it has agents.
+    StateCount {
+        /// Agents of the problem.
+        expected: usize,
+        /// States given.
+        got: usize,
+    },
 }
 
 impl fmt::Display for SolveError {
@@ -91,6 +98,9 @@ impl fmt::Display for SolveError {
                 f,
                 "{requested} control blocks requested, workspace holds 1 to {capacity}"
             ),
+            SolveError::StateCount { expected, got } => {
+                write!(f, "{got} states given for {expected} agents")
+            }
         }
     }
 }

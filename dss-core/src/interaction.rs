@@ -21,7 +21,21 @@
 //! added as zeros, so results are bit-identical to a build without them.
 
 use crate::cost::agents_meet_lanes;
+use crate::error::ConfigError;
 use crate::scalar::Scalar;
+
+/// Refuses interaction options off the paper's method (`published` false) when dss-core is
+/// built without its `interaction` feature; `field` names the options. The agent and the joint
+/// planner then run the method as published.
+pub(crate) fn require_feature(published: bool, field: &'static str) -> Result<(), ConfigError> {
+    if !cfg!(feature = "interaction") && !published {
+        return Err(ConfigError::OutOfRange {
+            field,
+            valid: "their defaults without dss-core's `interaction` feature",
+        });
+    }
+    Ok(())
+}
 
 /// Weights and range of the interaction terms; [`Interaction::OFF`] is the paper's cost.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,20 +63,20 @@ impl<S: Scalar> Interaction<S> {
     }
 
     /// Checks that the weights and the band are finite and non-negative.
-    pub fn validate(&self) -> Result<(), crate::error::ConfigError> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let ok = |v: S| v.is_finite() && v >= S::ZERO;
         if !ok(self.proximity) {
-            return Err(crate::error::ConfigError::Negative {
+            return Err(ConfigError::Negative {
                 field: "interaction.proximity",
             });
         }
         if !ok(self.rotation) {
-            return Err(crate::error::ConfigError::Negative {
+            return Err(ConfigError::Negative {
                 field: "interaction.rotation",
             });
         }
         if !ok(self.band) {
-            return Err(crate::error::ConfigError::Negative {
+            return Err(ConfigError::Negative {
                 field: "interaction.band",
             });
         }

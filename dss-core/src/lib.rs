@@ -17,6 +17,8 @@
 //! - [`ss`]: the stochastic search itself, streaming in two passes so that memory does not grow
 //!   with `M x H`; [`isa`]: the instruction sets it is compiled for, chosen at run time.
 //! - [`mpc`]: single-agent receding-horizon control on top of it.
+//! - [`centralized`]: centralised control of a whole swarm ([`JointMpc`]), one search over the
+//!   joint controls: the baseline of the distributed agent.
 //! - [`admm`]: the ADMM agent core ([`Agent`]): neighbour copies, globals, duals, the three
 //!   phases of a round as a step API driven by the caller, and the fallbacks for lost messages.
 //! - [`msg`]: the wire messages (serde + postcard into caller buffers, CRC-32, COBS, MTU
@@ -45,6 +47,7 @@
 //! ```
 
 pub mod admm;
+pub mod centralized;
 pub mod cost;
 pub mod dynamics;
 pub mod error;
@@ -63,6 +66,7 @@ pub mod tick;
 pub mod wire;
 
 pub use admm::{Agent, AgentConfig, Residual, Trajectory};
+pub use centralized::JointMpc;
 pub use cost::{ControlBounds, Obstacle, TrackingCost};
 pub use dynamics::{Dubins, Dynamics, Quadcopter, Unicycle};
 pub use error::{ConfigError, InboxError, SolveError};

@@ -23,16 +23,14 @@ use crate::scenario::{
     FaultKind, Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
     MAX_SAMPLES,
 };
-use dss_core::cost::agents_meet_lanes;
-use dss_core::interaction::closing_contact_lanes;
 use dss_core::msg::{
     check_auth, encode, encode_auth, max_encoded_auth_len, CheckedFrame, DecodeError, Message,
     SwarmKey,
 };
 use dss_core::{
     Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, Inbox, InboxError, Interaction,
-    LaneScores, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Rollout, Shape,
-    SolveError, Solver, SsConfig, TickDriver, TrackingCost, Unicycle, LANES,
+    JointMpc, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Shape, SsConfig,
+    TickDriver, TrackingCost, Unicycle,
 };
 use rayon::prelude::*;
 use std::convert::Infallible;
@@ -50,6 +48,8 @@ pub const GUARD_SENDERS: usize = 128;
 
 type SwarmAgent<D, const NX: usize, const NU: usize> =
     Agent<f32, D, NX, NU, MAX_OBSTACLES, B, H, MAX_SAMPLES>;
+type CentralizedPlanner<D, const NX: usize, const NU: usize> =
+    JointMpc<f32, D, NX, NU, MAX_OBSTACLES, MAX_AGENTS_CENTRALIZED, H, MAX_SAMPLES>;
 
 /// Called after each tick with (ticks done, ticks in all).
 pub type Progress<'a> = &'a (dyn Fn(u32, u32) + Sync);
@@ -374,7 +374,7 @@ fn run_centralized<D, const NX: usize, const NU: usize>(
     states: &mut [[f32; NX]],
     metrics: &mut Metrics,
 ) where
-    D: Dynamics<f32, NX, NU>,
+    D: Dynamics<f32, NX, NU> + Clone,
 {
     let (dynamics, scenario, options) = (world.dynamics, world.scenario, world.options);
     let iterations = match options.optimizer {
@@ -382,39 +382,36 @@ fn run_centralized<D, const NX: usize, const NU: usize>(
         Optimizer::Cem => scenario.centralized_iterations[1],
         Optimizer::Mppi => scenario.centralized_iterations[2],
     };
-    let mut solver: Box<Solver<f32, NU, MAX_AGENTS_CENTRALIZED, H, MAX_SAMPLES>> = Box::new(
-        Solver::new(ss_config(scenario, options.optimizer, iterations))
-            .expect("valid configuration"),
-    );
-    solver.reset(dynamics.rest_control());
     let costs: Vec<TrackingCost<f32, NX, NU, MAX_OBSTACLES>> = scenario
         .agents
         .iter()
         .map(|a| tracking_cost(scenario, &a.goal))
         .collect();
+    let mut planner: Box<CentralizedPlanner<D, NX, NU>> = Box::new(
+        JointMpc::new(
+            dynamics.clone(),
+            &costs,
+            scenario.plan_dt() as f32,
+            scenario.safety_margin as f32,
+            ss_config(scenario, options.optimizer, iterations),
+        )
+        .and_then(|planner| planner.with_planning_step(scenario.ticks_per_step))
+        .and_then(|planner| {
+            planner.with_interaction(interaction(scenario), scenario.escape_contacts)
+        })
+        .expect("a validated scenario gives a valid planner"),
+    );
     for tick in 0..scenario.ticks {
-        let joint = Joint {
-            dynamics,
-            costs: &costs,
-            x0: states,
-            dt: scenario.plan_dt() as f32,
-            reach: (2.0 * scenario.agent_radius + scenario.safety_margin) as f32,
-            interaction: interaction(scenario),
-            escape_contacts: scenario.escape_contacts,
-        };
         let key = NoiseKey {
             tick,
             ..NoiseKey::new(options.seed)
         };
         // A non-finite joint state would be refused; true states stay finite.
-        let _ = solver.solve(&joint, key);
+        let _ = planner.solve(states, key);
         let controls: Vec<Option<[f32; NU]>> = (0..states.len())
-            .map(|b| Some(solver.first_control(b)))
+            .map(|b| Some(planner.control(b)))
             .collect();
-        // The plan advances one planning step every `ticks_per_step` ticks.
-        if (tick + 1) % scenario.ticks_per_step == 0 {
-            solver.shift();
-        }
+        planner.end_tick(tick);
         step_all(dynamics, scenario, states, &controls, metrics);
         (world.progress)(tick + 1, scenario.ticks);
     }
@@ -569,17 +566,6 @@ pub(crate) fn paper_cost<const NX: usize, const NU: usize, const NO: usize>(
     cost
 }
 
-/// The centralised problem: every agent's block in one search.
-struct Joint<'a, D, const NX: usize, const NU: usize> {
-    dynamics: &'a D,
-    costs: &'a [TrackingCost<f32, NX, NU, MAX_OBSTACLES>],
-    x0: &'a [[f32; NX]],
-    dt: f32,
-    reach: f32,
-    interaction: Interaction<f32>,
-    escape_contacts: bool,
-}
-
 /// The scenario's interaction terms in the core's type.
 fn interaction(scenario: &Scenario) -> Interaction<f32> {
     let i = scenario.interaction;
@@ -587,80 +573,5 @@ fn interaction(scenario: &Scenario) -> Interaction<f32> {
         proximity: i.proximity as f32,
         rotation: i.rotation as f32,
         band: i.band as f32,
-    }
-}
-
-impl<D, const NX: usize, const NU: usize> Rollout<f32, NU, MAX_AGENTS_CENTRALIZED>
-    for Joint<'_, D, NX, NU>
-where
-    D: Dynamics<f32, NX, NU>,
-{
-    type State = [[[f32; LANES]; NX]; MAX_AGENTS_CENTRALIZED];
-
-    fn blocks(&self) -> usize {
-        self.x0.len()
-    }
-
-    fn check_input(&self) -> Result<(), SolveError> {
-        if self.x0.iter().flatten().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(SolveError::NonFiniteInput)
-        }
-    }
-
-    fn initial(&self) -> Self::State {
-        let mut s = [[[0.0; LANES]; NX]; MAX_AGENTS_CENTRALIZED];
-        for (b, x) in self.x0.iter().enumerate().take(MAX_AGENTS_CENTRALIZED) {
-            s[b] = x.map(|v| [v; LANES]);
-        }
-        s
-    }
-
-    fn step(
-        &self,
-        _t: usize,
-        state: &mut Self::State,
-        u: &[[[f32; LANES]; NU]; MAX_AGENTS_CENTRALIZED],
-        scores: &mut LaneScores<f32>,
-    ) {
-        let n = self.blocks();
-        let mut before = [[[0.0f32; LANES]; 3]; MAX_AGENTS_CENTRALIZED];
-        let mut after = [[[0.0f32; LANES]; 3]; MAX_AGENTS_CENTRALIZED];
-        for b in 0..n {
-            before[b] = self.dynamics.position_lanes(&state[b]);
-            self.dynamics.step_lanes(&mut state[b], &u[b], self.dt);
-            after[b] = self.dynamics.position_lanes(&state[b]);
-            scores.add_costs(&self.costs[b].stage_lanes(&state[b], &u[b]));
-            if !self.costs[b].obstacles().is_empty() {
-                self.costs[b].add_obstacle_hits_lanes(
-                    &before[b],
-                    &after[b],
-                    &mut scores.collisions,
-                );
-            }
-        }
-        for a in 0..n {
-            for b in a + 1..n {
-                let (a0, a1, b0, b1) = (&before[a], &after[a], &before[b], &after[b]);
-                let hits = if self.escape_contacts {
-                    closing_contact_lanes(a0, a1, b0, b1, self.reach)
-                } else {
-                    agents_meet_lanes(a0, a1, b0, b1, self.reach)
-                };
-                for l in 0..LANES {
-                    scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
-                }
-                if self.interaction.is_on() {
-                    scores.add_costs(&self.interaction.step_lanes(a0, a1, b0, b1, self.reach));
-                }
-            }
-        }
-    }
-
-    fn terminal(&self, state: &Self::State, scores: &mut LaneScores<f32>) {
-        for b in 0..self.blocks() {
-            scores.add_costs(&self.costs[b].terminal_lanes(&state[b]));
-        }
     }
 }

@@ -1,7 +1,7 @@
 //! The settings of an ADMM agent and their validation.
 
 use crate::error::ConfigError;
-use crate::interaction::Interaction;
+use crate::interaction::{require_feature, Interaction};
 use crate::scalar::Scalar;
 use crate::ss::SsConfig;
 
@@ -145,12 +145,9 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             && !self.interaction.is_on()
             && !self.avoid_globals
             && !self.escape_contacts;
-        if !cfg!(feature = "interaction") && !published {
-            return Err(ConfigError::OutOfRange {
-                field: "ticks_per_step, interaction, avoid_globals, escape_contacts",
-                valid: "their defaults without dss-core's `interaction` feature",
-            });
-        }
-        Ok(())
+        require_feature(
+            published,
+            "ticks_per_step, interaction, avoid_globals, escape_contacts",
+        )
     }
 }

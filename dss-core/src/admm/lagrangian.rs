@@ -4,7 +4,7 @@
 use super::agent::Agent;
 use super::config::AgentConfig;
 use super::trajectory::Trajectory;
-use crate::cost::{agents_meet_lanes, TrackingCost};
+use crate::cost::{agents_meet_lanes, collision_reach, TrackingCost};
 use crate::dynamics::Dynamics;
 use crate::error::SolveError;
 use crate::interaction::closing_contact_lanes;
@@ -222,7 +222,11 @@ where
                 .add_obstacle_hits_lanes(&before, &after, &mut scores.collisions);
         }
         // Collisions with each copy, continuously over the step (relative motion is linear).
-        let reach = self.config.agent_radius + self.config.agent_radius + self.config.safety_margin;
+        let reach = collision_reach(
+            self.config.agent_radius,
+            self.config.agent_radius,
+            self.config.safety_margin,
+        );
         let interaction = &self.config.interaction;
         let meet = |a0: &_, a1: &_, b0: &_, b1: &_| {
             if cfg!(feature = "interaction") && self.config.escape_contacts {
