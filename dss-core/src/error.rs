@@ -4,6 +4,7 @@ use core::fmt;
 
 /// A configuration value that the core refuses, naming the field and the reason.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ConfigError {
     /// The field must be strictly positive (counts: at least one).
     NotPositive {
@@ -68,6 +69,7 @@ impl fmt::Display for ConfigError {
 
 /// Why a solve did not run. Not converging is not an error: see [`crate::ss::SsStatus`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum SolveError {
     /// The initial state (or another input of the problem) holds NaN or infinity.
     NonFiniteInput,
@@ -107,6 +109,7 @@ impl fmt::Display for SolveError {
 
 /// Why a received value was refused by an agent (the agent's state is unchanged).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum InboxError {
     /// The sender claims this agent's own id.
     OwnId,
@@ -182,9 +185,6 @@ impl fmt::Display for InboxError {
     }
 }
 
-#[cfg(feature = "std")]
-impl std::error::Error for InboxError {}
-#[cfg(feature = "std")]
-impl std::error::Error for ConfigError {}
-#[cfg(feature = "std")]
-impl std::error::Error for SolveError {}
+impl core::error::Error for InboxError {}
+impl core::error::Error for ConfigError {}
+impl core::error::Error for SolveError {}

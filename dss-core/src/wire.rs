@@ -35,6 +35,7 @@ pub enum Encoding {
 
 /// Why an outgoing message could not be built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum OutboxError {
     /// A block has more values than the message capacity `N`.
     Capacity {
@@ -63,8 +64,7 @@ impl fmt::Display for OutboxError {
     }
 }
 
-#[cfg(feature = "std")]
-impl std::error::Error for OutboxError {}
+impl core::error::Error for OutboxError {}
 
 impl From<CapacityError> for OutboxError {
     fn from(e: CapacityError) -> Self {

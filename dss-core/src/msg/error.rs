@@ -23,6 +23,7 @@ impl fmt::Display for CapacityError {
 
 /// Why a block of numbers could not be quantised.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum QuantiseError {
     /// More values than the block holds.
     Capacity(CapacityError),
@@ -52,6 +53,7 @@ impl From<CapacityError> for QuantiseError {
 
 /// Why a message could not be encoded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum EncodeError {
     /// The output buffer is too small for the encoded message.
     BufferTooSmall,
@@ -76,6 +78,7 @@ impl fmt::Display for EncodeError {
 
 /// Why received bytes were refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum DecodeError {
     /// Fewer bytes than the smallest frame (message and CRC).
     Truncated,
@@ -123,6 +126,7 @@ impl fmt::Display for DecodeError {
 
 /// Why a frame could not be fragmented, or a fragment was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum FragmentError {
     /// The MTU leaves no room for payload after the fragment header.
     MtuTooSmall {
@@ -193,13 +197,8 @@ impl fmt::Display for FragmentError {
     }
 }
 
-#[cfg(feature = "std")]
-impl std::error::Error for CapacityError {}
-#[cfg(feature = "std")]
-impl std::error::Error for QuantiseError {}
-#[cfg(feature = "std")]
-impl std::error::Error for EncodeError {}
-#[cfg(feature = "std")]
-impl std::error::Error for DecodeError {}
-#[cfg(feature = "std")]
-impl std::error::Error for FragmentError {}
+impl core::error::Error for CapacityError {}
+impl core::error::Error for QuantiseError {}
+impl core::error::Error for EncodeError {}
+impl core::error::Error for DecodeError {}
+impl core::error::Error for FragmentError {}
