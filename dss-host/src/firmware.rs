@@ -62,7 +62,7 @@ pub fn init_payload(scenario: &Scenario, options: &RunOptions, id: u16) -> Vec<u
         scenario.samples,
         scenario.horizon,
         scenario.ss_iterations,
-        scenario.admm_rounds,
+        scenario.admm_rounds.get(options.optimizer),
         scenario.max_neighbours,
     ] {
         p.extend_from_slice(&(v.min(u16::MAX as usize) as u16).to_le_bytes());
@@ -77,8 +77,8 @@ pub fn init_payload(scenario: &Scenario, options: &RunOptions, id: u16) -> Vec<u
     p.extend_from_slice(&options.seed.to_le_bytes());
     for v in [
         scenario.dt,
-        scenario.rho,
-        scenario.mu,
+        scenario.rho.get(options.optimizer),
+        scenario.mu.get(options.optimizer),
         scenario.neighbour_radius,
         scenario.agent_radius,
         scenario.safety_margin,
@@ -135,9 +135,7 @@ pub fn unsupported(scenario: &Scenario, options: &RunOptions) -> Option<String> 
     if scenario.radio.auth || scenario.radio.attack.is_some() {
         return Some("the firmware swarm agent sends plain frames (no auth, no attack)".into());
     }
-    let mut published = scenario.clone();
-    published.as_published();
-    if published != *scenario {
+    if scenario.method_on() {
         return Some(
             "the firmware agent runs the method as published: remove plan_dt, avoid_globals, \
              escape_contacts and [interaction] from the scenario"
@@ -377,7 +375,7 @@ pub fn run(
         for a in agents.iter_mut() {
             a.send(b'S', &[])?;
         }
-        for round in 0..scenario.admm_rounds as u16 {
+        for round in 0..scenario.admm_rounds.get(options.optimizer) as u16 {
             let out = phase(&mut agents, b'L', &round.to_le_bytes())?;
             exchange(&mut radio, &mut agents, out, &positions)?;
             let out = phase(&mut agents, b'G', &[])?;

@@ -8,8 +8,10 @@
 //!
 //! The modules import one way: [`config`] at the bottom (settings shared by the layers),
 //! [`scenario`] and [`radio`] on it, [`swarm`] (and [`firmware`], [`single`]) on those;
-//! [`metrics`], [`plot`] and [`outputs`] read results; [`faults`] runs campaigns on top.
+//! [`metrics`] (with [`clearance`]), [`plot`] and [`outputs`] read results; [`faults`] runs
+//! campaigns and [`table`] the Table I runs on top.
 
+pub mod clearance;
 pub mod config;
 pub mod faults;
 pub mod firmware;
@@ -20,3 +22,4 @@ pub mod radio;
 pub mod scenario;
 pub mod single;
 pub mod swarm;
+pub mod table;

@@ -6,6 +6,7 @@ use dss_host::single::{
     run_single, ShapeKind, SingleSettings, System, GOAL_TOLERANCE, MAX_SAMPLES,
 };
 use dss_host::swarm::{run, RunOptions};
+use dss_host::table::{run_plan, Done, Preset, TablePlan, TableRun};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -75,29 +76,37 @@ enum Command {
         #[arg(long, default_value_t = 2)]
         threads: usize,
     },
-    /// Runs scenarios x optimizers x modes and prints a markdown table in the layout of the
-    /// paper's Table I.
+    /// Table I: runs scenarios x presets x modes x optimizers x seeds and writes one JSON per
+    /// run (its results.json) as OUT/<task>/<preset>-<mode>-<optimizer>-seed<k>.json, and
+    /// OUT/summary.csv with a line per JSON under OUT. A run whose JSON exists is not run
+    /// again (unless --force), so an interrupted table resumes. Centralised runs of scenarios
+    /// beyond that mode's limits, and method runs of scenarios without method keys (the same
+    /// run as the paper preset), are skipped with a note.
     Table {
         /// Scenario files.
         #[arg(required = true)]
         scenarios: Vec<PathBuf>,
         /// Optimizers to run.
-        #[arg(long, value_enum, num_args = 1.., default_values_t = [Optimizer::Mppi, Optimizer::Cem, Optimizer::Tsallis])]
+        #[arg(long, value_enum, num_args = 1.., default_values_t = [Optimizer::Tsallis, Optimizer::Cem, Optimizer::Mppi])]
         optimizers: Vec<Optimizer>,
         /// Modes to run.
-        #[arg(long, value_enum, num_args = 1.., default_values_t = [Mode::Centralized, Mode::Distributed])]
+        #[arg(long, value_enum, num_args = 1.., default_values_t = [Mode::Distributed, Mode::Centralized])]
         modes: Vec<Mode>,
-        /// Seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Run the method as published (see `dss run --paper`).
+        /// Seeds.
+        #[arg(long, num_args = 1.., default_values_t = [1, 2, 3])]
+        seeds: Vec<u64>,
+        /// Presets: paper (the method as published, as `dss run --paper`) and method (the
+        /// scenario as written).
+        #[arg(long, value_enum, num_args = 1.., default_values_t = [Preset::Paper, Preset::Method])]
+        presets: Vec<Preset>,
+        /// Run again even if the run's JSON exists.
         #[arg(long)]
-        paper: bool,
-        /// Worker threads.
+        force: bool,
+        /// Worker threads per run (results do not depend on it).
         #[arg(long, default_value_t = 2)]
         threads: usize,
-        /// Where each run's outputs go (one subdirectory per run).
-        #[arg(long, default_value = "out/table")]
+        /// Output directory.
+        #[arg(long, default_value = "results/table-i")]
         out: PathBuf,
     },
     /// Scaling benchmark: per-tick wall time, sample-steps/s and the 1- vs 2-thread speed-up of
@@ -244,60 +253,29 @@ fn main() -> ExitCode {
             scenarios,
             optimizers,
             modes,
-            seed,
-            paper,
+            seeds,
+            presets,
+            force,
             threads,
             out,
         } => {
-            let mut rows = Vec::new();
+            let mut loaded = Vec::new();
             for path in &scenarios {
-                let mut scn = match load(Some(path)) {
-                    Ok(s) => s,
+                match load(Some(path)) {
+                    Ok(s) => loaded.push(s),
                     Err(code) => return code,
-                };
-                if paper {
-                    scn.as_published();
-                }
-                for &mode in &modes {
-                    if check_centralized(&scn, mode).is_some() {
-                        continue;
-                    }
-                    for &optimizer in &optimizers {
-                        let options = RunOptions {
-                            mode,
-                            optimizer,
-                            seed,
-                            threads: threads.max(1),
-                        };
-                        eprintln!("{} {} {}", scn.name, mode.name(), optimizer.name());
-                        let result = run_with_bar(&scn, &options);
-                        let dir =
-                            out.join(format!("{}-{}-{}", scn.name, mode.name(), optimizer.name()));
-                        if let Err(e) = result.write(&scn, &dir) {
-                            eprintln!("error: writing to {}: {e}", dir.display());
-                            return ExitCode::from(2);
-                        }
-                        rows.push(result);
-                    }
                 }
             }
-            println!("| task | mode | optimizer | completion (%) | inter-agent collisions | obstacle collisions | trajectory cost | wall time (s) |");
-            println!("|---|---|---|---|---|---|---|---|");
-            for r in &rows {
-                println!(
-                    "| {} ({} agents) | {} | {} | {:.1} | {} | {} | {:.2} | {:.1} |",
-                    r.scenario,
-                    r.agents,
-                    r.mode,
-                    r.optimizer,
-                    r.completion_percent,
-                    r.inter_agent_collisions,
-                    r.obstacle_collisions,
-                    r.trajectory_cost,
-                    r.wall_time_s
-                );
-            }
-            ExitCode::SUCCESS
+            let plan = TablePlan {
+                scenarios: loaded,
+                presets,
+                modes,
+                optimizers,
+                seeds,
+                threads,
+                force,
+            };
+            table(&plan, &out)
         }
         Command::Firmware {
             scenario,
@@ -448,6 +426,50 @@ fn firmware(a: FirmwareArgs) -> ExitCode {
         }
     }
     ExitCode::SUCCESS
+}
+
+/// `dss table`: runs the plan, a line per run on stdout, and the summary's path at the end.
+fn table(plan: &TablePlan, out: &Path) -> ExitCode {
+    let total = plan.scenarios.len()
+        * plan.presets.len()
+        * plan.modes.len()
+        * plan.optimizers.len()
+        * plan.seeds.len();
+    let mut k = 0;
+    let mut each = |run: &TableRun, done: &Done| {
+        k += 1;
+        let o = &run.options;
+        let what = format!(
+            "[{k}/{total}] {} {} {} {} seed {}",
+            run.scenario.name,
+            run.preset.name(),
+            o.mode.name(),
+            o.optimizer.name(),
+            o.seed
+        );
+        match done {
+            Done::Ran(r) => println!(
+                "{what}: completion {:.1} %, collisions {} / {}, cost {:.2}, {:.1} s",
+                r.completion_percent,
+                r.inter_agent_collisions,
+                r.obstacle_collisions,
+                r.trajectory_cost,
+                r.wall_time_s
+            ),
+            Done::Kept => println!("{what}: kept {}", run.path.display()),
+            Done::Skipped(why) => println!("{what}: skipped ({why})"),
+        }
+    };
+    match run_plan(plan, out, &|s, o| run_with_bar(s, o), &mut each) {
+        Ok(()) => {
+            println!("summary: {}", out.join("summary.csv").display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: writing to {}: {e}", out.display());
+            ExitCode::from(2)
+        }
+    }
 }
 
 fn faults(path: &Path, ticks: Option<u32>, seed: u64, threads: usize) -> ExitCode {
@@ -630,7 +652,11 @@ fn bench(counts: &[usize], ticks: u32) {
             per_tick[k] = start.elapsed().as_secs_f64() / ticks as f64;
         }
         // Sample-steps of the own block per tick (copies add more blocks per sample-step).
-        let steps = (n * scn.admm_rounds * scn.ss_iterations * scn.samples * scn.horizon) as f64;
+        let steps = (n
+            * scn.admm_rounds.get(scn.optimizer)
+            * scn.ss_iterations
+            * scn.samples
+            * scn.horizon) as f64;
         for (k, threads) in [1usize, 2].into_iter().enumerate() {
             let speedup = if k == 1 {
                 format!("{:.2}", per_tick[0] / per_tick[1])

@@ -12,13 +12,26 @@
 //!   agents: `sum_t (x_t - x_ref)' Q (x_t - x_ref) + u_t' R u_t` (with `u_ref`) plus the terminal
 //!   `Qf` term of the final state.
 //! - **Computation time**: wall time of the whole run.
+//!
+//! Per agent, what happened to it (`per_agent` of `results.json`): its arrival tick (the first
+//! tick from which it stays within the goal tolerance to the end), its least clearance to any
+//! other agent and to any obstacle over the run (surface to surface, over every step's motion:
+//! [`crate::clearance`]), the collision events it took part in, and what its solver did (the
+//! SS status summed over its local updates, the copies its core dropped for a full table).
 
+use crate::clearance;
+use crate::config::RadioConfig;
 use crate::radio::RadioCounters;
 use crate::scenario::RunOptions;
-use crate::scenario::{goal_position, Fault, Scenario};
+use crate::scenario::{goal_position, Fault, InteractionSpec, Scenario};
 use dss_core::cost::agents_meet;
-use dss_core::Obstacle;
+use dss_core::{Obstacle, SolveError, SsStatus};
 use serde::Serialize;
+
+/// The layout version of `results.json`: 2 adds `schema_version`, `program_version`,
+/// `settings`, `ss` and the per-agent arrival, clearance, collision and solver fields to the
+/// keys of version 1, which are unchanged.
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// One agent at the end of a run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -27,11 +40,200 @@ pub struct AgentOutcome {
     pub final_error: f64,
     /// Within the goal tolerance at the end.
     pub arrived: bool,
+    /// Ticks run when it was within the goal tolerance for good (from then to the end; 0: it
+    /// started there); `None` if it is not there at the end.
+    pub arrival_tick: Option<u32>,
+    /// Least clearance to any other agent over the run (m, surface to surface; negative:
+    /// overlap); `None` when it is alone.
+    pub min_separation_agents_m: Option<f64>,
+    /// Least clearance to any obstacle over the run (m, agent surface to the obstacle's solid);
+    /// `None` without obstacles.
+    pub min_separation_obstacles_m: Option<f64>,
+    /// The inter-agent collision events it took part in.
+    pub collisions_with_agents: Vec<AgentContact>,
+    /// Its obstacle collision events.
+    pub collisions_with_obstacles: Vec<ObstacleContact>,
+    /// Its local updates, summed over the run (distributed thread swarm; `None` for the
+    /// centralised mode, whose one search is the run's `ss`, and for the firmware swarm).
+    pub ss: Option<SsCounters>,
+    /// Copies of it that its core dropped because its table of holders was full, over the run
+    /// and every reboot (distributed thread swarm only).
+    pub dropped_copies: Option<u32>,
+}
+
+/// An inter-agent collision event: contact began in the step from `tick` to `tick + 1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct AgentContact {
+    /// Control tick of the step.
+    pub tick: u32,
+    /// The other agent.
+    pub agent: usize,
+}
+
+/// An obstacle collision event: contact began in the step from `tick` to `tick + 1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct ObstacleContact {
+    /// Control tick of the step.
+    pub tick: u32,
+    /// The obstacle (its index in the scenario).
+    pub obstacle: usize,
+}
+
+/// What stochastic search did over a run: `dss_core::SsStatus` of every solve, summed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct SsCounters {
+    /// Solves (local updates, or the centralised search's ticks).
+    pub solves: u64,
+    /// Solves that did not run (a `dss_core::SolveError`; the plan stayed as it was).
+    pub failed_solves: u64,
+    /// SS iterations run.
+    pub iterations: u64,
+    /// Iterations that found no valid sample and left the plan unchanged.
+    pub skipped_iterations: u64,
+    /// Samples excluded for a non-finite cost.
+    pub rejected_samples: u64,
+    /// Solves whose best sample of the last iteration still collided.
+    pub best_in_collision: u64,
+}
+
+impl SsCounters {
+    /// Counts one solve.
+    pub fn add<S>(&mut self, solve: &Result<SsStatus<S>, SolveError>) {
+        self.solves += 1;
+        match solve {
+            Ok(s) => {
+                self.iterations += s.iterations as u64;
+                self.skipped_iterations += s.skipped_iterations as u64;
+                self.rejected_samples += s.rejected_samples as u64;
+                self.best_in_collision += (s.best_collisions > 0) as u64;
+            }
+            Err(_) => self.failed_solves += 1,
+        }
+    }
+
+    /// Adds `other` to these counts.
+    pub fn merge(&mut self, other: &SsCounters) {
+        self.solves += other.solves;
+        self.failed_solves += other.failed_solves;
+        self.iterations += other.iterations;
+        self.skipped_iterations += other.skipped_iterations;
+        self.rejected_samples += other.rejected_samples;
+        self.best_in_collision += other.best_in_collision;
+    }
+}
+
+/// The settings a run ran with: the scenario after the preset, with the optimizer's own
+/// values of the per-optimizer settings.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSettings {
+    /// `paper` (the method as published, `--paper`) or `method` (the scenario as written).
+    pub preset: &'static str,
+    /// The scenario sets method keys (`plan_dt`, `[interaction]`, `avoid_globals`,
+    /// `escape_contacts`); without them the two presets are the same run.
+    pub method_keys: bool,
+    /// distributed or centralized.
+    pub mode: String,
+    /// Shape function.
+    pub optimizer: String,
+    /// Seed.
+    pub seed: u64,
+    /// Control period (s).
+    pub dt: f64,
+    /// Planning step (s).
+    pub plan_dt: f64,
+    /// Horizon (planning steps).
+    pub horizon: usize,
+    /// Samples per SS iteration.
+    pub samples: usize,
+    /// SS iterations per ADMM round.
+    pub ss_iterations: usize,
+    /// ADMM rounds per tick.
+    pub admm_rounds: usize,
+    /// State penalty.
+    pub rho: f64,
+    /// Control penalty.
+    pub mu: f64,
+    /// Centralised SS iterations per tick.
+    pub centralized_iterations: usize,
+    /// MPPI temperature.
+    pub mppi_eta: f64,
+    /// Elite fraction.
+    pub elite: f64,
+    /// Tsallis q.
+    pub tsallis_q: f64,
+    /// Sampling std.
+    pub sigma: Vec<f64>,
+    /// Agent radius (m).
+    pub agent_radius: f64,
+    /// Planner clearance (m).
+    pub safety_margin: f64,
+    /// Goal tolerance (m).
+    pub goal_tolerance: f64,
+    /// Neighbourhood radius (m).
+    pub neighbour_radius: f64,
+    /// Most neighbours.
+    pub max_neighbours: usize,
+    /// Soft interaction terms.
+    pub interaction: InteractionSpec,
+    /// Plans kept clear of the neighbours' announced globals.
+    pub avoid_globals: bool,
+    /// Contacts counted only while closing in.
+    pub escape_contacts: bool,
+    /// Quantised messages.
+    pub quantised: bool,
+    /// Radio model (the key is not written).
+    pub radio: RadioConfig,
+    /// Obstacles.
+    pub obstacles: usize,
+}
+
+impl RunSettings {
+    /// The settings of `scenario` run with `options`.
+    pub fn of(scenario: &Scenario, options: &RunOptions) -> Self {
+        let o = options.optimizer;
+        Self {
+            preset: if scenario.paper { "paper" } else { "method" },
+            method_keys: scenario.has_method_keys(),
+            mode: options.mode.name().to_string(),
+            optimizer: o.name().to_string(),
+            seed: options.seed,
+            dt: scenario.dt,
+            plan_dt: scenario.plan_dt(),
+            horizon: scenario.horizon,
+            samples: scenario.samples,
+            ss_iterations: scenario.ss_iterations,
+            admm_rounds: scenario.admm_rounds.get(o),
+            rho: scenario.rho.get(o),
+            mu: scenario.mu.get(o),
+            centralized_iterations: scenario.centralized_iterations.get(o),
+            mppi_eta: scenario.mppi_eta,
+            elite: scenario.elite,
+            tsallis_q: scenario.tsallis_q,
+            sigma: scenario.sigma.clone(),
+            agent_radius: scenario.agent_radius,
+            safety_margin: scenario.safety_margin,
+            goal_tolerance: scenario.goal_tolerance,
+            neighbour_radius: scenario.neighbour_radius,
+            max_neighbours: scenario.max_neighbours,
+            interaction: scenario.interaction,
+            avoid_globals: scenario.avoid_globals,
+            escape_contacts: scenario.escape_contacts,
+            quantised: scenario.quantised,
+            radio: scenario.radio,
+            obstacles: scenario.obstacles.len(),
+        }
+    }
 }
 
 /// What `results.json` holds.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RunResult {
+    /// Layout version of this file ([`SCHEMA_VERSION`]).
+    pub schema_version: u32,
+    /// The dss-host version that ran it.
+    pub program_version: String,
+    /// The settings it ran with.
+    pub settings: RunSettings,
     /// Scenario name.
     pub scenario: String,
     /// Robot model.
@@ -70,6 +272,9 @@ pub struct RunResult {
     pub per_agent: Vec<AgentOutcome>,
     /// Agent faults injected (from the scenario).
     pub faults: Vec<Fault>,
+    /// Stochastic search over the run: every agent's local updates summed (distributed), or
+    /// the one joint search (centralised); `None` for the firmware swarm.
+    pub ss: Option<SsCounters>,
     /// Executed positions `[x, y, z]`, per tick (the start first), per agent.
     #[serde(skip)]
     pub trajectories: Vec<Vec<[f64; 3]>>,
@@ -142,6 +347,14 @@ pub struct Metrics {
     obstacle: u32,
     cost: f64,
     obstacles: Vec<Obstacle<f64>>,
+    /// Steps recorded (the tick of the next one).
+    steps: u32,
+    /// Per agent: least clearance to another agent, to an obstacle, so far.
+    min_agents: Vec<f64>,
+    min_obstacles: Vec<f64>,
+    /// Per agent: its collision events.
+    agent_events: Vec<Vec<AgentContact>>,
+    obstacle_events: Vec<Vec<ObstacleContact>>,
 }
 
 impl Metrics {
@@ -172,6 +385,11 @@ impl Metrics {
             obstacle: 0,
             cost: 0.0,
             obstacles,
+            steps: 0,
+            min_agents: vec![f64::INFINITY; n],
+            min_obstacles: vec![f64::INFINITY; n],
+            agent_events: vec![Vec::new(); n],
+            obstacle_events: vec![Vec::new(); n],
         }
     }
 
@@ -184,27 +402,37 @@ impl Metrics {
         stage_cost: &[f64],
     ) {
         let n = before.len();
-        let reach = 2.0 * scenario.agent_radius;
+        let (radius, tick) = (scenario.agent_radius, self.steps);
         for a in 0..n {
             for b in a + 1..n {
-                let contact = agents_meet(&before[a], &after[a], &before[b], &after[b], reach);
+                let contact =
+                    agents_meet(&before[a], &after[a], &before[b], &after[b], 2.0 * radius);
                 let was = &mut self.pair_contact[a * n + b];
                 if contact && !*was {
                     self.inter_agent += 1;
+                    self.agent_events[a].push(AgentContact { tick, agent: b });
+                    self.agent_events[b].push(AgentContact { tick, agent: a });
                 }
                 *was = contact;
+                let gap = clearance::agents(&before[a], &after[a], &before[b], &after[b], radius);
+                self.min_agents[a] = self.min_agents[a].min(gap);
+                self.min_agents[b] = self.min_agents[b].min(gap);
             }
             for (k, o) in self.obstacles.iter().enumerate() {
-                let contact = o.swept_hit(&before[a], &after[a], scenario.agent_radius);
+                let contact = o.swept_hit(&before[a], &after[a], radius);
                 let was = &mut self.obstacle_contact[a * self.obstacles.len() + k];
                 if contact && !*was {
                     self.obstacle += 1;
+                    self.obstacle_events[a].push(ObstacleContact { tick, obstacle: k });
                 }
                 *was = contact;
+                let gap = clearance::obstacle(o, &before[a], &after[a], radius);
+                self.min_obstacles[a] = self.min_obstacles[a].min(gap);
             }
             self.trajectories[a].push(after[a]);
         }
         self.cost += stage_cost.iter().sum::<f64>();
+        self.steps += 1;
     }
 
     /// The result of the run.
@@ -217,22 +445,13 @@ impl Metrics {
         rejected_messages: u64,
         terminal_cost: f64,
     ) -> RunResult {
-        let mut per_agent = Vec::new();
-        for (traj, spec) in self.trajectories.iter().zip(&scenario.agents) {
-            let end = traj.last().copied().unwrap_or_default();
-            let goal = goal_position(scenario, &spec.goal);
-            let error = ((end[0] - goal[0]).powi(2)
-                + (end[1] - goal[1]).powi(2)
-                + (end[2] - goal[2]).powi(2))
-            .sqrt();
-            per_agent.push(AgentOutcome {
-                final_error: error,
-                arrived: error < scenario.goal_tolerance,
-            });
-        }
+        let per_agent = self.outcomes(scenario);
         self.cost += terminal_cost;
         let arrived = per_agent.iter().filter(|a| a.arrived).count();
         RunResult {
+            schema_version: SCHEMA_VERSION,
+            program_version: env!("CARGO_PKG_VERSION").to_string(),
+            settings: RunSettings::of(scenario, options),
             scenario: scenario.name.clone(),
             system: format!("{:?}", scenario.system).to_lowercase(),
             mode: options.mode.name().to_string(),
@@ -251,7 +470,41 @@ impl Metrics {
             inbox: None,
             per_agent,
             faults: scenario.faults.clone(),
+            ss: None,
             trajectories: self.trajectories,
         }
+    }
+
+    /// Each agent's outcome from its trajectory and what was recorded about it.
+    fn outcomes(&mut self, scenario: &Scenario) -> Vec<AgentOutcome> {
+        let finite = |v: f64| v.is_finite().then_some(v);
+        let mut per_agent = Vec::new();
+        for (a, (traj, spec)) in self.trajectories.iter().zip(&scenario.agents).enumerate() {
+            let goal = goal_position(scenario, &spec.goal);
+            let error = |p: &[f64; 3]| {
+                ((p[0] - goal[0]).powi(2) + (p[1] - goal[1]).powi(2) + (p[2] - goal[2]).powi(2))
+                    .sqrt()
+            };
+            let within = |p: &[f64; 3]| error(p) < scenario.goal_tolerance;
+            let end = traj.last().copied().unwrap_or_default();
+            // The samples from the last one outside the tolerance on are all within it.
+            let arrival_tick = within(&end).then(|| {
+                traj.iter()
+                    .rposition(|p| !within(p))
+                    .map_or(0, |t| t as u32 + 1)
+            });
+            per_agent.push(AgentOutcome {
+                final_error: error(&end),
+                arrived: within(&end),
+                arrival_tick,
+                min_separation_agents_m: finite(self.min_agents[a]),
+                min_separation_obstacles_m: finite(self.min_obstacles[a]),
+                collisions_with_agents: std::mem::take(&mut self.agent_events[a]),
+                collisions_with_obstacles: std::mem::take(&mut self.obstacle_events[a]),
+                ss: None,
+                dropped_copies: None,
+            });
+        }
+        per_agent
     }
 }

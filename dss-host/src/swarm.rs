@@ -16,7 +16,7 @@
 //! (`dss_core::AgentConfig::silent_hold`).
 
 pub use crate::config::MSG_CAPACITY;
-use crate::metrics::{InboxCounters, Metrics, RunResult};
+use crate::metrics::{InboxCounters, Metrics, RunResult, SsCounters};
 use crate::radio::{Delivered, Radio, RadioCounters, Transport};
 pub use crate::scenario::RunOptions;
 use crate::scenario::{
@@ -29,8 +29,8 @@ use dss_core::msg::{
 };
 use dss_core::{
     Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, Inbox, InboxError, Interaction,
-    JointMpc, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Shape, SsConfig,
-    TickDriver, TrackingCost, Unicycle,
+    JointMpc, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Scalar, Shape, SsConfig,
+    TickDriver, TickReport, TrackingCost, Unicycle,
 };
 use rayon::prelude::*;
 use std::convert::Infallible;
@@ -158,14 +158,16 @@ where
         options,
         progress,
     };
-    let (radio_counters, inbox) = match options.mode {
+    let (radio_counters, inbox, solvers, ss) = match options.mode {
         Mode::Distributed => {
-            let (radio, inbox) = run_distributed(&world, &mut states, &mut metrics);
-            (radio, Some(inbox))
+            let (radio, inbox, solvers) = run_distributed(&world, &mut states, &mut metrics);
+            let mut ss = SsCounters::default();
+            solvers.iter().for_each(|(s, _)| ss.merge(s));
+            (radio, Some(inbox), solvers, ss)
         }
         Mode::Centralized => {
-            run_centralized(&world, &mut states, &mut metrics);
-            (RadioCounters::default(), None)
+            let ss = run_centralized(&world, &mut states, &mut metrics);
+            (RadioCounters::default(), None, Vec::new(), ss)
         }
     };
     let terminal: f64 = states
@@ -182,6 +184,11 @@ where
         terminal,
     );
     result.inbox = inbox;
+    result.ss = Some(ss);
+    for (a, (ss, dropped)) in result.per_agent.iter_mut().zip(solvers) {
+        a.ss = Some(ss);
+        a.dropped_copies = Some(dropped);
+    }
     result
 }
 
@@ -208,9 +215,9 @@ pub(crate) fn agent_config<const NU: usize>(
     config.interaction = interaction(scenario);
     config.avoid_globals = scenario.avoid_globals;
     config.escape_contacts = scenario.escape_contacts;
-    config.rounds = scenario.admm_rounds;
-    config.rho = scenario.rho as f32;
-    config.mu = scenario.mu as f32;
+    config.rounds = scenario.admm_rounds.get(optimizer);
+    config.rho = scenario.rho.get(optimizer) as f32;
+    config.mu = scenario.mu.get(optimizer) as f32;
     config.neighbour_radius = scenario.neighbour_radius as f32;
     config.agent_radius = scenario.agent_radius as f32;
     config.safety_margin = scenario.safety_margin as f32;
@@ -244,6 +251,10 @@ struct Station<D, const NX: usize, const NU: usize> {
     outbox: Vec<Vec<u8>>,
     /// What became of the frames it heard, over the run.
     counters: InboxCounters,
+    /// Its local updates, over the run.
+    ss: SsCounters,
+    /// Copies dropped by its cores before the current one (reboots).
+    dropped_copies: u32,
 }
 
 impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, NU> {
@@ -255,6 +266,7 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
             outbox: &mut self.outbox,
             guard: &mut self.guard,
             counters: &mut self.counters,
+            ss: &mut self.ss,
         };
         match self.driver.advance(&mut *self.agent, &mut link) {
             Ok(phase) => phase,
@@ -264,12 +276,13 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
 }
 
 /// The distributed swarm: every agent's core on its [`TickDriver`], the radio exchanging
-/// between the phases. Returns the radio's and the inboxes' counters.
+/// between the phases. Returns the radio's and the inboxes' counters, and per agent its SS
+/// counters and dropped copies.
 fn run_distributed<D, const NX: usize, const NU: usize>(
     world: &World<D>,
     states: &mut [[f32; NX]],
     metrics: &mut Metrics,
-) -> (RadioCounters, InboxCounters)
+) -> (RadioCounters, InboxCounters, Vec<(SsCounters, u32)>)
 where
     D: Dynamics<f32, NX, NU> + Clone + Send + Sync,
 {
@@ -286,6 +299,8 @@ where
             guard: Box::default(),
             outbox: Vec::new(),
             counters: InboxCounters::default(),
+            ss: SsCounters::default(),
+            dropped_copies: 0,
         })
         .collect();
     // Per agent: None while it runs, Some(tick it comes back) while down (u32::MAX: crashed
@@ -303,7 +318,7 @@ where
     let nothing = vec![Delivered::default(); stations.len()];
     // Every tick has the same exchanges, whether or not an agent runs: the radio's clock
     // (latency) counts them.
-    let exchanges = Phase::exchanges(scenario.admm_rounds as u16);
+    let exchanges = Phase::exchanges(scenario.admm_rounds.get(world.options.optimizer) as u16);
     for tick in 0..scenario.ticks {
         for f in scenario.faults.iter().filter(|f| f.tick == tick) {
             down[f.agent] = Some(match f.kind {
@@ -315,6 +330,7 @@ where
         for (i, s) in stations.iter_mut().enumerate() {
             if down[i] == Some(tick) {
                 // Back from a reboot: a fresh core, as after power-on.
+                s.dropped_copies += s.agent.dropped_copies();
                 s.agent = new_agent(world, i);
                 *s.guard = ReplayGuard::default();
                 down[i] = None;
@@ -329,6 +345,7 @@ where
                 outbox: &mut s.outbox,
                 guard: &mut s.guard,
                 counters: &mut s.counters,
+                ss: &mut s.ss,
             };
             s.driver
                 .begin(&mut *s.agent, &mut link, tick, &states[i])
@@ -365,23 +382,25 @@ where
     for s in &stations {
         inbox.add(&s.counters);
     }
-    (radio.counters(), inbox)
+    let solvers = stations
+        .iter()
+        .map(|s| (s.ss, s.dropped_copies + s.agent.dropped_copies()))
+        .collect();
+    (radio.counters(), inbox, solvers)
 }
 
-/// The centralised mode: one stochastic search over the joint controls of all agents.
+/// The centralised mode: one stochastic search over the joint controls of all agents. Returns
+/// what the search did.
 fn run_centralized<D, const NX: usize, const NU: usize>(
     world: &World<D>,
     states: &mut [[f32; NX]],
     metrics: &mut Metrics,
-) where
+) -> SsCounters
+where
     D: Dynamics<f32, NX, NU> + Clone,
 {
     let (dynamics, scenario, options) = (world.dynamics, world.scenario, world.options);
-    let iterations = match options.optimizer {
-        Optimizer::Tsallis => scenario.centralized_iterations[0],
-        Optimizer::Cem => scenario.centralized_iterations[1],
-        Optimizer::Mppi => scenario.centralized_iterations[2],
-    };
+    let iterations = scenario.centralized_iterations.get(options.optimizer);
     let costs: Vec<TrackingCost<f32, NX, NU, MAX_OBSTACLES>> = scenario
         .agents
         .iter()
@@ -401,13 +420,14 @@ fn run_centralized<D, const NX: usize, const NU: usize>(
         })
         .expect("a validated scenario gives a valid planner"),
     );
+    let mut ss = SsCounters::default();
     for tick in 0..scenario.ticks {
         let key = NoiseKey {
             tick,
             ..NoiseKey::new(options.seed)
         };
-        // A non-finite joint state would be refused; true states stay finite.
-        let _ = planner.solve(states, key);
+        // A non-finite joint state would be refused (counted); true states stay finite.
+        ss.add(&planner.solve(states, key));
         let controls: Vec<Option<[f32; NU]>> = (0..states.len())
             .map(|b| Some(planner.control(b)))
             .collect();
@@ -415,6 +435,7 @@ fn run_centralized<D, const NX: usize, const NU: usize>(
         step_all(dynamics, scenario, states, &controls, metrics);
         (world.progress)(tick + 1, scenario.ticks);
     }
+    ss
 }
 
 /// `f(index, agent)` for every running agent, in parallel; `T::default()` for the others.
@@ -463,13 +484,15 @@ struct Air<'a> {
 
 /// One agent's end of the radio for one stretch of its tick: it frames what the agent sends
 /// (plain, or authenticated) into `outbox`, and feeds what the last exchange `delivered` to it
-/// through its replay guard into the agent, counting what became of each.
+/// through its replay guard into the agent, counting what became of each; it counts the status
+/// of every local update into `ss`.
 struct RadioLink<'a> {
     air: Air<'a>,
     delivered: &'a Delivered,
     outbox: &'a mut Vec<Vec<u8>>,
     guard: &'a mut ReplayGuard<GUARD_SENDERS>,
     counters: &'a mut InboxCounters,
+    ss: &'a mut SsCounters,
 }
 
 impl Link<MSG_CAPACITY> for RadioLink<'_> {
@@ -481,6 +504,13 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
 
     fn send(&mut self, msg: &Message<MSG_CAPACITY>) -> Result<(), Infallible> {
         self.outbox.push(frame(msg, self.air.key));
+        Ok(())
+    }
+
+    fn after<S: Scalar>(&mut self, phase: Phase, report: &TickReport<S>) -> Result<(), Infallible> {
+        if let (Phase::Local { .. }, Some(local)) = (phase, &report.local) {
+            self.ss.add(local);
+        }
         Ok(())
     }
 

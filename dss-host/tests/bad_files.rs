@@ -344,3 +344,64 @@ fn a_nonexistent_file() {
     );
     assert!(!e.contains("``"), "no empty key: {e}");
 }
+
+#[test]
+fn a_bad_per_optimizer_setting() {
+    let d = dir("per-optimizer");
+    let e = check(
+        &d,
+        "rounds-cem.toml",
+        &edit(
+            "admm_rounds = 10",
+            "admm_rounds = { tsallis = 40, cem = -1, mppi = 50 }",
+        ),
+        "admm_rounds = ",
+        "search.admm_rounds.cem",
+    );
+    assert!(e.contains("is outside"), "{e}");
+    let e = check(
+        &d,
+        "rho-mppi.toml",
+        &edit("rho = 0.2", "rho = { tsallis = 0.85, cem = 1, mppi = nan }"),
+        "rho = ",
+        "search.rho.mppi",
+    );
+    assert!(e.contains("finite"), "{e}");
+    let e = check(
+        &d,
+        "rho-missing.toml",
+        &edit("rho = 0.2", "rho = { tsallis = 0.85, cem = 1 }"),
+        "rho = ",
+        "search.rho",
+    );
+    assert!(e.contains("missing") && e.contains("mppi"), "{e}");
+    let e = check(
+        &d,
+        "rho-unknown.toml",
+        &edit(
+            "rho = 0.2",
+            "rho = { tsallis = 0.85, cem = 1, mppi = 1, ppo = 2 }",
+        ),
+        "rho = ",
+        "search.rho",
+    );
+    assert!(e.contains("unknown"), "{e}");
+    let e = check(
+        &d,
+        "rounds-string.toml",
+        &edit("admm_rounds = 10", "admm_rounds = \"many\""),
+        "admm_rounds = ",
+        "search.admm_rounds",
+    );
+    assert!(e.contains("a number, or a table"), "{e}");
+    check(
+        &d,
+        "rounds-float.toml",
+        &edit(
+            "admm_rounds = 10",
+            "admm_rounds = { tsallis = 40, cem = 40.5, mppi = 50 }",
+        ),
+        "admm_rounds = ",
+        "search.admm_rounds",
+    );
+}

@@ -5,7 +5,7 @@
 
 use dss_host::faults::{campaign, faults, FaultRow, ATTACK};
 use dss_host::radio::{Attack, RadioConfig};
-use dss_host::scenario::{Mode, Scenario};
+use dss_host::scenario::{Mode, PerOptimizer, Scenario};
 use dss_host::swarm::{run, RunOptions};
 use std::path::Path;
 use std::process::Command;
@@ -103,7 +103,7 @@ fn corruption_sweep_every_corrupted_fragment_is_rejected_and_none_delivered() {
     let mut scn = Scenario::quick_default();
     scn.ticks = 12;
     scn.samples = 32;
-    scn.admm_rounds = 3;
+    scn.admm_rounds = PerOptimizer::all(3);
     let mut checked = 0;
     for (k, corruption) in [0.01, 0.05, 0.2, 0.5].into_iter().enumerate() {
         for seed in 1..=2u64 {
@@ -142,7 +142,7 @@ fn replays_of_any_age_and_forgeries_are_refused_through_loss_and_reordering() {
     let mut scn = Scenario::quick_default();
     scn.ticks = 12;
     scn.samples = 32;
-    scn.admm_rounds = 3;
+    scn.admm_rounds = PerOptimizer::all(3);
     scn.radio = RadioConfig {
         loss: 0.2,
         reorder: true,

@@ -1,6 +1,6 @@
 //! Swarm runs: determinism across thread counts, lossy radio, centralised mode, the CLI.
 
-use dss_host::scenario::{Mode, Scenario};
+use dss_host::scenario::{Mode, PerOptimizer, Scenario};
 use dss_host::swarm::{run, RunOptions};
 use std::process::Command;
 
@@ -68,7 +68,7 @@ fn twenty_percent_loss_runs_to_the_end_and_reports() {
 fn centralized_mode_runs_and_never_uses_the_radio() {
     let mut scn = short_quick(10);
     scn.samples = 64;
-    scn.centralized_iterations = [3, 3, 3];
+    scn.centralized_iterations = PerOptimizer::all(3);
     let r = run(
         &scn,
         &RunOptions {

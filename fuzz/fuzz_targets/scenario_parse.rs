@@ -11,7 +11,7 @@
 
 #![no_main]
 
-use dss_host::scenario::{Mode, Scenario};
+use dss_host::scenario::{Mode, PerOptimizer, Scenario};
 use dss_host::swarm::{run, RunOptions};
 use libfuzzer_sys::fuzz_target;
 
@@ -31,9 +31,9 @@ fuzz_target!(|data: &[u8]| {
         Ok(mut s) => {
             s.ticks = 1;
             s.samples = s.samples.min(8);
-            s.admm_rounds = 1;
+            s.admm_rounds = PerOptimizer::all(1);
             s.ss_iterations = 1;
-            s.centralized_iterations = [1; 3];
+            s.centralized_iterations = PerOptimizer::all(1);
             s.agents.truncate(3);
             for mode in [Mode::Distributed, Mode::Centralized] {
                 let options = RunOptions {

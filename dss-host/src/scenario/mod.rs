@@ -182,20 +182,20 @@ pub struct Scenario {
     pub sigma: Vec<f64>,
     /// SS iterations per ADMM round.
     pub ss_iterations: usize,
-    /// ADMM rounds per tick.
-    pub admm_rounds: usize,
-    /// State penalty.
-    pub rho: f64,
+    /// ADMM rounds per tick, per optimizer.
+    pub admm_rounds: PerOptimizer<usize>,
+    /// State penalty, per optimizer.
+    pub rho: PerOptimizer<f64>,
     /// Control penalty.
-    pub mu: f64,
+    pub mu: PerOptimizer<f64>,
     /// MPPI temperature.
     pub mppi_eta: f64,
     /// Elite fraction (Tsallis, CEM).
     pub elite: f64,
     /// Tsallis q.
     pub tsallis_q: f64,
-    /// Centralised SS iterations per tick for [tsallis, cem, mppi].
-    pub centralized_iterations: [usize; 3],
+    /// Centralised SS iterations per tick, per optimizer.
+    pub centralized_iterations: PerOptimizer<usize>,
     /// Control bounds.
     pub lower: Vec<f64>,
     /// Control bounds.
@@ -223,6 +223,43 @@ pub struct Scenario {
     pub escape_contacts: bool,
     /// Agent faults, in file order.
     pub faults: Vec<Fault>,
+    /// The method as published ([`Scenario::as_published`], `--paper`) in place of the
+    /// file's method keys.
+    pub paper: bool,
+    /// Whether the file's method keys were set before [`Scenario::as_published`] reset them.
+    pub paper_reset_method: bool,
+}
+
+/// A search setting per optimizer (the file gives one number for all, or a table
+/// `{ tsallis = .., cem = .., mppi = .. }`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PerOptimizer<T> {
+    /// With Tsallis MPPI.
+    pub tsallis: T,
+    /// With CEM.
+    pub cem: T,
+    /// With MPPI.
+    pub mppi: T,
+}
+
+impl<T: Copy> PerOptimizer<T> {
+    /// The same value for every optimizer.
+    pub const fn all(v: T) -> Self {
+        Self {
+            tsallis: v,
+            cem: v,
+            mppi: v,
+        }
+    }
+
+    /// The value for `optimizer`.
+    pub fn get(&self, optimizer: Optimizer) -> T {
+        match optimizer {
+            Optimizer::Tsallis => self.tsallis,
+            Optimizer::Cem => self.cem,
+            Optimizer::Mppi => self.mppi,
+        }
+    }
 }
 
 /// Run settings that are not in the scenario file.
@@ -261,10 +298,27 @@ impl Scenario {
     /// The method as published: planning at the control period, no interaction terms, no
     /// check against announced globals, every contact counted.
     pub fn as_published(&mut self) {
+        self.paper_reset_method |= self.method_on();
         self.ticks_per_step = 1;
         self.interaction = InteractionSpec::default();
         self.avoid_globals = false;
         self.escape_contacts = false;
+        self.paper = true;
+    }
+
+    /// Whether the scenario as written differs from the method as published: it sets one of
+    /// the method keys (`plan_dt`, `[interaction]`, `avoid_globals`, `escape_contacts`). If not,
+    /// the paper and the method presets are the same run.
+    pub fn has_method_keys(&self) -> bool {
+        self.paper_reset_method || self.method_on()
+    }
+
+    /// Whether method keys are in effect (the scenario is not the method as published).
+    pub fn method_on(&self) -> bool {
+        self.ticks_per_step != 1
+            || self.interaction != InteractionSpec::default()
+            || self.avoid_globals
+            || self.escape_contacts
     }
 
     /// The planner's Euler step in seconds: `dt * ticks_per_step`.
@@ -335,6 +389,31 @@ mod tests {
         assert_eq!(e.key, "search.sigma");
         let e = with("elite = ", "elite = 1.5 #").unwrap_err();
         assert_eq!(e.key, "search.elite");
+    }
+
+    #[test]
+    fn search_settings_per_optimizer() {
+        let base = Scenario::quick_default();
+        assert_eq!(base.admm_rounds, PerOptimizer::all(10));
+        assert_eq!(base.mu, base.rho);
+        let s = with(
+            "admm_rounds = 10\nrho = 0.2\n",
+            "admm_rounds = { tsallis = 40, cem = 40, mppi = 50 }\nrho = { tsallis = 0.85, cem = 1, mppi = 1.5 }\n",
+        )
+        .unwrap();
+        assert_eq!(s.admm_rounds.get(Optimizer::Tsallis), 40);
+        assert_eq!(s.admm_rounds.get(Optimizer::Mppi), 50);
+        assert_eq!(s.rho.get(Optimizer::Tsallis), 0.85);
+        assert_eq!(s.rho.get(Optimizer::Cem), 1.0);
+        assert_eq!(s.rho.get(Optimizer::Mppi), 1.5);
+        // Without `mu`, the control penalty follows rho per optimizer.
+        assert_eq!(s.mu, s.rho);
+        let s = with(
+            "centralized_iterations = { tsallis = 50, cem = 50, mppi = 80 }",
+            "centralized_iterations = 7",
+        )
+        .unwrap();
+        assert_eq!(s.centralized_iterations, PerOptimizer::all(7));
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! that `validation` can name the line of a bad value.
 
 use super::{FaultKind, Optimizer, System};
+use serde::de::{self, IntoDeserializer, Visitor};
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -82,22 +83,66 @@ pub(super) struct SearchFile {
     pub(super) optimizer: Optimizer,
     pub(super) sigma: Spanned<Vec<f64>>,
     pub(super) ss_iterations: Spanned<i64>,
-    pub(super) admm_rounds: Spanned<i64>,
-    pub(super) rho: Spanned<f64>,
+    pub(super) admm_rounds: Spanned<ByOptimizer<i64>>,
+    pub(super) rho: Spanned<ByOptimizer<f64>>,
     #[serde(default)]
     pub(super) mu: Option<Spanned<f64>>,
     pub(super) mppi_eta: Spanned<f64>,
     pub(super) elite: Spanned<f64>,
     pub(super) tsallis_q: Spanned<f64>,
-    pub(super) centralized_iterations: CentralFile,
+    pub(super) centralized_iterations: Spanned<ByOptimizer<i64>>,
+}
+
+/// A search setting given once for every optimizer (`admm_rounds = 40`), or per optimizer as
+/// a table (`admm_rounds = { tsallis = 40, cem = 40, mppi = 50 }`, every key required).
+pub(super) enum ByOptimizer<T> {
+    /// One value for every optimizer (its span is the key's).
+    One(T),
+    /// A value per optimizer, each with its span.
+    Each(EachOptimizer<T>),
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(super) struct CentralFile {
-    pub(super) tsallis: Spanned<i64>,
-    pub(super) cem: Spanned<i64>,
-    pub(super) mppi: Spanned<i64>,
+pub(super) struct EachOptimizer<T> {
+    pub(super) tsallis: Spanned<T>,
+    pub(super) cem: Spanned<T>,
+    pub(super) mppi: Spanned<T>,
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for ByOptimizer<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(ByOptimizerVisitor(std::marker::PhantomData))
+    }
+}
+
+/// Reads a number as `T` itself, a table as [`EachOptimizer`] (from the file's own map, so
+/// that each entry keeps its span).
+struct ByOptimizerVisitor<T>(std::marker::PhantomData<T>);
+
+impl<'de, T: Deserialize<'de>> Visitor<'de> for ByOptimizerVisitor<T> {
+    type Value = ByOptimizer<T>;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a number, or a table { tsallis = .., cem = .., mppi = .. }")
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
+        T::deserialize(v.into_deserializer()).map(ByOptimizer::One)
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
+        T::deserialize(v.into_deserializer()).map(ByOptimizer::One)
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
+        T::deserialize(v.into_deserializer()).map(ByOptimizer::One)
+    }
+
+    fn visit_map<A: de::MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+        EachOptimizer::deserialize(de::value::MapAccessDeserializer::new(map))
+            .map(ByOptimizer::Each)
+    }
 }
 
 #[derive(Deserialize)]

@@ -4,12 +4,12 @@
 
 use super::diagnostics::{line_at, toml_error, ScenarioError};
 use super::schema::{
-    AgentFile, BoundsFile, CostFile, FaultFile, File, InteractionFile, ObstacleFile, RadioFile,
-    SearchFile,
+    AgentFile, BoundsFile, ByOptimizer, CostFile, FaultFile, File, InteractionFile, ObstacleFile,
+    RadioFile, SearchFile,
 };
 use super::{
-    AgentSpec, Fault, FaultKind, InteractionSpec, ObstacleSpec, Scenario, MAX_HORIZON,
-    MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_SAMPLES,
+    AgentSpec, Fault, FaultKind, InteractionSpec, ObstacleSpec, PerOptimizer, Scenario,
+    MAX_HORIZON, MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_SAMPLES,
 };
 use crate::config::{Attack, GilbertElliott, RadioConfig};
 use std::ops::Range;
@@ -86,6 +86,8 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         interaction,
         avoid_globals: raw.avoid_globals,
         escape_contacts: raw.escape_contacts,
+        paper: false,
+        paper_reset_method: false,
     })
 }
 
@@ -101,13 +103,13 @@ struct Cost {
 struct Search {
     sigma: Vec<f64>,
     ss_iterations: usize,
-    admm_rounds: usize,
-    rho: f64,
-    mu: f64,
+    admm_rounds: PerOptimizer<usize>,
+    rho: PerOptimizer<f64>,
+    mu: PerOptimizer<f64>,
     mppi_eta: f64,
     elite: f64,
     tsallis_q: f64,
-    centralized_iterations: [usize; 3],
+    centralized_iterations: PerOptimizer<usize>,
 }
 
 pub(super) struct Checker<'a> {
@@ -212,29 +214,24 @@ impl Checker<'_> {
             return Err(self.err("search.sigma", s.sigma.span(), format!("{z} is not > 0")));
         }
         let ss_iterations = self.count("search.ss_iterations", &s.ss_iterations, 1, 10_000)?;
-        let admm_rounds = self.count("search.admm_rounds", &s.admm_rounds, 1, 10_000)?;
-        let rho = self.number("search.rho", &s.rho, 0.0, 1e6, false)?;
+        let admm_rounds = self.per_optimizer("search.admm_rounds", &s.admm_rounds, |k, v| {
+            self.count(k, v, 1, 10_000)
+        })?;
+        let rho = self.per_optimizer("search.rho", &s.rho, |k, v| {
+            self.number(k, v, 0.0, 1e6, false)
+        })?;
         let mu = match &s.mu {
-            Some(m) => self.number("search.mu", m, 0.0, 1e6, false)?,
+            Some(m) => PerOptimizer::all(self.number("search.mu", m, 0.0, 1e6, false)?),
             None => rho,
         };
         let mppi_eta = self.number("search.mppi_eta", &s.mppi_eta, 0.0, 1e12, true)?;
         let elite = self.number("search.elite", &s.elite, 0.0, 1.0, true)?;
         let tsallis_q = self.number("search.tsallis_q", &s.tsallis_q, -1e6, 0.999_999, false)?;
-        let ci = &s.centralized_iterations;
-        let iterations = |name: &str, v| {
-            self.count(
-                &format!("search.centralized_iterations.{name}"),
-                v,
-                1,
-                10_000,
-            )
-        };
-        let centralized_iterations = [
-            iterations("tsallis", &ci.tsallis)?,
-            iterations("cem", &ci.cem)?,
-            iterations("mppi", &ci.mppi)?,
-        ];
+        let centralized_iterations = self.per_optimizer(
+            "search.centralized_iterations",
+            &s.centralized_iterations,
+            |k, v| self.count(k, v, 1, 10_000),
+        )?;
         Ok(Search {
             sigma,
             ss_iterations,
@@ -368,6 +365,31 @@ impl Checker<'_> {
             });
         }
         Ok(radio)
+    }
+
+    /// A setting given once or per optimizer, each value checked by `check` under its key
+    /// (`key`, or `key.tsallis` etc. in a table).
+    fn per_optimizer<T: Copy, U>(
+        &self,
+        key: &str,
+        v: &Spanned<ByOptimizer<T>>,
+        check: impl Fn(&str, &Spanned<T>) -> Result<U, ScenarioError>,
+    ) -> Result<PerOptimizer<U>, ScenarioError> {
+        Ok(match v.get_ref() {
+            ByOptimizer::One(x) => {
+                let one = || check(key, &Spanned::new(v.span(), *x));
+                PerOptimizer {
+                    tsallis: one()?,
+                    cem: one()?,
+                    mppi: one()?,
+                }
+            }
+            ByOptimizer::Each(e) => PerOptimizer {
+                tsallis: check(&format!("{key}.tsallis"), &e.tsallis)?,
+                cem: check(&format!("{key}.cem"), &e.cem)?,
+                mppi: check(&format!("{key}.mppi"), &e.mppi)?,
+            },
+        })
     }
 
     /// Control ticks per planning step from the `plan_dt` key (a whole multiple of `dt`).
