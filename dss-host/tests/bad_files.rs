@@ -372,9 +372,9 @@ fn a_bad_per_optimizer_setting() {
         "rho-missing.toml",
         &edit("rho = 0.2", "rho = { tsallis = 0.85, cem = 1 }"),
         "rho = ",
-        "search.rho",
+        "search.rho.mppi",
     );
-    assert!(e.contains("missing") && e.contains("mppi"), "{e}");
+    assert!(e.contains("missing"), "{e}");
     let e = check(
         &d,
         "rho-unknown.toml",
@@ -383,7 +383,7 @@ fn a_bad_per_optimizer_setting() {
             "rho = { tsallis = 0.85, cem = 1, mppi = 1, ppo = 2 }",
         ),
         "rho = ",
-        "search.rho",
+        "search.rho.ppo",
     );
     assert!(e.contains("unknown"), "{e}");
     let e = check(
@@ -394,7 +394,7 @@ fn a_bad_per_optimizer_setting() {
         "search.admm_rounds",
     );
     assert!(e.contains("a number, or a table"), "{e}");
-    check(
+    let e = check(
         &d,
         "rounds-float.toml",
         &edit(
@@ -402,6 +402,7 @@ fn a_bad_per_optimizer_setting() {
             "admm_rounds = { tsallis = 40, cem = 40.5, mppi = 50 }",
         ),
         "admm_rounds = ",
-        "search.admm_rounds",
+        "search.admm_rounds.cem",
     );
+    assert!(e.contains("expected an integer"), "{e}");
 }

@@ -80,11 +80,21 @@ fn key_at(src: &str, at: usize) -> String {
         return String::new();
     };
     let mut key = bare(left);
-    // Inside an inline table `k = { a = 1, b = 2 }`: the key left of the last `=` before `at`.
+    // Inside an inline table `k = { a = 1, b = 2 }`: the key of the entry `at` is in. On a
+    // value, the key left of the last `=` before `at`; on a key (an unknown one), that key.
     let col = at.saturating_sub(start).min(text.len());
     let before = text.get(..col).unwrap_or(text);
     if before.len() > left.len() + 1 && right.trim_start().starts_with('{') {
-        if let Some(eq) = before.rfind('=').filter(|&eq| eq > left.len()) {
+        let entry = before.rfind(['{', ',']).map_or(0, |i| i + 1);
+        let here = bare(text[entry..].split(['=', '}']).next().unwrap_or(""));
+        let on_key = !before[entry..].contains('=')
+            && !here.is_empty()
+            && here
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        if on_key {
+            key = format!("{key}.{here}");
+        } else if let Some(eq) = before.rfind('=').filter(|&eq| eq > left.len()) {
             let inner = before[..eq].rsplit(['{', ',']).next().unwrap_or("");
             if !inner.trim().is_empty() {
                 key = format!("{key}.{}", bare(inner));
@@ -143,7 +153,12 @@ pub(super) fn toml_error(file: &str, src: &str, e: &toml::de::Error) -> Scenario
             );
         }
         let line = line_at(src, span.start);
-        let table = table_path(src, line);
+        let table = if src.as_bytes().get(span.start) == Some(&b'{') {
+            // An inline table `k = { ... }`: the key it is the value of.
+            key_at(src, span.start)
+        } else {
+            table_path(src, line)
+        };
         let key = if table.is_empty() {
             field.to_string()
         } else {
