@@ -258,6 +258,37 @@ struct Station<D, const NX: usize, const NU: usize> {
 }
 
 impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, NU> {
+    /// Agent `i` with a fresh core and radio end.
+    fn new(world: &World<D>, i: usize) -> Self
+    where
+        D: Clone,
+    {
+        Station {
+            agent: new_agent(world, i),
+            driver: TickDriver::new(world.options.seed),
+            guard: Box::default(),
+            outbox: Vec::new(),
+            counters: InboxCounters::default(),
+            ss: SsCounters::default(),
+            dropped_copies: 0,
+        }
+    }
+
+    /// Back from a reboot: a fresh core and replay guard, as after power-on.
+    fn reboot(&mut self, world: &World<D>, i: usize)
+    where
+        D: Clone,
+    {
+        self.dropped_copies += self.agent.dropped_copies();
+        self.agent = new_agent(world, i);
+        *self.guard = ReplayGuard::default();
+    }
+
+    /// Its SS counters and the copies its cores dropped, over the run.
+    fn solver(&self) -> (SsCounters, u32) {
+        (self.ss, self.dropped_copies + self.agent.dropped_copies())
+    }
+
     /// Runs this agent's tick up to its next exchange (or its end), hearing `delivered` first.
     fn advance(&mut self, delivered: &Delivered, air: Air) -> Phase {
         let mut link = RadioLink {
@@ -293,15 +324,7 @@ where
         Encoding::Plain
     };
     let mut stations: Vec<Station<D, NX, NU>> = (0..scenario.agents.len())
-        .map(|i| Station {
-            agent: new_agent(world, i),
-            driver: TickDriver::new(world.options.seed),
-            guard: Box::default(),
-            outbox: Vec::new(),
-            counters: InboxCounters::default(),
-            ss: SsCounters::default(),
-            dropped_copies: 0,
-        })
+        .map(|i| Station::new(world, i))
         .collect();
     // Per agent: None while it runs, Some(tick it comes back) while down (u32::MAX: crashed
     // for good).
@@ -329,10 +352,7 @@ where
         }
         for (i, s) in stations.iter_mut().enumerate() {
             if down[i] == Some(tick) {
-                // Back from a reboot: a fresh core, as after power-on.
-                s.dropped_copies += s.agent.dropped_copies();
-                s.agent = new_agent(world, i);
-                *s.guard = ReplayGuard::default();
+                s.reboot(world, i);
                 down[i] = None;
             }
         }
@@ -382,11 +402,11 @@ where
     for s in &stations {
         inbox.add(&s.counters);
     }
-    let solvers = stations
-        .iter()
-        .map(|s| (s.ss, s.dropped_copies + s.agent.dropped_copies()))
-        .collect();
-    (radio.counters(), inbox, solvers)
+    (
+        radio.counters(),
+        inbox,
+        stations.iter().map(Station::solver).collect(),
+    )
 }
 
 /// The centralised mode: one stochastic search over the joint controls of all agents. Returns
