@@ -204,6 +204,19 @@ check_feasible("quick-crossing-8", "unicycle", 280, quick_cross, 0.6)
 write("scenarios/quick-crossing-8.toml", "quick-crossing-8",
       "8 unicycles in a 2 x 4 grid (0.4 m) cross through the centre, past a disc there, to the grid turned by 180 degrees (quick test)",
       UNI, 280, 256, 10, 0.2, (50, 50, 50), quick_cross, [([0.0, 0.0], 0.25)], method=UNI_METHOD)
+# Quick crossings of the other systems, for tests and for choosing each system's settings: 8
+# robots in a 2 x 4 grid cross through the centre past one disc (cylinder), M = 256, the paper's
+# rounds and rho for the system.
+quick_dub = crossing(2, 4, 0.4, 2.0, "dubins")
+check_feasible("quick-crossing-dubins-8", "dubins", 280, quick_dub, 0.6)
+write("scenarios/quick-crossing-dubins-8.toml", "quick-crossing-dubins-8",
+      "8 Dubins cars in a 2 x 4 grid (0.4 m) cross through the centre, past a disc there, to the grid turned by 180 degrees (quick test)",
+      dict(DUB, eta=5.0), 280, 256, 20, 0.2, (70, 70, 60), quick_dub, [([0.0, 0.0], 0.2)])
+quick_quad = crossing(2, 4, 0.6, 2.0, "quadcopter")
+check_feasible("quick-crossing-quadcopter-8", "quadcopter", 280, quick_quad, 0.6)
+write("scenarios/quick-crossing-quadcopter-8.toml", "quick-crossing-quadcopter-8",
+      "8 quadcopters in a 2 x 4 grid (0.6 m) at 1.5 m cross through the centre, past a cylinder 3 m tall there, to the grid turned by 180 degrees (quick test)",
+      QUAD, 280, 256, 40, 0.85, (60, 50, 60), quick_quad, [([0.0, 0.0], 0.25, [0.0, 3.0])])
 
 # Variants: the swap in lanes and the translation formations (no path crosses another).
 # The lanes: 15 head-on pairs in lanes 0.6 m apart, 2.4 m to cross (1.6 s at the bounded 1.5 m/s
@@ -229,7 +242,7 @@ write("scenarios/quick-swap-4.toml", "quick-swap-4",
       UNI, 300, 256, 10, 0.2, (50, 50, 80),
       [([-1.6, 0.6, 0.0], [1.6, 0.6, 0.0]), ([1.6, 0.6, math.pi], [-1.6, 0.6, math.pi]),
        ([-1.6, -0.6, 0.0], [1.6, -0.6, 0.0]), ([1.6, -0.6, math.pi], [-1.6, -0.6, math.pi])],
-      [([0.0, 0.0], 0.25)])
+      [([0.0, 0.0], 0.25)], method=UNI_METHOD)
 write("scenarios/quick-swap-circle-4.toml", "quick-swap-circle-4",
       "4 unicycles on a 1.6 m circle swap to the antipodes across a central disc (quick, hard: they jam at the disc)",
       UNI, 300, 256, 10, 0.2, (50, 50, 80), swap(4, 1.6, 8.0), [([0.0, 0.0], 0.25)])

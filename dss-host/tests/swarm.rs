@@ -55,7 +55,14 @@ fn twenty_percent_loss_runs_to_the_end_and_reports() {
     assert!(r.radio.lost > 0);
     let rate = r.radio.lost as f64 / (r.radio.lost + r.radio.delivered) as f64;
     assert!((rate - 0.2).abs() < 0.02, "{rate}");
-    assert!((0.0..=100.0).contains(&r.completion_percent));
+    // Under 20 % loss nobody collides and every agent gets at least 0.5 m closer to its goal
+    // in the 1.2 s (straight at the speed bound: 1.8 m).
+    assert_eq!((r.inter_agent_collisions, r.obstacle_collisions), (0, 0));
+    for (k, a) in scn.agents.iter().enumerate() {
+        let start = ((a.start[0] - a.goal[0]).powi(2) + (a.start[1] - a.goal[1]).powi(2)).sqrt();
+        let left = r.per_agent[k].final_error;
+        assert!(left < start - 0.5, "agent {k}: {start} m -> {left} m");
+    }
     assert!(r
         .trajectories
         .iter()
@@ -81,12 +88,14 @@ fn centralized_mode_runs_and_never_uses_the_radio() {
     );
     assert_eq!(r.radio.frames_sent, 0);
     assert_eq!(r.mode, "centralized");
-    // The agents move towards their goals.
-    let moved = r.trajectories.iter().map(|t| {
-        let (a, b) = (t[0], t[t.len() - 1]);
-        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-    });
-    assert!(moved.fold(0.0, f64::max) > 0.1);
+    // Every agent moves towards its goal (0.2 s: at least 5 cm of the 0.3 m the speed bound
+    // allows), without a collision.
+    assert_eq!((r.inter_agent_collisions, r.obstacle_collisions), (0, 0));
+    for (k, a) in scn.agents.iter().enumerate() {
+        let start = ((a.start[0] - a.goal[0]).powi(2) + (a.start[1] - a.goal[1]).powi(2)).sqrt();
+        let left = r.per_agent[k].final_error;
+        assert!(left < start - 0.05, "agent {k}: {start} m -> {left} m");
+    }
 }
 
 #[test]
@@ -168,11 +177,10 @@ fn shipped_seed(name: &str, seed: u64) -> dss_host::metrics::RunResult {
 }
 
 #[test]
-fn quick_swap_reaches_the_papers_unicycle_swap_completion_without_collisions() {
-    // Paper, distributed Tsallis, unicycle swap: 53.3 % completion, 0 collisions. The paper's
-    // rate is a share of 30 agents; with 4 a seed moves it in steps of 25 % (seeds 1-8: 50, 75,
-    // 100, 75, 75, 75, 50, 75), so the rate is the mean over three seeds, each collision-free.
-    let mut completion = 0.0;
+fn quick_swap_every_agent_arrives_without_collisions() {
+    // The default run (the dss method for the unicycle: docs/interaction.md). Paper,
+    // distributed Tsallis, unicycle swap: 53.3 % completion; the paper's method on this layout
+    // gives 50-100 % by seed (`dss run --paper`), the method 100 % on each of seeds 1-8.
     for seed in 1..=3 {
         let r = shipped_seed("quick-swap-4.toml", seed);
         assert_eq!(
@@ -180,9 +188,8 @@ fn quick_swap_reaches_the_papers_unicycle_swap_completion_without_collisions() {
             (0, 0),
             "seed {seed}"
         );
-        completion += r.completion_percent / 3.0;
+        assert_eq!(r.completion_percent, 100.0, "seed {seed}");
     }
-    assert!(completion >= 53.3, "mean over seeds 1-3: {completion} %");
 }
 
 #[test]
