@@ -512,13 +512,17 @@ mod tests {
 
     #[test]
     fn quick_swap_fits_the_firmware_agent_but_not_the_quadcopter() {
-        let s = Scenario::quick_default();
+        // The default carries the unicycle's method keys, which the firmware agent refuses; it
+        // takes the method as published.
+        let mut s = Scenario::quick_default();
         let o = RunOptions {
             mode: Mode::Distributed,
             optimizer: s.optimizer,
             seed: 1,
             threads: 1,
         };
+        assert!(unsupported(&s, &o).is_some_and(|why| why.contains("plan_dt")));
+        s.as_published();
         assert_eq!(unsupported(&s, &o), None);
         // 6 u16, 2 u8, u64, 8 f32, 19 f32, count, 1 obstacle of 3 f32.
         assert_eq!(init_payload(&s, &o, 0).len(), 12 + 2 + 8 + 32 + 76 + 1 + 12);
