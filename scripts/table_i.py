@@ -118,7 +118,9 @@ def rows(runs):
     return out
 
 
-def markdown(runs, results):
+def markdown(runs, results, ran_only=False):
+    """The table; with `ran_only` (the README's) only the rows with runs, and a pointer to the
+    full table in docs/results.md."""
     n = sum(len(rs) for rs in runs.values())
     head = ["task", "mode", "optimizer", "preset", "seeds", "completion % mean (min-max)",
             "inter-agent coll. (total)", "obstacle coll. (total)", "trajectory cost (mean)",
@@ -131,7 +133,12 @@ def markdown(runs, results):
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),
     ]
-    lines += ["| " + " | ".join(r) + " |" for r in rows(runs)]
+    table = rows(runs)
+    if ran_only:
+        table = [r for r in table if r[4] != "not run"]
+        lines[0] += (" Only the rows with runs; every row, also those not yet run, is in "
+                     "[docs/results.md](docs/results.md#table-i).")
+    lines += ["| " + " | ".join(r) + " |" for r in table]
     return "\n".join(lines) + "\n"
 
 
@@ -149,9 +156,10 @@ def splice(path, table):
 def main():
     results = sys.argv[1] if len(sys.argv) > 1 else "results/table-i"
     shown = os.path.relpath(os.path.abspath(results), os.path.abspath(ROOT))
-    table = markdown(load(results), shown)
-    for doc in ["docs/results.md", "README.md"]:
-        splice(os.path.join(ROOT, doc), table)
+    runs = load(results)
+    table = markdown(runs, shown)
+    splice(os.path.join(ROOT, "docs/results.md"), table)
+    splice(os.path.join(ROOT, "README.md"), markdown(runs, shown, ran_only=True))
     print(table, end="")
 
 
