@@ -19,10 +19,28 @@ fn dir(test: &str) -> PathBuf {
     d
 }
 
-/// The quick default cut down (60 ticks, M = 64, 3 ADMM rounds) and renamed `name`, with three
-/// agents 0.3-0.4 m from their goals past the disc, and `extra` top-level keys.
+/// The method keys of the quick default (it carries the unicycle's method settings), dropped so
+/// that the small scenarios have only the keys a test gives them.
+const METHOD_LINES: [&str; 4] = [
+    "# The dss method",
+    "plan_dt",
+    "avoid_globals",
+    "escape_contacts",
+];
+
+/// The quick default cut down (60 ticks, M = 64, 3 ADMM rounds), without its method keys and
+/// renamed `name`, with three agents 0.3-0.4 m from their goals past the disc, and `extra`
+/// top-level keys.
 fn small_scenario(name: &str, extra: &str) -> String {
-    let head = QUICK_DEFAULT.split("[[agents]]").next().unwrap();
+    let head: String = QUICK_DEFAULT
+        .split("[[agents]]")
+        .next()
+        .unwrap()
+        .lines()
+        .filter(|l| !METHOD_LINES.iter().any(|m| l.starts_with(m)))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert!(!head.contains("plan_dt"));
     let mut s = head
         .replacen(
             "name = \"quick-swap-4\"",
