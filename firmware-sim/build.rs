@@ -2,8 +2,9 @@
 //! `OUT_DIR/memory.x` (where the runtime's `link.x` finds it), passes the linker scripts, and
 //! sets `cfg(board = "...")`. Sets `cfg(fw_scalar = "f32" | "fix32")`, the firmware's number
 //! type (`FirmwareScalar` in src/lib.rs): `Fix32` on the Cortex-M0 (no FPU), `f32` on the other
-//! targets and the host; features `float` and `fixed-point` override it. Host builds get no
-//! board.
+//! targets and the host; features `float` and `fixed-point` override it, and with both on
+//! `fixed-point` wins (features stay additive: Fix32 runs on every target, FPU or not). Host
+//! builds get no board.
 
 use std::{env, fs, path::PathBuf};
 
@@ -16,11 +17,8 @@ fn main() {
     let float = env::var_os("CARGO_FEATURE_FLOAT").is_some();
     let fixed = env::var_os("CARGO_FEATURE_FIXED_POINT").is_some();
     let scalar = match (float, fixed) {
-        (true, true) => {
-            panic!("firmware-sim: features `float` and `fixed-point` exclude each other")
-        }
+        (_, true) => "fix32",
         (true, false) => "f32",
-        (false, true) => "fix32",
         // The Cortex-M0 has no FPU: fixed point by default.
         (false, false) if target.starts_with("thumbv6m") => "fix32",
         (false, false) => "f32",

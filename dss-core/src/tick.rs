@@ -417,6 +417,9 @@ impl<S: Scalar> TickDriver<S> {
         ran.map(|()| phase)
     }
 
+    // Not inlined: one copy of the phase bodies whatever steps through them (flash on a
+    // microcontroller).
+    #[inline(never)]
     fn run<
         D,
         L,

@@ -248,7 +248,7 @@ pub fn run_swarm<B: Board>(
     target: &str,
     machine: &str,
 ) -> i32 {
-    crate::say(
+    crate::console::say(
         board,
         format_args!(
             "dss firmware {target} on {machine}: swarm agent M<={SWARM_M} H<={SWARM_H} B={SWARM_B} in f32, waiting for the host on the UART\n"
@@ -369,7 +369,7 @@ pub fn run_swarm<B: Board>(
             }
             b'Q' => {
                 io.send(board, b'D', &[]);
-                crate::say(
+                crate::console::say(
                     board,
                     format_args!(
                         "swarm agent {}: ticks={ticks} rx-frames={} tx-frames={}\ndone\n",
