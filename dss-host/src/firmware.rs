@@ -3,25 +3,27 @@
 //! The host is the world: it holds the true states, steps the dynamics, runs the same seeded
 //! radio model as the thread swarm ([`crate::radio::Radio`]) and records the same metrics.
 //!
-//! Protocol (firmware-sim/src/swarm.rs has the table): COBS frames both ways, a tag byte first.
-//! Per tick the host sends every agent `T` (tick, true state) and collects its `M` frames (its
-//! encoded messages) up to `D`; hands them to the radio in agent order; forwards what the radio
-//! delivers as `M` frames in delivery order; sends `S` (select neighbours); then per ADMM round
-//! `L` (local update, copies out), exchange, `G` (global update, global out), exchange, `U`
-//! (dual update); finally `C`, answered by `R` (control, frames refused). The agent does the same
-//! calls in the same order as in [`crate::swarm`], so with the same seed the trajectories are
-//! the same bits (`dss firmware --compare` checks it).
+//! Protocol: the `firmware-proto` crate's [`Command`] and [`Reply`] (postcard, COBS). Per tick
+//! the host sends every agent [`Command::Tick`] (the true state), then walks dss-core's phase
+//! order ([`Phase::next`]): at each phase that awaits an exchange it collects every agent's
+//! [`Reply::Message`]s up to [`Reply::Done`], hands them to the radio in agent order, forwards
+//! what the radio delivers as [`Command::Message`] in delivery order, and tells every agent
+//! [`Command::Exchanged`] with the phase that hears it; at [`Phase::Control`] it collects each
+//! agent's [`Reply::Control`]. The agents run their ticks on dss-core's `TickDriver`, as in
+//! [`crate::swarm`], so with the same seed the trajectories are the same bits
+//! (`dss firmware --compare` checks it).
 
 use crate::metrics::{Metrics, RunResult};
 use crate::radio::{Radio, Transport};
 use crate::scenario::{Mode, Optimizer, Scenario, System};
 use crate::swarm::{arr, paper_cost, RunOptions};
-use dss_core::msg::{cobs_stuff, max_cobs_len, CobsAccumulator, CobsFeed};
-use dss_core::{Dynamics, Unicycle};
+use dss_core::msg::{CobsAccumulator, CobsFeed};
+use dss_core::{Dynamics, Phase, Unicycle};
+use firmware_proto::{self as proto, Command, Init, Reply, ShapeParams};
 use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{self, Child, Stdio};
 use std::time::{Duration, Instant};
 
 /// How to start the firmware agents.
@@ -37,71 +39,55 @@ pub struct FirmwareOptions {
     pub log_dir: PathBuf,
 }
 
-/// Capacities of the firmware agent (firmware-sim/src/swarm.rs).
-const FW_SAMPLES: usize = 256;
-const FW_HORIZON: usize = 30;
-const FW_NEIGHBOURS: usize = 4;
-const FW_OBSTACLES: usize = 4;
-/// firmware-sim's `SWARM_GUARD`: senders its replay guard holds.
-const FW_GUARD: usize = 16;
-/// Largest frame the host accepts from a firmware agent.
-const MAX_FRAME: usize = 2048;
-
-/// The `I` payload for agent `id` (layout: `SwarmConfig::parse` in firmware-sim/src/swarm.rs).
-/// Every value as [`crate::swarm`] converts it (`as f32`).
-pub fn init_payload(scenario: &Scenario, options: &RunOptions, id: u16) -> Vec<u8> {
-    let mut p = Vec::new();
-    let f = |p: &mut Vec<u8>, v: f64| p.extend_from_slice(&(v as f32).to_le_bytes());
-    let fs = |p: &mut Vec<u8>, v: &[f64], n: usize| {
-        for k in 0..n {
-            p.extend_from_slice(&(v.get(k).copied().unwrap_or(0.0) as f32).to_le_bytes());
-        }
+/// The [`Command::Init`] of agent `id`: every value as [`crate::swarm`] converts it (`as f32`).
+pub fn init(scenario: &Scenario, options: &RunOptions, id: u16) -> Init {
+    let count = |v: usize| v.min(u16::MAX as usize) as u16;
+    let f = |v: f64| v as f32;
+    let shape = match options.optimizer {
+        Optimizer::Mppi => ShapeParams::Mppi {
+            eta: f(scenario.mppi_eta),
+        },
+        Optimizer::Cem => ShapeParams::Cem {
+            elite: f(scenario.elite),
+        },
+        Optimizer::Tsallis => ShapeParams::Tsallis {
+            q: f(scenario.tsallis_q),
+            elite: f(scenario.elite),
+        },
     };
-    for v in [
-        id as usize,
-        scenario.samples,
-        scenario.horizon,
-        scenario.ss_iterations,
-        scenario.admm_rounds.get(options.optimizer),
-        scenario.max_neighbours,
-    ] {
-        p.extend_from_slice(&(v.min(u16::MAX as usize) as u16).to_le_bytes());
+    Init {
+        id,
+        samples: count(scenario.samples),
+        horizon: count(scenario.horizon),
+        iterations: count(scenario.ss_iterations),
+        rounds: count(scenario.admm_rounds.get(options.optimizer)),
+        max_neighbours: count(scenario.max_neighbours),
+        silent_hold: scenario.silent_hold,
+        shape,
+        quantised: scenario.quantised,
+        seed: options.seed,
+        dt: f(scenario.dt),
+        rho: f(scenario.rho.get(options.optimizer)),
+        mu: f(scenario.mu.get(options.optimizer)),
+        neighbour_radius: f(scenario.neighbour_radius),
+        agent_radius: f(scenario.agent_radius),
+        safety_margin: f(scenario.safety_margin),
+        q: arr(&scenario.q),
+        qf: arr(&scenario.qf),
+        r: arr(&scenario.r),
+        u_ref: arr(&scenario.u_ref),
+        goal: arr(&scenario.agents[id as usize].goal),
+        sigma: arr(&scenario.sigma),
+        lower: arr(&scenario.lower),
+        upper: arr(&scenario.upper),
+        // `unsupported` refuses more than proto::OBSTACLES.
+        obstacles: scenario
+            .obstacles
+            .iter()
+            .take(proto::OBSTACLES)
+            .map(|o| [f(o.center[0]), f(o.center[1]), f(o.radius)])
+            .collect(),
     }
-    let (kind, a, b) = match options.optimizer {
-        Optimizer::Mppi => (0u8, scenario.mppi_eta, 0.0),
-        Optimizer::Cem => (1, scenario.elite, 0.0),
-        Optimizer::Tsallis => (2, scenario.tsallis_q, scenario.elite),
-    };
-    p.push(kind);
-    p.push(scenario.quantised as u8);
-    p.extend_from_slice(&options.seed.to_le_bytes());
-    for v in [
-        scenario.dt,
-        scenario.rho.get(options.optimizer),
-        scenario.mu.get(options.optimizer),
-        scenario.neighbour_radius,
-        scenario.agent_radius,
-        scenario.safety_margin,
-        a,
-        b,
-    ] {
-        f(&mut p, v);
-    }
-    let agent = &scenario.agents[id as usize];
-    fs(&mut p, &scenario.q, 3);
-    fs(&mut p, &scenario.qf, 3);
-    fs(&mut p, &scenario.r, 2);
-    fs(&mut p, &scenario.u_ref, 2);
-    fs(&mut p, &agent.goal, 3);
-    fs(&mut p, &scenario.sigma, 2);
-    fs(&mut p, &scenario.lower, 2);
-    fs(&mut p, &scenario.upper, 2);
-    p.push(scenario.obstacles.len() as u8);
-    for o in &scenario.obstacles {
-        fs(&mut p, &o.center, 2);
-        f(&mut p, o.radius);
-    }
-    p
 }
 
 /// Why a scenario cannot run on the firmware agents, if it cannot.
@@ -112,24 +98,27 @@ pub fn unsupported(scenario: &Scenario, options: &RunOptions) -> Option<String> 
     if options.mode != Mode::Distributed {
         return Some("the firmware swarm is distributed only".into());
     }
-    if scenario.samples > FW_SAMPLES || scenario.horizon > FW_HORIZON {
+    let (samples, horizon) = (proto::SAMPLES, proto::HORIZON);
+    if scenario.samples > samples || scenario.horizon > horizon {
         return Some(format!(
-            "the firmware agent takes M <= {FW_SAMPLES}, H <= {FW_HORIZON} (scenario: M = {}, H = {})",
+            "the firmware agent takes M <= {samples}, H <= {horizon} (scenario: M = {}, H = {})",
             scenario.samples, scenario.horizon
         ));
     }
-    if scenario.max_neighbours > FW_NEIGHBOURS || scenario.obstacles.len() > FW_OBSTACLES {
+    let (neighbours, obstacles) = (proto::NEIGHBOURS, proto::OBSTACLES);
+    if scenario.max_neighbours > neighbours || scenario.obstacles.len() > obstacles {
         return Some(format!(
-            "the firmware agent takes at most {FW_NEIGHBOURS} neighbours and {FW_OBSTACLES} obstacles"
+            "the firmware agent takes at most {neighbours} neighbours and {obstacles} obstacles"
         ));
     }
     if scenario.obstacles.iter().any(|o| o.z.is_some()) {
         return Some("the firmware agent takes discs, not cylinders".into());
     }
-    if scenario.agents.len() > FW_GUARD + 1 {
+    if scenario.agents.len() > proto::GUARD + 1 {
         return Some(format!(
-            "the firmware agent's replay guard holds {FW_GUARD} senders: at most {} agents",
-            FW_GUARD + 1
+            "the firmware agent's replay guard holds {} senders: at most {} agents",
+            proto::GUARD,
+            proto::GUARD + 1
         ));
     }
     if scenario.radio.auth || scenario.radio.attack.is_some() {
@@ -149,7 +138,7 @@ pub fn unsupported(scenario: &Scenario, options: &RunOptions) -> Option<String> 
 struct FwAgent {
     child: Child,
     stream: TcpStream,
-    acc: Box<CobsAccumulator<MAX_FRAME>>,
+    acc: Box<CobsAccumulator<{ proto::MAX_FRAME }>>,
     buf: Vec<u8>,
     at: usize,
     id: usize,
@@ -165,20 +154,17 @@ impl Drop for FwAgent {
 }
 
 impl FwAgent {
-    fn send(&mut self, tag: u8, payload: &[u8]) -> Result<(), String> {
-        let mut raw = Vec::with_capacity(payload.len() + 1);
-        raw.push(tag);
-        raw.extend_from_slice(payload);
-        let mut stuffed = vec![0u8; max_cobs_len(raw.len()) + 1];
-        let n =
-            cobs_stuff(&raw, &mut stuffed).map_err(|e| format!("agent {}: COBS: {e}", self.id))?;
+    fn send(&mut self, command: &Command) -> Result<(), String> {
+        let mut frame = vec![0u8; proto::MAX_FRAME];
+        let n = proto::encode(command, &mut frame)
+            .map_err(|e| format!("agent {}: command does not encode: {e}", self.id))?;
         self.stream
-            .write_all(&stuffed[..n])
+            .write_all(&frame[..n])
             .map_err(|e| format!("agent {}: UART write: {e}", self.id))
     }
 
-    /// The next frame from the firmware (tag first).
-    fn next(&mut self) -> Result<Vec<u8>, String> {
+    /// The next frame from the firmware (unstuffed).
+    fn next_frame(&mut self) -> Result<Vec<u8>, String> {
         loop {
             if self.at == self.buf.len() {
                 self.buf.resize(4096, 0);
@@ -206,33 +192,40 @@ impl FwAgent {
             };
             self.at += len - left;
             if let Some(f) = frame.filter(|f| !f.is_empty()) {
-                if f[0] == b'E' {
-                    return Err(format!(
-                        "agent {}: firmware error: {}",
-                        self.id,
-                        String::from_utf8_lossy(&f[1..])
-                    ));
-                }
                 return Ok(f);
             }
         }
     }
 
-    /// The `M` frames up to `D`.
+    /// Reads the next reply into `f` (its frame); a [`Reply::Error`] is an `Err`.
+    fn reply<'f>(&mut self, frame: &'f mut Vec<u8>) -> Result<Reply<'f>, String> {
+        *frame = self.next_frame()?;
+        match proto::decode::<Reply>(frame) {
+            Ok(Reply::Error(why)) => Err(format!("agent {}: firmware error: {why}", self.id)),
+            Ok(reply) => Ok(reply),
+            Err(e) => Err(format!("agent {}: bad reply: {e}", self.id)),
+        }
+    }
+
+    /// The [`Reply::Message`]s up to [`Reply::Done`].
     fn outbox(&mut self) -> Result<Vec<Vec<u8>>, String> {
         let mut out = Vec::new();
+        let mut frame = Vec::new();
         loop {
-            let f = self.next()?;
-            match f[0] {
-                b'M' => out.push(f[1..].to_vec()),
-                b'D' => return Ok(out),
-                t => {
-                    return Err(format!(
-                        "agent {}: unexpected reply {:?}",
-                        self.id, t as char
-                    ))
-                }
+            match self.reply(&mut frame)? {
+                Reply::Message(m) => out.push(m.to_vec()),
+                Reply::Done => return Ok(out),
+                r => return Err(format!("agent {}: unexpected reply {r:?}", self.id)),
             }
+        }
+    }
+
+    /// The [`Reply::Control`] that ends a tick: the control and the frames refused.
+    fn control(&mut self) -> Result<([f32; 2], u32), String> {
+        let mut frame = Vec::new();
+        match self.reply(&mut frame)? {
+            Reply::Control { control, rejected } => Ok((control, rejected)),
+            r => Err(format!("agent {}: expected a control, got {r:?}", self.id)),
         }
     }
 }
@@ -248,7 +241,7 @@ fn start(n: usize, fw: &FirmwareOptions) -> Result<Vec<FwAgent>, String> {
         let log = std::fs::File::create(fw.log_dir.join(format!("agent-{id}.log")))
             .map_err(|e| format!("{}: {e}", fw.log_dir.display()))?;
         let err = log.try_clone().map_err(|e| e.to_string())?;
-        let mut child = Command::new(&fw.qemu)
+        let mut child = process::Command::new(&fw.qemu)
             .args(["-machine", "mps2-an386", "-nographic", "-monitor", "none"])
             .args([
                 "-chardev",
@@ -302,29 +295,33 @@ fn start(n: usize, fw: &FirmwareOptions) -> Result<Vec<FwAgent>, String> {
     Ok(agents)
 }
 
-/// Sends `tag` to every agent, then collects each one's outbox (in agent order): the agents
-/// compute in parallel.
-fn phase(agents: &mut [FwAgent], tag: u8, payload: &[u8]) -> Result<Vec<Vec<Vec<u8>>>, String> {
-    for a in agents.iter_mut() {
-        a.send(tag, payload)?;
-    }
-    agents.iter_mut().map(FwAgent::outbox).collect()
-}
-
-/// The radio exchange: outboxes on the air in agent order, deliveries forwarded as `M`.
+/// The exchange after `phase`: every agent's outbox (collected in agent order: the agents
+/// compute in parallel) on the air in agent order, the deliveries forwarded in delivery order,
+/// then every agent told that the exchange is over and which phase hears it.
 fn exchange(
     radio: &mut Radio,
     agents: &mut [FwAgent],
-    outboxes: Vec<Vec<Vec<u8>>>,
+    phase: Phase,
+    rounds: u16,
     positions: &[[f64; 3]],
 ) -> Result<(), String> {
+    let outboxes = agents
+        .iter_mut()
+        .map(FwAgent::outbox)
+        .collect::<Result<Vec<_>, _>>()?;
     for (from, frames) in outboxes.iter().enumerate() {
         for f in frames {
             radio.send(from, f, positions);
         }
     }
     for (to, f) in radio.deliver_frames() {
-        agents[to].send(b'M', &f)?;
+        agents[to].send(&Command::Message(&f))?;
+    }
+    let heard = phase
+        .next(rounds)
+        .ok_or("a phase that sends is followed by one that hears")?;
+    for a in agents.iter_mut() {
+        a.send(&Command::Exchanged { heard })?;
     }
     Ok(())
 }
@@ -348,7 +345,7 @@ pub fn run(
     let n = scenario.agents.len();
     let mut agents = start(n, fw)?;
     for (id, a) in agents.iter_mut().enumerate() {
-        a.send(b'I', &init_payload(scenario, options, id as u16))?;
+        a.send(&Command::Init(init(scenario, options, id as u16)))?;
     }
     for a in agents.iter_mut() {
         a.outbox()?;
@@ -358,44 +355,25 @@ pub fn run(
     let mut radio = Radio::new(scenario.radio, n, options.seed);
     let mut rejects = 0u64;
     let dt = scenario.dt as f32;
+    let rounds = scenario.admm_rounds.get(options.optimizer).min(u16::MAX as usize) as u16;
     for tick in 0..scenario.ticks {
         let positions: Vec<[f64; 3]> = states.iter().map(position).collect();
         for (a, x) in agents.iter_mut().zip(&states) {
-            let mut p = tick.to_le_bytes().to_vec();
-            for v in x {
-                p.extend_from_slice(&v.to_le_bytes());
+            a.send(&Command::Tick { tick, state: *x })?;
+        }
+        // dss-core's phase order; the agents run the phases, the host moves the bytes.
+        let mut phase = Phase::Begin;
+        while let Some(next) = phase.next(rounds) {
+            phase = next;
+            if phase.awaits_exchange() {
+                exchange(&mut radio, &mut agents, phase, rounds, &positions)?;
             }
-            a.send(b'T', &p)?;
-        }
-        let out = agents
-            .iter_mut()
-            .map(FwAgent::outbox)
-            .collect::<Result<_, _>>()?;
-        exchange(&mut radio, &mut agents, out, &positions)?;
-        for a in agents.iter_mut() {
-            a.send(b'S', &[])?;
-        }
-        for round in 0..scenario.admm_rounds.get(options.optimizer) as u16 {
-            let out = phase(&mut agents, b'L', &round.to_le_bytes())?;
-            exchange(&mut radio, &mut agents, out, &positions)?;
-            let out = phase(&mut agents, b'G', &[])?;
-            exchange(&mut radio, &mut agents, out, &positions)?;
-            for a in agents.iter_mut() {
-                a.send(b'U', &[])?;
-            }
-        }
-        for a in agents.iter_mut() {
-            a.send(b'C', &[])?;
         }
         let mut controls = Vec::with_capacity(n);
         for a in agents.iter_mut() {
-            let f = a.next()?;
-            if f[0] != b'R' || f.len() != 13 {
-                return Err(format!("agent {}: expected a control reply", a.id));
-            }
-            let v = |k: usize| f32::from_le_bytes(f[1 + 4 * k..5 + 4 * k].try_into().unwrap());
-            controls.push([v(0), v(1)]);
-            rejects += u32::from_le_bytes(f[9..13].try_into().unwrap()) as u64;
+            let (control, rejected) = a.control()?;
+            controls.push(control);
+            rejects += rejected as u64;
         }
         let next: Vec<[f32; 3]> = states
             .iter()
@@ -414,8 +392,26 @@ pub fn run(
         states = next;
         progress(tick + 1, scenario.ticks);
     }
+    quit(&mut agents)?;
+    let terminal: f64 = states
+        .iter()
+        .zip(&scenario.agents)
+        .map(|(x, a)| paper_cost::<3, 2, 0>(scenario, &a.goal).terminal(x) as f64)
+        .sum();
+    Ok(metrics.finish(
+        scenario,
+        options,
+        started.elapsed().as_secs_f64(),
+        radio.counters(),
+        rejects,
+        terminal,
+    ))
+}
+
+/// Stops every agent and waits for its QEMU to exit successfully.
+fn quit(agents: &mut [FwAgent]) -> Result<(), String> {
     for a in agents.iter_mut() {
-        a.send(b'Q', &[])?;
+        a.send(&Command::Quit)?;
     }
     for a in agents.iter_mut() {
         a.outbox()?;
@@ -431,19 +427,7 @@ pub fn run(
             }
         }
     }
-    let terminal: f64 = states
-        .iter()
-        .zip(&scenario.agents)
-        .map(|(x, a)| paper_cost::<3, 2, 0>(scenario, &a.goal).terminal(x) as f64)
-        .sum();
-    Ok(metrics.finish(
-        scenario,
-        options,
-        started.elapsed().as_secs_f64(),
-        radio.counters(),
-        rejects,
-        terminal,
-    ))
+    Ok(())
 }
 
 /// Compares two runs' trajectories bit for bit; `None` if identical, else where they part.
@@ -484,33 +468,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn cobs_stuffing_round_trips_through_the_accumulator() {
-        for len in [0usize, 1, 253, 254, 255, 256, 508, 600] {
-            for zeros in [false, true] {
-                let src: Vec<u8> = (0..len)
-                    .map(|k| {
-                        if zeros && k % 97 == 3 {
-                            0
-                        } else {
-                            (k % 255 + 1) as u8
-                        }
-                    })
-                    .collect();
-                let mut stuffed = vec![0u8; max_cobs_len(len) + 1];
-                let n = cobs_stuff(&src, &mut stuffed).unwrap();
-                let stuffed = &stuffed[..n];
-                assert!(stuffed[..stuffed.len() - 1].iter().all(|&b| b != 0));
-                let mut acc = CobsAccumulator::<2048>::new();
-                match acc.feed(stuffed) {
-                    CobsFeed::Frame { frame, .. } => assert_eq!(frame, &src[..], "len {len}"),
-                    CobsFeed::Consumed => assert!(src.is_empty()),
-                    CobsFeed::Error { error, .. } => panic!("len {len}: {error:?}"),
-                }
-            }
-        }
-    }
-
-    #[test]
     fn quick_swap_fits_the_firmware_agent_but_not_the_quadcopter() {
         // The default carries the unicycle's method keys, which the firmware agent refuses; it
         // takes the method as published.
@@ -524,7 +481,12 @@ mod tests {
         assert!(unsupported(&s, &o).is_some_and(|why| why.contains("plan_dt")));
         s.as_published();
         assert_eq!(unsupported(&s, &o), None);
-        // 6 u16, 2 u8, u64, 8 f32, 19 f32, count, 1 obstacle of 3 f32.
-        assert_eq!(init_payload(&s, &o, 0).len(), 12 + 2 + 8 + 32 + 76 + 1 + 12);
+        // The firmware agent is configured as the thread swarm's agent is.
+        let init = init(&s, &o, 1);
+        assert_eq!(
+            init.agent_config(),
+            crate::swarm::agent_config::<2>(&s, o.optimizer, 1)
+        );
+        assert_eq!(init.obstacles.len(), s.obstacles.len());
     }
 }
