@@ -418,7 +418,11 @@ impl<S: Scalar> TickDriver<S> {
     }
 
     // Not inlined: one copy of the phase bodies whatever steps through them (flash on a
-    // microcontroller).
+    // microcontroller). Each phase's work runs `apart`, in a frame of its own, so that `run`'s
+    // frame stays small: the local update's rollouts are the deepest calls of a tick (on a
+    // microcontroller, the stack's peak), and under them sit only `run` and the local update's
+    // own frame, not the locals of the other phases (an outgoing message holds up to two blocks
+    // of N values, the global and dual updates their trajectories).
     #[inline(never)]
     fn run<
         D,
@@ -442,64 +446,64 @@ impl<S: Scalar> TickDriver<S> {
     {
         link.before(phase).map_err(TickError::Link)?;
         let encoding = link.encoding();
+        let seed = self.seed;
+        let report = &mut self.report;
         match phase {
             // `begin` runs it; a driver never has it as its next phase.
             Phase::Begin => {}
             Phase::StateOut => {
-                let m = agent
-                    .state_message::<N>(encoding)
-                    .map_err(TickError::Outbox)?;
-                self.send(link, &m)?;
+                apart(|| {
+                    let m = agent
+                        .state_message::<N>(encoding)
+                        .map_err(TickError::Outbox)?;
+                    link.send(&m).map_err(TickError::Link)
+                })?;
+                report.sent += 1;
             }
             Phase::HearStates | Phase::HearCopies { .. } | Phase::HearGlobals { .. } => {
-                link.drain(agent).map_err(TickError::Link)?;
+                apart(|| link.drain(agent)).map_err(TickError::Link)?;
             }
             Phase::SelectNeighbours => {
-                agent.select_neighbours();
-                self.report.neighbours = agent.neighbours().count();
+                report.neighbours = apart(|| {
+                    agent.select_neighbours();
+                    agent.neighbours().count()
+                });
             }
             Phase::Local { round } => {
-                self.report.local = Some(agent.local_update(round, self.seed));
+                report.local = Some(apart(|| agent.local_update(round, seed)));
             }
             Phase::CopiesOut { .. } => {
                 // By index: a copy message takes the agent mutably (its sequence number).
-                for k in 0..self.report.neighbours {
+                for k in 0..report.neighbours {
                     let Some(j) = agent.neighbours().nth(k) else {
                         break;
                     };
-                    let m = agent
-                        .copy_message::<N>(j, encoding)
-                        .map_err(TickError::Outbox)?;
-                    if let Some(m) = m {
-                        self.send(link, &m)?;
-                    }
+                    let sent = apart(|| match agent.copy_message::<N>(j, encoding) {
+                        Ok(Some(m)) => link.send(&m).map(|()| true).map_err(TickError::Link),
+                        Ok(None) => Ok(false),
+                        Err(e) => Err(TickError::Outbox(e)),
+                    })?;
+                    report.sent += sent as u32;
                 }
             }
             Phase::Global { .. } => {
-                self.report.copies = agent.global_update().1;
+                report.copies = apart(|| agent.global_update().1);
             }
             Phase::GlobalOut { .. } => {
-                let m = agent
-                    .global_message::<N>(encoding)
-                    .map_err(TickError::Outbox)?;
-                self.send(link, &m)?;
+                apart(|| {
+                    let m = agent
+                        .global_message::<N>(encoding)
+                        .map_err(TickError::Outbox)?;
+                    link.send(&m).map_err(TickError::Link)
+                })?;
+                report.sent += 1;
             }
             Phase::Dual { .. } => {
-                self.report.residual = Some(agent.dual_update());
+                report.residual = Some(apart(|| agent.dual_update()));
             }
             Phase::Control => {}
         }
         link.after(phase, &self.report).map_err(TickError::Link)
-    }
-
-    fn send<L: Link<N>, const N: usize>(
-        &mut self,
-        link: &mut L,
-        msg: &Message<N>,
-    ) -> Result<(), TickError<L::Error>> {
-        link.send(msg).map_err(TickError::Link)?;
-        self.report.sent += 1;
-        Ok(())
     }
 
     /// Steps until a phase that awaits an exchange ([`Phase::awaits_exchange`]) or
@@ -559,6 +563,14 @@ impl<S: Scalar> TickDriver<S> {
         while self.step(agent, link)? != Phase::Control {}
         Ok(agent.control())
     }
+}
+
+/// Runs `f` in a stack frame of its own: every closure is its own instance of `apart`, never
+/// inlined into its caller, so that the closure's locals do not take room in the caller's frame
+/// (see `TickDriver::run`).
+#[inline(never)]
+fn apart<R>(f: impl FnOnce() -> R) -> R {
+    f()
 }
 
 #[cfg(test)]
