@@ -1,7 +1,7 @@
 //! Picks the board of a bare-target build and its memory layout: copies `memory/<board>.x` to
 //! `OUT_DIR/memory.x` (where the runtime's `link.x` finds it), passes the linker scripts, and
 //! sets `cfg(board = "...")`. Sets `cfg(fw_scalar = "f32" | "fix32")`, the firmware's number
-//! type (`FirmwareScalar` in src/lib.rs): `Fix32` on the Cortex-M0 (no FPU), `f32` on the other
+//! type (`FirmwareScalar` in src/scalar.rs): `Fix32` on the Cortex-M0 (no FPU), `f32` on the other
 //! targets and the host; features `float` and `fixed-point` override it, and with both on
 //! `fixed-point` wins (features stay additive: Fix32 runs on every target, FPU or not). Host
 //! builds get no board.
