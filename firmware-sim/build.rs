@@ -50,4 +50,8 @@ fn main() {
         println!("cargo:rustc-link-arg-bins=-Tmemory.x");
     }
     println!("cargo:rustc-link-arg-bins=-Tlink.x");
+    if env::var_os("CARGO_FEATURE_DEFMT").is_some() {
+        // defmt's string table (its build script puts defmt.x on the link path).
+        println!("cargo:rustc-link-arg-bins=-Tdefmt.x");
+    }
 }

@@ -11,6 +11,9 @@
 //! applied with the dynamics, one line printed per tick. The board (console, UART, instruction counter, stack paint) is the [`Board`]
 //! trait; the drivers live in the binary (`src/main.rs`), one per QEMU machine.
 //!
+//! With feature `defmt`, the bare targets also log the banner, every tick and any error through
+//! defmt (the binary's global logger writes its frames to semihosting stderr); see `log`.
+//!
 //! Two builds: the default one runs the reference solve and a [`ReferenceAgent`] (M = 64,
 //! H = 20, up to K = 4 neighbours); feature `paper-size` runs a [`PaperAgent`] (M = 1024,
 //! H = 30, K = 8) for the footprint and cost figures. Both end with a tick against K phantom
@@ -44,6 +47,7 @@ mod agent;
 mod board;
 mod console;
 mod link;
+mod log;
 mod phantoms;
 mod program;
 mod reference;

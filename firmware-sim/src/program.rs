@@ -7,6 +7,7 @@ use crate::agent::{
 use crate::board::{Board, Meter, StackPeak};
 use crate::console::{say, Fixed};
 use crate::link::Port;
+use crate::log;
 use crate::phantoms::Phantoms;
 use crate::scalar::{c, FwScalar};
 #[cfg(not(feature = "paper-size"))]
@@ -167,6 +168,13 @@ fn control_loop<S: FwScalar, B: Board>(
         let mut phantoms = (tick == variant::LONE_TICKS).then(|| Phantoms::around(&x));
         let r = control_tick(board, agent, &mut port, tick, &x, phantoms.as_mut())?;
         x = Unicycle.step(&x, &r.control, dt);
+        log::info!(
+            "tick {=u32} neighbours={=usize} v={=f32} omega={=f32}",
+            tick,
+            r.neighbours,
+            r.control[0].to_f32(),
+            r.control[1].to_f32()
+        );
         say(
             board,
             format_args!(
@@ -232,22 +240,31 @@ pub fn run<S: FwScalar, B: Board>(
             S::NAME,
         ),
     );
+    log::info!(
+        "dss firmware {=str}: {=str} agent in {=str}",
+        target,
+        variant::NAME,
+        S::NAME
+    );
     let mut peak = StackPeak(None);
     #[cfg(not(feature = "paper-size"))]
     {
         if let Err(Failure(what)) = reference_solve::<S, B>(board) {
+            log::error!("error {=str}", what);
             say(board, format_args!("error {what}\n"));
             return 1;
         }
         peak.phase(board, "reference-solve");
     }
     if let Err(Failure(what)) = control_loop::<S, B>(board, agent, &mut peak) {
+        log::error!("error {=str}", what);
         say(board, format_args!("error {what}\n"));
         return 1;
     }
     if let Some(bytes) = peak.0 {
         say(board, format_args!("measure stack-high-water {bytes}\n"));
     }
+    log::info!("done");
     say(board, format_args!("done\n"));
     0
 }

@@ -215,6 +215,7 @@ pub fn run_swarm<B: Board>(
             0
         }
         Err(why) => {
+            crate::log::error!("swarm agent: {=str}", why);
             tx.reply(board, &Reply::Error(why));
             1
         }

@@ -3,6 +3,9 @@
 
 mod semihosting;
 
+#[cfg(feature = "defmt")]
+mod defmt_logger;
+
 #[cfg(any(board = "an386", board = "an385"))]
 #[path = "mps2.rs"]
 mod board;

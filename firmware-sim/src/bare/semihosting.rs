@@ -67,6 +67,28 @@ pub fn print(text: &str) {
     unsafe { call(SYS_WRITE, block.as_ptr() as usize) };
 }
 
+/// The host's stderr (`:tt` opened for appending), for defmt's frames; `usize::MAX` until
+/// opened.
+#[cfg(feature = "defmt")]
+static STDERR: AtomicUsize = AtomicUsize::new(usize::MAX);
+
+/// Writes `bytes` to the host's stderr (defmt's frames; the console stays on stdout).
+#[cfg(feature = "defmt")]
+pub fn write_stderr(bytes: &[u8]) {
+    let mut h = STDERR.load(Ordering::Relaxed);
+    if h == usize::MAX {
+        let name = b":tt\0";
+        // Mode 8 is "a": stderr.
+        let block = [name.as_ptr() as usize, 8, name.len() - 1];
+        // SAFETY: SYS_OPEN reads the three-word block and the name it points to.
+        h = unsafe { call(SYS_OPEN, block.as_ptr() as usize) };
+        STDERR.store(h, Ordering::Relaxed);
+    }
+    let block = [h, bytes.as_ptr() as usize, bytes.len()];
+    // SAFETY: SYS_WRITE reads the block and `bytes.len()` bytes of `bytes`.
+    unsafe { call(SYS_WRITE, block.as_ptr() as usize) };
+}
+
 /// Ends the QEMU run with exit status `code`.
 pub fn exit(code: i32) -> ! {
     let block = [ADP_STOPPED_APPLICATION_EXIT, code as usize];
