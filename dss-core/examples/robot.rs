@@ -85,9 +85,11 @@ fn robot(id: u16, goal: [f32; 2]) -> Robot {
     ss.shape = Shape::tsallis_default();
     ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
     let goal = [goal[0], goal[1], 0.0];
-    let cost = TrackingCost::new([0.8, 0.8, 0.0], [10.0, 10.0, 0.0], [0.1, 0.05], goal);
+    let mut cost = TrackingCost::new([0.8, 0.8, 0.0], [10.0, 10.0, 0.0], [0.1, 0.05], goal);
+    cost.agent_radius = 0.1;
     let mut config = AgentConfig::new(id, ss, 0.02);
     config.rounds = 10;
+    config.seed = 1;
     Agent::new(Unicycle, cost, config).expect("a valid configuration")
 }
 
@@ -108,7 +110,7 @@ fn main() {
             std::thread::spawn(move || {
                 let mut robot = robot(me as u16, [-x[0], x[1]]);
                 let mut link = RadioLink(radio);
-                let mut driver = TickDriver::new(1); // seed 1
+                let mut driver = TickDriver::new();
                 let mut path = vec![x];
                 for tick in 0..400 {
                     // Once per control period: plan with the neighbours, apply the control.

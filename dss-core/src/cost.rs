@@ -346,7 +346,8 @@ pub struct TrackingCost<S, const NX: usize, const NU: usize, const NO: usize> {
     pub x_ref: [S; NX],
     /// Reference control (zero in the paper).
     pub u_ref: [S; NU],
-    /// Radius of the robot in metres, for collision checks.
+    /// Radius of the robot in metres, for its collision checks with obstacles and, in an
+    /// [`Agent`](crate::Agent) or a [`JointMpc`](crate::JointMpc), with the other robots.
     pub agent_radius: S,
     obstacles: Vec<Obstacle<S>, NO>,
 }

@@ -315,7 +315,6 @@ impl<S> TickReport<S> {
 /// Steps one agent through its ticks (see the [module docs](self)).
 #[derive(Clone, Debug)]
 pub struct TickDriver<S> {
-    seed: u64,
     /// The phase to run next; `None` between ticks.
     next: Option<Phase>,
     rounds: u16,
@@ -323,11 +322,17 @@ pub struct TickDriver<S> {
     report: TickReport<S>,
 }
 
+impl<S: Scalar> Default for TickDriver<S> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl<S: Scalar> TickDriver<S> {
-    /// A driver that keys the local updates' noise by `seed`.
-    pub const fn new(seed: u64) -> Self {
+    /// A driver between ticks (the local updates' noise is keyed by the agent's
+    /// [`AgentConfig::seed`](crate::AgentConfig)).
+    pub const fn new() -> Self {
         TickDriver {
-            seed,
             next: None,
             rounds: 0,
             id: 0,
@@ -446,7 +451,6 @@ impl<S: Scalar> TickDriver<S> {
     {
         link.before(phase).map_err(TickError::Link)?;
         let encoding = link.encoding();
-        let seed = self.seed;
         let report = &mut self.report;
         match phase {
             // `begin` runs it; a driver never has it as its next phase.
@@ -470,7 +474,7 @@ impl<S: Scalar> TickDriver<S> {
                 });
             }
             Phase::Local { round } => {
-                report.local = Some(apart(|| agent.local_update(round, seed)));
+                report.local = Some(apart(|| agent.local_update(round)));
             }
             Phase::CopiesOut { .. } => {
                 // By index: a copy message takes the agent mutably (its sequence number).

@@ -207,7 +207,7 @@ fn run_dss_with(
         .map(|(i, goal)| {
             let mut config = AgentConfig::new(i as u16, ss_config(), DT);
             config.rounds = rounds;
-            config.agent_radius = RADIUS;
+            config.seed = seed;
             Agent::new(Unicycle, cost(*goal), config).expect("valid agent")
         })
         .collect();
@@ -219,7 +219,7 @@ fn run_dss_with(
         Delivery::Direct => Encoding::Plain,
         Delivery::Radio { encoding, .. } => encoding,
     };
-    let mut drivers = vec![TickDriver::<f32>::new(seed); agents.len()];
+    let mut drivers = vec![TickDriver::<f32>::new(); agents.len()];
     let mut links: Vec<TestLink> = agents.iter().map(|_| TestLink::new(encoding)).collect();
     let mut x: Vec<[f32; 3]> = starts.to_vec();
     let mut positions = vec![x.clone()];
@@ -501,12 +501,16 @@ fn copies_age_out_after_max_age_ticks() {
     let mut a = {
         let mut config = AgentConfig::new(0, ss_config(), DT);
         config.max_age = 2;
+        config.seed = 1;
         UnicycleAgent::new(Unicycle, cost([3.0, 0.0]), config).unwrap()
     };
     let mut b = UnicycleAgent::new(
         Unicycle,
         cost([0.0, 0.0]),
-        AgentConfig::new(1, ss_config(), DT),
+        AgentConfig {
+            seed: 1,
+            ..AgentConfig::new(1, ss_config(), DT)
+        },
     )
     .unwrap();
     let (xa, xb) = ([0.0f32, 0.0, 0.0], [1.0f32, 0.0, core::f32::consts::PI]);
@@ -515,7 +519,7 @@ fn copies_age_out_after_max_age_ticks() {
     b.begin_tick(0, &xb).unwrap();
     b.hear_state(0, &xa).unwrap();
     b.select_neighbours();
-    b.local_update(0, 1).unwrap();
+    b.local_update(0).unwrap();
     let (x0, u) = b.copy(0).expect("a is b's neighbour");
     a.hear_copy(1, &x0, u).unwrap();
     assert_eq!(a.global_update().1, 1, "the fresh copy enters the mean");
@@ -523,7 +527,7 @@ fn copies_age_out_after_max_age_ticks() {
     for (tick, expected) in [(1, 1), (2, 1), (3, 0), (4, 0)] {
         a.begin_tick(tick, &xa).unwrap();
         a.select_neighbours();
-        a.local_update(0, 1).unwrap();
+        a.local_update(0).unwrap();
         assert_eq!(a.global_update().1, expected, "tick {tick}");
         assert!(a.control().iter().all(|v| v.is_finite()));
     }
@@ -535,6 +539,7 @@ fn a_neighbour_gone_silent_is_an_obstacle_at_its_last_heard_position() {
     let mut config = AgentConfig::new(0, ss_config(), DT);
     config.max_age = 2;
     config.silent_hold = 50;
+    config.seed = 7;
     let mut a = UnicycleAgent::new(Unicycle, cost([3.0, 0.0]), config).unwrap();
     let xb = [1.0f32, 0.0, core::f32::consts::PI];
     let mut x = [0.0f32, 0.0, 0.0];
@@ -557,7 +562,7 @@ fn a_neighbour_gone_silent_is_an_obstacle_at_its_last_heard_position() {
         }
         if tick <= 50 {
             for round in 0..ROUNDS as u16 {
-                a.local_update(round, 7).unwrap();
+                a.local_update(round).unwrap();
                 a.global_update();
                 a.dual_update();
             }
@@ -639,7 +644,7 @@ fn tick_driver_calls_out_of_order_are_errors_not_reruns() {
     };
     let (mut a, mut b) = (new(0), new(1));
     let mut link = TestLink::new(Encoding::Plain);
-    let mut d = TickDriver::<f32>::new(1);
+    let mut d = TickDriver::<f32>::new();
     assert_eq!(d.step(&mut a, &mut link), Err(TickError::Idle));
     assert_eq!(
         d.begin(&mut a, &mut link, 0, &[f32::NAN, 0.0, 0.0]),

@@ -37,6 +37,7 @@ fn config(id: u16, horizon: usize) -> AgentConfig<f32, 2> {
     ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
     let mut config = AgentConfig::new(id, ss, 0.02);
     config.rounds = 2;
+    config.seed = 5;
     config
 }
 
@@ -62,8 +63,8 @@ fn run_pair(a: &mut TestAgent, b: &mut TestAgent, ticks: u32) -> Vec<u32> {
         a.select_neighbours();
         b.select_neighbours();
         for round in 0..a.config().rounds as u16 {
-            a.local_update(round, 5).unwrap();
-            b.local_update(round, 5).unwrap();
+            a.local_update(round).unwrap();
+            b.local_update(round).unwrap();
             let ca = a.copy_message::<N>(b.id(), Encoding::Plain).unwrap();
             let cb = b.copy_message::<N>(a.id(), Encoding::Plain).unwrap();
             if let Some(m) = &ca {
@@ -194,7 +195,7 @@ fn poke(a: &mut TestAgent) {
     }
     let _ = a.hear_state(3, &[0.0, 0.0, 0.0]);
     a.select_neighbours();
-    let _ = a.local_update(0, 1);
+    let _ = a.local_update(0);
     let _ = a.copy_message::<N>(3, Encoding::Plain);
     let _ = a.hear_copy(3, &[0.0; 3], &[]);
     a.global_update();
@@ -279,9 +280,11 @@ fn select_neighbours_keeps_each_copy_plan() {
             c.rounds = 2;
             c.neighbour_radius = 1.6;
             c.max_neighbours = 3;
+            c.seed = 3;
             let a = angle(i);
             let goal = [-1.5 * a.cos(), -1.5 * a.sin(), 0.0];
-            let cost = TrackingCost::new([0.8, 0.8, 0.0], [10.0, 10.0, 0.0], [0.1, 0.05], goal);
+            let mut cost = TrackingCost::new([0.8, 0.8, 0.0], [10.0, 10.0, 0.0], [0.1, 0.05], goal);
+            cost.agent_radius = 0.1;
             Agent::new(Unicycle, cost, c).unwrap()
         })
         .collect();
@@ -332,7 +335,7 @@ fn select_neighbours_keeps_each_copy_plan() {
         for round in 0..2u16 {
             let mut copies = Vec::new();
             for a in agents.iter_mut() {
-                a.local_update(round, 3).unwrap();
+                a.local_update(round).unwrap();
                 for j in a.neighbours().collect::<Vec<_>>() {
                     copies.extend(a.copy_message::<N>(j, Encoding::Plain).unwrap());
                 }

@@ -12,13 +12,18 @@ type Small = Agent<f32, Unicycle, 3, 2, 0, 4, H, 8>;
 
 fn agent(id: u16) -> Small {
     let ss = SsConfig::new(8, H, 1, [0.8, 0.8]);
-    let cost = TrackingCost::new(
+    let mut cost = TrackingCost::new(
         [0.8, 0.8, 0.0],
         [10.0, 10.0, 0.0],
         [0.1, 0.05],
         [1.0, 0.0, 0.0],
     );
-    Small::new(Unicycle, cost, AgentConfig::new(id, ss, 0.02)).unwrap()
+    cost.agent_radius = 0.1;
+    let config = AgentConfig {
+        seed: 1,
+        ..AgentConfig::new(id, ss, 0.02)
+    };
+    Small::new(Unicycle, cost, config).unwrap()
 }
 
 #[test]
@@ -41,7 +46,7 @@ fn copies_near_f32_max_give_a_finite_global_that_encodes() {
     assert_eq!(decode::<N>(&buf[..n]).unwrap(), msg);
     // The rest of the round runs and the plan stays finite.
     a.select_neighbours();
-    a.local_update(0, 1).unwrap();
+    a.local_update(0).unwrap();
     let _ = a.dual_update();
     assert!(a.plan().iter().flatten().all(|u| u.is_finite()));
 }

@@ -16,6 +16,7 @@ fn agent(ticks_per_step: u32) -> Result<Lone, ConfigError> {
     let mut config = AgentConfig::new(0, ss, 0.1);
     config.rounds = 1;
     config.ticks_per_step = ticks_per_step;
+    config.seed = 7;
     let cost = TrackingCost::new(
         [0.8, 0.8, 0.0],
         [10.0, 10.0, 0.0],
@@ -34,7 +35,7 @@ fn the_plan_shifts_once_per_planning_step() {
     let mut a = agent(3).unwrap();
     let x = [0.0f32; 3];
     a.begin_tick(0, &x).unwrap();
-    a.local_update(0, 7).unwrap();
+    a.local_update(0).unwrap();
     let solved = plan(&a);
     // Ticks 1 and 2 are inside the first planning step: no shift.
     a.begin_tick(1, &x).unwrap();
@@ -51,7 +52,7 @@ fn one_tick_per_step_shifts_every_tick() {
     let mut a = agent(1).unwrap();
     let x = [0.0f32; 3];
     a.begin_tick(0, &x).unwrap();
-    a.local_update(0, 7).unwrap();
+    a.local_update(0).unwrap();
     let solved = plan(&a);
     a.begin_tick(1, &x).unwrap();
     assert_eq!(plan(&a)[..H - 1], solved[1..]);

@@ -18,14 +18,16 @@ fn agent(id: u16, goal: [f32; 2]) -> SmallAgent {
     let mut ss = SsConfig::new(M, H, 1, [0.8, 0.8]);
     ss.shape = Shape::tsallis_default();
     ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
-    let cost = TrackingCost::new(
+    let mut cost = TrackingCost::new(
         [0.8, 0.8, 0.0],
         [10.0, 10.0, 0.0],
         [0.1, 0.05],
         [goal[0], goal[1], 0.0],
     );
+    cost.agent_radius = 0.1;
     let mut config = AgentConfig::new(id, ss, 0.02);
     config.rounds = 2;
+    config.seed = 1;
     Agent::new(Unicycle, cost, config).unwrap()
 }
 
@@ -51,8 +53,8 @@ fn tick(
     a.select_neighbours();
     b.select_neighbours();
     for round in 0..2u16 {
-        let _ = a.local_update(round, 1);
-        let _ = b.local_update(round, 1);
+        let _ = a.local_update(round);
+        let _ = b.local_update(round);
         let ca = a.copy_message::<N>(1, Encoding::Plain).unwrap().unwrap();
         let cb = b.copy_message::<N>(0, Encoding::Plain).unwrap().unwrap();
         assert_eq!(b.receive_guarded(&ca, gb), Ok(()));

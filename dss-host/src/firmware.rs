@@ -355,7 +355,10 @@ pub fn run(
     let mut radio = Radio::new(scenario.radio, n, options.seed);
     let mut rejects = 0u64;
     let dt = scenario.dt as f32;
-    let rounds = scenario.admm_rounds.get(options.optimizer).min(u16::MAX as usize) as u16;
+    let rounds = scenario
+        .admm_rounds
+        .get(options.optimizer)
+        .min(u16::MAX as usize) as u16;
     for tick in 0..scenario.ticks {
         let positions: Vec<[f64; 3]> = states.iter().map(position).collect();
         for (a, x) in agents.iter_mut().zip(&states) {
@@ -485,7 +488,7 @@ mod tests {
         let init = init(&s, &o, 1);
         assert_eq!(
             init.agent_config(),
-            crate::swarm::agent_config::<2>(&s, o.optimizer, 1)
+            crate::swarm::agent_config::<2>(&s, o.optimizer, 1, o.seed)
         );
         assert_eq!(init.obstacles.len(), s.obstacles.len());
     }

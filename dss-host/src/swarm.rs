@@ -205,6 +205,7 @@ pub(crate) fn agent_config<const NU: usize>(
     scenario: &Scenario,
     optimizer: Optimizer,
     i: usize,
+    seed: u64,
 ) -> AgentConfig<f32, NU> {
     let mut config = AgentConfig::new(
         i as u16,
@@ -219,10 +220,10 @@ pub(crate) fn agent_config<const NU: usize>(
     config.rho = scenario.rho.get(optimizer) as f32;
     config.mu = scenario.mu.get(optimizer) as f32;
     config.neighbour_radius = scenario.neighbour_radius as f32;
-    config.agent_radius = scenario.agent_radius as f32;
     config.safety_margin = scenario.safety_margin as f32;
     config.max_neighbours = scenario.max_neighbours;
     config.silent_hold = scenario.silent_hold;
+    config.seed = seed;
     config
 }
 
@@ -235,7 +236,7 @@ where
     D: Dynamics<f32, NX, NU> + Clone,
 {
     let scenario = world.scenario;
-    let config = agent_config(scenario, world.options.optimizer, i);
+    let config = agent_config(scenario, world.options.optimizer, i, world.options.seed);
     let cost = tracking_cost(scenario, &scenario.agents[i].goal);
     let agent = Agent::new(world.dynamics.clone(), cost, config)
         .expect("a validated scenario gives a valid agent");
@@ -265,7 +266,7 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
     {
         Station {
             agent: new_agent(world, i),
-            driver: TickDriver::new(world.options.seed),
+            driver: TickDriver::new(),
             guard: Box::default(),
             outbox: Vec::new(),
             counters: InboxCounters::default(),

@@ -166,7 +166,7 @@ impl Init {
         agent.rho = self.rho;
         agent.mu = self.mu;
         agent.neighbour_radius = self.neighbour_radius;
-        agent.agent_radius = self.agent_radius;
+        agent.seed = self.seed;
         agent.safety_margin = self.safety_margin;
         agent.max_neighbours = self.max_neighbours as usize;
         agent.silent_hold = self.silent_hold;

@@ -34,6 +34,7 @@ pub fn unicycle_config<S: Scalar, const H: usize, const M: usize>() -> dss_core:
     ss.bounds = Some(ControlBounds::symmetric([c(1.5), c(3.0)]));
     let mut config = dss_core::AgentConfig::new(1, ss, c(DT as f64));
     config.rounds = ROUNDS;
+    config.seed = AGENT_SEED;
     config
 }
 

@@ -1,9 +1,7 @@
 //! The firmware program: the reference solve, then the agent's control loop, one line printed
 //! per step.
 
-use crate::agent::{
-    configure_agent, variant, FirmwareAgent, AGENT_SEED, DT, PHANTOMS, ROUNDS, SS_ITERATIONS,
-};
+use crate::agent::{configure_agent, variant, FirmwareAgent, DT, PHANTOMS, ROUNDS, SS_ITERATIONS};
 use crate::board::{Board, Meter, StackPeak};
 use crate::console::{say, Fixed};
 use crate::link::Port;
@@ -46,7 +44,7 @@ fn control_tick<S: FwScalar, B: Board>(
     mut phantoms: Option<&mut Phantoms>,
 ) -> Result<TickReport<S>, Failure> {
     let (mut whole, mut rounds, mut local) = (Meter::default(), Meter::default(), Meter::default());
-    let mut driver = TickDriver::<S>::new(AGENT_SEED);
+    let mut driver = TickDriver::<S>::new();
     whole.start(board);
     driver
         .begin(agent, &mut port.on(board), tick, x)

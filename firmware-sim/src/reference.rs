@@ -14,14 +14,16 @@ pub const SAMPLES: usize = 1024;
 /// The reference problem's solver type: unicycle controls, one block.
 pub type ReferenceSolver<S> = Solver<S, 2, 1, HORIZON, SAMPLES>;
 
-/// The paper's unicycle tracking cost towards (3, 0), without obstacles.
+/// The paper's unicycle tracking cost towards (3, 0), agent radius 0.1 m, without obstacles.
 pub(crate) fn unicycle_cost<S: Scalar>() -> TrackingCost<S, 3, 2, 1> {
-    TrackingCost::new(
+    let mut cost = TrackingCost::new(
         [c(0.8), c(0.8), c(0.0)],
         [c(10.0), c(10.0), c(0.0)],
         [c(0.1), c(0.05)],
         [c(3.0), c(0.0), c(0.0)],
-    )
+    );
+    cost.agent_radius = c(0.1);
+    cost
 }
 
 /// Solves the reference problem (a unicycle at the origin, goal (3, 0), a disc obstacle at
@@ -31,7 +33,6 @@ pub fn solve_reference<S: Scalar>(
     solver: &mut ReferenceSolver<S>,
 ) -> Result<(), dss_core::SolveError> {
     let mut cost = unicycle_cost::<S>();
-    cost.agent_radius = c(0.1);
     // Capacity 1 holds the one obstacle.
     let _ = cost.add_obstacle(Obstacle::Circle {
         center: [c(1.5), c(0.05)],

@@ -240,7 +240,7 @@ fn serve<B: Board>(
         .reset(init.cost(), init.agent_config())
         .map_err(|_| "agent config")?;
     tx.reply(board, &Reply::Done);
-    let mut driver = TickDriver::<f32>::new(init.seed);
+    let mut driver = TickDriver::<f32>::new();
     let mut hearing = Hearing {
         guard: ReplayGuard::new(),
         rejected: 0,

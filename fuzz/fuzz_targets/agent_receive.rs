@@ -9,7 +9,7 @@
 //! |---|---|---|
 //! | 0 | every agent `begin_tick(tick + d)` | `d`, then per agent 3 `i8` (state / 8), or with the flag 3 raw `f32` LE |
 //! | 1 | `select_neighbours` | |
-//! | 2 | `local_update(round, seed)` | `round`, `seed` |
+//! | 2 | `local_update(round)` | `round` |
 //! | 3 | `global_update` | |
 //! | 4 | `dual_update`, `control` | |
 //! | 5 | bytes to `msg::decode`, the message (if any) to `receive` | `len` (u16 LE), `len` bytes; with the flag a valid CRC-32 is appended first |
@@ -61,6 +61,7 @@ fn agent<S: Scalar>(id: u16) -> Unit<S> {
     let mut config = AgentConfig::new(id, ss, f(0.02));
     config.rounds = 2;
     config.max_age = 1;
+    config.seed = 1;
     Agent::new(Unicycle, cost, config).expect("a valid agent")
 }
 
@@ -93,7 +94,7 @@ impl<'a> Input<'a> {
 trait Node {
     fn begin(&mut self, tick: u32, x: [f32; 3]);
     fn select(&mut self);
-    fn local(&mut self, round: u16, seed: u64);
+    fn local(&mut self, round: u16);
     fn global(&mut self);
     fn dual(&mut self);
     fn receive(&mut self, msg: &Message<N>);
@@ -110,8 +111,8 @@ impl<S: Scalar> Node for Unit<S> {
     fn select(&mut self) {
         self.select_neighbours();
     }
-    fn local(&mut self, round: u16, seed: u64) {
-        let _ = self.local_update(round, seed);
+    fn local(&mut self, round: u16) {
+        let _ = self.local_update(round);
     }
     fn global(&mut self) {
         let _ = self.global_update();
@@ -213,8 +214,8 @@ fuzz_target!(|data: &[u8]| {
             }
             1 => agents[k].select(),
             2 => {
-                let (round, seed) = (input.byte() as u16, input.byte() as u64);
-                agents[k].local(round, seed);
+                let round = input.byte() as u16;
+                agents[k].local(round);
             }
             3 => agents[k].global(),
             4 => agents[k].dual(),

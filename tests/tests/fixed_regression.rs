@@ -233,7 +233,7 @@ fn swap<S: Scalar>(seed: u64) -> SwarmOutcome {
             ss.bounds = Some(ControlBounds::symmetric([f(1.5), f(3.0)]));
             let mut config = AgentConfig::new(i as u16, ss, dt);
             config.rounds = ROUNDS;
-            config.agent_radius = f(RADIUS);
+            config.seed = seed;
             let mut cost = TrackingCost::new(
                 [f(0.8), f(0.8), S::ZERO],
                 [f(10.0), f(10.0), S::ZERO],
@@ -273,7 +273,7 @@ fn swap<S: Scalar>(seed: u64) -> SwarmOutcome {
         }
         for round in 0..ROUNDS as u16 {
             for a in agents.iter_mut() {
-                a.local_update(round, seed).expect("finite");
+                a.local_update(round).expect("finite");
             }
             let mut copies = Vec::new();
             for (i, a) in agents.iter().enumerate() {

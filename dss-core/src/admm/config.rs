@@ -24,13 +24,14 @@ pub struct AgentConfig<S, const NU: usize> {
     /// Most neighbours to keep (the nearest), at most `B - 1` (default: `B - 1`, written as
     /// `usize::MAX`).
     pub max_neighbours: usize,
-    /// Radius of every agent in metres: two agents collide when their centres come closer than
-    /// twice this, checked continuously over each step.
-    pub agent_radius: S,
     /// Extra clearance in metres the planner keeps between agents on top of the two radii
     /// (default 0.05): executed motion differs a little from the agreed plans, and a plan that
-    /// grazes its neighbour at exactly `2 * agent_radius` collides in practice.
+    /// grazes its neighbour at exactly twice the radius collides in practice. The radius of every
+    /// agent is the cost's [`agent_radius`](crate::TrackingCost::agent_radius).
     pub safety_margin: S,
+    /// Seed of the sampling noise (default 0): with the agent id, the tick and the round it keys
+    /// the noise of every [`Agent::local_update`](crate::Agent::local_update).
+    pub seed: u64,
     /// Ticks a received copy or global stays usable when no newer one arrives (default 2).
     pub max_age: u32,
     /// Ticks a neighbour that fell silent (no state heard for more than `max_age` ticks) stays
@@ -61,7 +62,7 @@ pub struct AgentConfig<S, const NU: usize> {
 
 impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
     /// A configuration with the paper's unicycle values for the ADMM part: 50 rounds,
-    /// rho = mu = 0.2, delta = 2 m, agent radius 0.1 m, max age 2 ticks.
+    /// rho = mu = 0.2, delta = 2 m, max age 2 ticks; seed 0.
     pub fn new(id: u16, ss: SsConfig<S, NU>, dt: S) -> Self {
         Self {
             id,
@@ -71,8 +72,8 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             mu: S::from_f64(0.2),
             neighbour_radius: S::from_f64(2.0),
             max_neighbours: usize::MAX,
-            agent_radius: S::from_f64(0.1),
             safety_margin: S::from_f64(0.05),
+            seed: 0,
             max_age: 2,
             silent_hold: 500,
             dt,
@@ -94,8 +95,8 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             mu: S::ZERO,
             neighbour_radius: S::ZERO,
             max_neighbours: 0,
-            agent_radius: S::ZERO,
             safety_margin: S::ZERO,
+            seed: 0,
             max_age: 0,
             silent_hold: 0,
             dt: S::ZERO,
@@ -120,11 +121,6 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
         if !non_negative(self.neighbour_radius) {
             return Err(ConfigError::Negative {
                 field: "neighbour_radius",
-            });
-        }
-        if !non_negative(self.agent_radius) {
-            return Err(ConfigError::Negative {
-                field: "agent_radius",
             });
         }
         if !non_negative(self.safety_margin) {

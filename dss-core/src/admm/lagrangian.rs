@@ -35,11 +35,12 @@ where
     S: Scalar,
     D: Dynamics<S, NX, NU>,
 {
-    /// Phase 1 of a round: stochastic search on the augmented Lagrangian.
-    pub fn local_update(&mut self, round: u16, seed: u64) -> Result<SsStatus<S>, SolveError> {
+    /// Phase 1 of a round: stochastic search on the augmented Lagrangian, its noise keyed by
+    /// the configured seed, this agent's id, the tick and `round`.
+    pub fn local_update(&mut self, round: u16) -> Result<SsStatus<S>, SolveError> {
         self.round = round;
         let key = NoiseKey {
-            seed,
+            seed: self.config.seed,
             agent: self.config.id as u32,
             tick: self.tick,
             round: round as u32,
@@ -223,8 +224,8 @@ where
         }
         // Collisions with each copy, continuously over the step (relative motion is linear).
         let reach = collision_reach(
-            self.config.agent_radius,
-            self.config.agent_radius,
+            self.cost.agent_radius,
+            self.cost.agent_radius,
             self.config.safety_margin,
         );
         let interaction = &self.config.interaction;
