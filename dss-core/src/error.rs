@@ -67,6 +67,22 @@ impl fmt::Display for ConfigError {
     }
 }
 
+/// A name that is not one of a fixed set (a [`ShapeKind`](crate::ShapeKind) or a
+/// [`System`](crate::System) spelled wrong).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UnknownName {
+    /// The names accepted, as text.
+    pub expected: &'static str,
+}
+
+impl fmt::Display for UnknownName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "unknown name, expected {}", self.expected)
+    }
+}
+
+impl core::error::Error for UnknownName {}
+
 /// Why a solve did not run. Not converging is not an error: see [`crate::ss::SsStatus`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]

@@ -20,11 +20,97 @@
 //! elite fraction. When `gamma = 0` (the elite samples all tie with the best) Tsallis and both
 //! CEM shapes give weight 1 to the samples at `dj = 0` and 0 to the rest.
 
-use crate::error::ConfigError;
+use crate::error::{ConfigError, UnknownName};
 use crate::scalar::Scalar;
+use core::fmt;
+use core::str::FromStr;
+use postcard::experimental::max_size::MaxSize;
+use serde::{Deserialize, Serialize};
 
-/// A shape function with its parameters.
+/// A shape function by name, without its parameters: what a scenario file or a command line
+/// picks. [`Shape::new`] gives it its parameters. Its name (`mppi`, `tsallis`, `cem`,
+/// `cem-soft`) is what `Display`, `FromStr` and serde use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShapeKind {
+    /// MPPI ([`Shape::Mppi`]).
+    Mppi,
+    /// Tsallis MPPI ([`Shape::Tsallis`]).
+    Tsallis,
+    /// CEM with the hard elite set ([`Shape::CemHard`]).
+    Cem,
+    /// CEM with the logistic threshold ([`Shape::CemSoft`]).
+    CemSoft,
+}
+
+impl ShapeKind {
+    /// All shapes.
+    pub const ALL: [ShapeKind; 4] = [
+        ShapeKind::Mppi,
+        ShapeKind::Tsallis,
+        ShapeKind::Cem,
+        ShapeKind::CemSoft,
+    ];
+
+    /// Lower-case name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ShapeKind::Mppi => "mppi",
+            ShapeKind::Tsallis => "tsallis",
+            ShapeKind::Cem => "cem",
+            ShapeKind::CemSoft => "cem-soft",
+        }
+    }
+}
+
+impl fmt::Display for ShapeKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for ShapeKind {
+    type Err = UnknownName;
+
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
+        ShapeKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or(UnknownName {
+                expected: "mppi, tsallis, cem or cem-soft",
+            })
+    }
+}
+
+/// The parameters of every shape function; [`Shape::new`] takes those its kind uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShapeParams<S> {
+    /// MPPI temperature (cost units).
+    pub eta: S,
+    /// Tsallis entropic index.
+    pub q: S,
+    /// Elite fraction of Tsallis and both CEM shapes.
+    pub elite: S,
+    /// Soft-CEM steepness relative to `gamma`.
+    pub steepness: S,
+}
+
+impl<S: Scalar> ShapeParams<S> {
+    /// MPPI temperature `eta`, and the defaults of the others: q = 0.5, 10 % elite, steepness 10
+    /// (those of [`Shape::tsallis_default`] and [`Shape::cem_default`]).
+    pub fn with_eta(eta: S) -> Self {
+        Self {
+            eta,
+            q: S::from_f64(0.5),
+            elite: S::from_f64(0.1),
+            steepness: S::from_f64(10.0),
+        }
+    }
+}
+
+/// A shape function with its parameters. Serde and postcard's `MaxSize` so that a host can send
+/// it to a firmware agent as it is (firmware-proto's `Init`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, MaxSize)]
 pub enum Shape<S> {
     /// MPPI / variational optimisation, `exp(-dj / eta)`.
     Mppi {
@@ -54,6 +140,34 @@ pub enum Shape<S> {
 }
 
 impl<S: Scalar> Shape<S> {
+    /// The shape `kind` with its parameters taken from `params`.
+    pub fn new(kind: ShapeKind, params: &ShapeParams<S>) -> Self {
+        match kind {
+            ShapeKind::Mppi => Shape::Mppi { eta: params.eta },
+            ShapeKind::Tsallis => Shape::Tsallis {
+                q: params.q,
+                elite: params.elite,
+            },
+            ShapeKind::Cem => Shape::CemHard {
+                elite: params.elite,
+            },
+            ShapeKind::CemSoft => Shape::CemSoft {
+                elite: params.elite,
+                steepness: params.steepness,
+            },
+        }
+    }
+
+    /// Which shape this is.
+    pub fn kind(&self) -> ShapeKind {
+        match self {
+            Shape::Mppi { .. } => ShapeKind::Mppi,
+            Shape::Tsallis { .. } => ShapeKind::Tsallis,
+            Shape::CemHard { .. } => ShapeKind::Cem,
+            Shape::CemSoft { .. } => ShapeKind::CemSoft,
+        }
+    }
+
     /// Tsallis with the parameters that worked in the reference NumPy study: q = 0.5, 10 % elite.
     pub fn tsallis_default() -> Self {
         Shape::Tsallis {
@@ -175,6 +289,24 @@ fn tie_weight<S: Scalar>(dj: S) -> S {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_kind_is_named_parsed_and_built_back() {
+        use std::string::ToString;
+        for kind in ShapeKind::ALL {
+            assert_eq!(kind.name().parse::<ShapeKind>(), Ok(kind));
+            assert_eq!(kind.to_string(), kind.name());
+            assert_eq!(
+                Shape::new(kind, &ShapeParams::with_eta(2.0f32)).kind(),
+                kind
+            );
+        }
+        assert!("cem-hard".parse::<ShapeKind>().is_err());
+        assert_eq!(
+            Shape::new(ShapeKind::Tsallis, &ShapeParams::with_eta(1.0f32)),
+            Shape::tsallis_default()
+        );
+    }
 
     #[test]
     fn tsallis_tends_to_mppi_as_q_goes_to_one() {

@@ -15,11 +15,11 @@
 
 use crate::metrics::{Metrics, RunResult};
 use crate::radio::{Radio, Transport};
-use crate::scenario::{Mode, Optimizer, Scenario, System};
-use crate::swarm::{arr, paper_cost, RunOptions};
+use crate::scenario::{Mode, Scenario, System};
+use crate::swarm::{arr, paper_cost, shape, RunOptions};
 use dss_core::msg::{CobsAccumulator, CobsFeed};
 use dss_core::{Dynamics, Phase, Unicycle};
-use firmware_proto::{self as proto, Command, Init, Reply, ShapeParams};
+use firmware_proto::{self as proto, Command, Init, Reply};
 use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
@@ -43,18 +43,6 @@ pub struct FirmwareOptions {
 pub fn init(scenario: &Scenario, options: &RunOptions, id: u16) -> Init {
     let count = |v: usize| v.min(u16::MAX as usize) as u16;
     let f = |v: f64| v as f32;
-    let shape = match options.optimizer {
-        Optimizer::Mppi => ShapeParams::Mppi {
-            eta: f(scenario.mppi_eta),
-        },
-        Optimizer::Cem => ShapeParams::Cem {
-            elite: f(scenario.elite),
-        },
-        Optimizer::Tsallis => ShapeParams::Tsallis {
-            q: f(scenario.tsallis_q),
-            elite: f(scenario.elite),
-        },
-    };
     Init {
         id,
         samples: count(scenario.samples),
@@ -63,7 +51,7 @@ pub fn init(scenario: &Scenario, options: &RunOptions, id: u16) -> Init {
         rounds: count(scenario.admm_rounds.get(options.optimizer)),
         max_neighbours: count(scenario.max_neighbours),
         silent_hold: scenario.silent_hold,
-        shape,
+        shape: shape(scenario, options.optimizer),
         quantised: scenario.quantised,
         seed: options.seed,
         dt: f(scenario.dt),

@@ -1,7 +1,8 @@
 //! `dss`: command-line front end of dss-host.
 
-use clap::{Parser, Subcommand, ValueEnum};
-use dss_host::scenario::{Mode, Optimizer, Scenario};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::{Parser, Subcommand};
+use dss_host::scenario::{Mode, Scenario};
 use dss_host::single::{
     run_single, ShapeKind, SingleSettings, System, GOAL_TOLERANCE, MAX_SAMPLES,
 };
@@ -29,8 +30,8 @@ enum Command {
         /// Scenario file (TOML); omitted: the built-in quick default.
         scenario: Option<PathBuf>,
         /// Shape function (default: the scenario's).
-        #[arg(long, value_enum)]
-        optimizer: Option<Optimizer>,
+        #[arg(long, value_parser = shape_kind())]
+        optimizer: Option<ShapeKind>,
         /// Distributed (ADMM between neighbours) or centralized (one search over all agents).
         #[arg(long, value_enum, default_value_t = Mode::Distributed)]
         mode: Mode,
@@ -87,8 +88,8 @@ enum Command {
         #[arg(required = true)]
         scenarios: Vec<PathBuf>,
         /// Optimizers to run.
-        #[arg(long, value_enum, num_args = 1.., default_values_t = [Optimizer::Tsallis, Optimizer::Cem, Optimizer::Mppi])]
-        optimizers: Vec<Optimizer>,
+        #[arg(long, value_parser = shape_kind(), num_args = 1.., default_values_t = [ShapeKind::Tsallis, ShapeKind::Cem, ShapeKind::Mppi])]
+        optimizers: Vec<ShapeKind>,
         /// Modes to run.
         #[arg(long, value_enum, num_args = 1.., default_values_t = [Mode::Distributed, Mode::Centralized])]
         modes: Vec<Mode>,
@@ -152,8 +153,8 @@ enum Command {
     /// past an obstacle that blocks the straight line (MPC with stochastic search).
     Single {
         /// Shape function of the search.
-        #[arg(long, value_enum, default_value_t = SingleOptimizer::Tsallis)]
-        optimizer: SingleOptimizer,
+        #[arg(long, value_parser = shape_kind(), default_value_t = ShapeKind::Tsallis)]
+        optimizer: ShapeKind,
         /// Noise seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -172,23 +173,10 @@ enum Command {
     },
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum SingleOptimizer {
-    Mppi,
-    Tsallis,
-    Cem,
-    CemSoft,
-}
-
-impl From<SingleOptimizer> for ShapeKind {
-    fn from(o: SingleOptimizer) -> Self {
-        match o {
-            SingleOptimizer::Mppi => ShapeKind::Mppi,
-            SingleOptimizer::Tsallis => ShapeKind::Tsallis,
-            SingleOptimizer::Cem => ShapeKind::CemHard,
-            SingleOptimizer::CemSoft => ShapeKind::CemSoft,
-        }
-    }
+/// Parses a shape name (`mppi`, `tsallis`, `cem`, `cem-soft`), listing them in `--help`.
+fn shape_kind() -> impl TypedValueParser<Value = ShapeKind> {
+    PossibleValuesParser::new(ShapeKind::ALL.map(ShapeKind::name))
+        .map(|name| name.parse::<ShapeKind>().expect("one of the listed names"))
 }
 
 fn main() -> ExitCode {
@@ -328,7 +316,7 @@ fn main() -> ExitCode {
                 steps,
                 seed,
             };
-            match single(optimizer.into(), &settings, &out) {
+            match single(optimizer, &settings, &out) {
                 Ok(true) => ExitCode::SUCCESS,
                 Ok(false) => ExitCode::from(1),
                 Err(e) => {

@@ -17,8 +17,8 @@
 //! with the agent radius), by the same test the cost uses.
 
 use dss_core::{
-    ControlBounds, Dubins, Dynamics, Mpc, NoiseKey, Obstacle, Quadcopter, Scalar, Shape, SsConfig,
-    TrackingCost, Unicycle,
+    ControlBounds, Dubins, Dynamics, Mpc, NoiseKey, Obstacle, Quadcopter, Scalar, Shape,
+    ShapeParams, SsConfig, TrackingCost, Unicycle,
 };
 
 /// Position error (m) under which the robot counts as arrived.
@@ -30,82 +30,17 @@ pub const HORIZON: usize = 30;
 /// Sample capacity.
 pub const MAX_SAMPLES: usize = 1024;
 
-/// Robot model of a task.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum System {
-    /// Kinematic unicycle.
-    Unicycle,
-    /// Dubins car with speed state.
-    Dubins,
-    /// Sabatino quadcopter.
-    Quadcopter,
-}
-
-impl System {
-    /// All systems.
-    pub const ALL: [System; 3] = [System::Unicycle, System::Dubins, System::Quadcopter];
-
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            System::Unicycle => "unicycle",
-            System::Dubins => "dubins",
-            System::Quadcopter => "quadcopter",
-        }
-    }
-}
-
-/// Shape function choice, with per-system parameters filled in by [`shape_for`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ShapeKind {
-    /// MPPI.
-    Mppi,
-    /// Tsallis MPPI.
-    Tsallis,
-    /// CEM, hard elite set.
-    CemHard,
-    /// CEM, logistic threshold.
-    CemSoft,
-}
-
-impl ShapeKind {
-    /// All shapes.
-    pub const ALL: [ShapeKind; 4] = [
-        ShapeKind::Mppi,
-        ShapeKind::Tsallis,
-        ShapeKind::CemHard,
-        ShapeKind::CemSoft,
-    ];
-
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            ShapeKind::Mppi => "mppi",
-            ShapeKind::Tsallis => "tsallis",
-            ShapeKind::CemHard => "cem",
-            ShapeKind::CemSoft => "cem-soft",
-        }
-    }
-}
+pub use dss_core::{ShapeKind, System};
 
 /// The shape with the parameters used for `system`. MPPI's temperature follows the cost scale
 /// of each system (the quadcopter's weights are 1000 times the unicycle's).
 pub fn shape_for<S: Scalar>(system: System, kind: ShapeKind) -> Shape<S> {
-    match kind {
-        ShapeKind::Mppi => Shape::Mppi {
-            eta: S::from_f64(match system {
-                System::Unicycle => 2.0,
-                System::Dubins => 10.0,
-                System::Quadcopter => 5000.0,
-            }),
-        },
-        ShapeKind::Tsallis => Shape::tsallis_default(),
-        ShapeKind::CemHard => Shape::cem_default(),
-        ShapeKind::CemSoft => Shape::CemSoft {
-            elite: S::from_f64(0.1),
-            steepness: S::from_f64(10.0),
-        },
-    }
+    let eta = match system {
+        System::Unicycle => 2.0,
+        System::Dubins => 10.0,
+        System::Quadcopter => 5000.0,
+    };
+    Shape::new(kind, &ShapeParams::with_eta(S::from_f64(eta)))
 }
 
 /// Run settings of a single-agent task.

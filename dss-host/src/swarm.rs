@@ -20,7 +20,7 @@ use crate::metrics::{InboxCounters, Metrics, RunResult, SsCounters};
 use crate::radio::{Delivered, Radio, RadioCounters, Transport};
 pub use crate::scenario::RunOptions;
 use crate::scenario::{
-    FaultKind, Mode, Optimizer, Scenario, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
+    FaultKind, Mode, Scenario, ShapeKind, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
     MAX_SAMPLES,
 };
 use dss_core::msg::{
@@ -29,8 +29,8 @@ use dss_core::msg::{
 };
 use dss_core::{
     Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, Inbox, InboxError, Interaction,
-    JointMpc, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Scalar, Shape, SsConfig,
-    TickDriver, TickReport, TrackingCost, Unicycle,
+    JointMpc, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Scalar, Shape, ShapeParams,
+    SsConfig, TickDriver, TickReport, TrackingCost, Unicycle,
 };
 use rayon::prelude::*;
 use std::convert::Infallible;
@@ -75,19 +75,13 @@ pub(crate) fn arr<const N: usize>(v: &[f64]) -> [f32; N] {
 }
 
 /// The shape function of `optimizer` with the scenario's parameters.
-pub fn shape(scenario: &Scenario, optimizer: Optimizer) -> Shape<f32> {
-    match optimizer {
-        Optimizer::Mppi => Shape::Mppi {
-            eta: scenario.mppi_eta as f32,
-        },
-        Optimizer::Cem => Shape::CemHard {
-            elite: scenario.elite as f32,
-        },
-        Optimizer::Tsallis => Shape::Tsallis {
-            q: scenario.tsallis_q as f32,
-            elite: scenario.elite as f32,
-        },
-    }
+pub fn shape(scenario: &Scenario, optimizer: ShapeKind) -> Shape<f32> {
+    let params = ShapeParams {
+        q: scenario.tsallis_q as f32,
+        elite: scenario.elite as f32,
+        ..ShapeParams::with_eta(scenario.mppi_eta as f32)
+    };
+    Shape::new(optimizer, &params)
 }
 
 fn tracking_cost<const NX: usize, const NU: usize>(
@@ -117,7 +111,7 @@ fn tracking_cost<const NX: usize, const NU: usize>(
 
 fn ss_config<const NU: usize>(
     scenario: &Scenario,
-    optimizer: Optimizer,
+    optimizer: ShapeKind,
     iterations: usize,
 ) -> SsConfig<f32, NU> {
     let mut ss = SsConfig::new(
@@ -203,7 +197,7 @@ struct World<'a, D> {
 /// Agent `i`'s configuration.
 pub(crate) fn agent_config<const NU: usize>(
     scenario: &Scenario,
-    optimizer: Optimizer,
+    optimizer: ShapeKind,
     i: usize,
     seed: u64,
 ) -> AgentConfig<f32, NU> {

@@ -7,7 +7,7 @@
 //! it. Runs are deterministic and do not depend on the thread count (only `wall_time_s` moves).
 
 use crate::metrics::RunResult;
-use crate::scenario::{Mode, Optimizer, RunOptions, Scenario, MAX_AGENTS_CENTRALIZED};
+use crate::scenario::{Mode, RunOptions, Scenario, ShapeKind, MAX_AGENTS_CENTRALIZED};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -39,7 +39,7 @@ pub struct TablePlan {
     /// Modes.
     pub modes: Vec<Mode>,
     /// Optimizers.
-    pub optimizers: Vec<Optimizer>,
+    pub optimizers: Vec<ShapeKind>,
     /// Seeds.
     pub seeds: Vec<u64>,
     /// Worker threads per run.

@@ -66,28 +66,6 @@ pub const MAX_VALUE: usize = 1 + if Init::POSTCARD_MAX_SIZE > MAX_MESSAGE + 2 {
 /// Largest frame on the UART: a value COBS-stuffed, with its delimiter.
 pub const MAX_FRAME: usize = max_cobs_len(MAX_VALUE) + 1;
 
-/// The shape function and its parameters.
-#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
-pub enum ShapeParams {
-    /// MPPI with temperature `eta`.
-    Mppi {
-        /// Temperature.
-        eta: f32,
-    },
-    /// CEM with a hard elite fraction.
-    Cem {
-        /// Elite fraction.
-        elite: f32,
-    },
-    /// Tsallis MPPI.
-    Tsallis {
-        /// Entropic index.
-        q: f32,
-        /// Elite fraction.
-        elite: f32,
-    },
-}
-
 /// Everything the host sets for an agent (what `dss_host::swarm` sets for its own agents).
 #[derive(Serialize, Deserialize, MaxSize, Clone, Debug, PartialEq)]
 pub struct Init {
@@ -106,7 +84,7 @@ pub struct Init {
     /// Ticks a silent former neighbour is kept as an obstacle.
     pub silent_hold: u32,
     /// Shape function.
-    pub shape: ShapeParams,
+    pub shape: Shape<f32>,
     /// Messages quantised (`i16`) rather than plain `f32`.
     pub quantised: bool,
     /// Noise seed of the local updates.
@@ -152,11 +130,7 @@ impl Init {
             self.iterations as usize,
             self.sigma,
         );
-        ss.shape = match self.shape {
-            ShapeParams::Mppi { eta } => Shape::Mppi { eta },
-            ShapeParams::Cem { elite } => Shape::CemHard { elite },
-            ShapeParams::Tsallis { q, elite } => Shape::Tsallis { q, elite },
-        };
+        ss.shape = self.shape;
         ss.bounds = Some(ControlBounds {
             lower: self.lower,
             upper: self.upper,
@@ -293,7 +267,7 @@ mod tests {
             rounds: u16::MAX,
             max_neighbours: u16::MAX,
             silent_hold: u32::MAX,
-            shape: ShapeParams::Tsallis { q: 0.5, elite: 0.1 },
+            shape: Shape::Tsallis { q: 0.5, elite: 0.1 },
             quantised: true,
             seed: u64::MAX,
             dt: 0.02,
@@ -354,7 +328,7 @@ mod tests {
             rounds: 3,
             max_neighbours: 4,
             silent_hold: 5,
-            shape: ShapeParams::Mppi { eta: 1.0 },
+            shape: Shape::Mppi { eta: 1.0 },
             quantised: false,
             seed: 1,
             dt: 0.02,

@@ -7,10 +7,12 @@
 
 mod dubins;
 mod quadcopter;
+mod system;
 mod unicycle;
 
 pub use dubins::Dubins;
 pub use quadcopter::Quadcopter;
+pub use system::System;
 pub use unicycle::Unicycle;
 
 use crate::scalar::Scalar;

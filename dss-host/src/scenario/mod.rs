@@ -30,51 +30,7 @@ pub const MAX_OBSTACLES: usize = 16;
 /// Agent capacity of the centralised mode.
 pub const MAX_AGENTS_CENTRALIZED: usize = 64;
 
-/// Robot model.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum System {
-    /// Kinematic unicycle (3 states, 2 controls).
-    Unicycle,
-    /// Dubins car with speed state (4, 2).
-    Dubins,
-    /// Sabatino quadcopter (12, 4).
-    Quadcopter,
-}
-
-impl System {
-    /// (states, controls).
-    pub fn dims(self) -> (usize, usize) {
-        match self {
-            System::Unicycle => (3, 2),
-            System::Dubins => (4, 2),
-            System::Quadcopter => (12, 4),
-        }
-    }
-}
-
-/// Shape function.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Optimizer {
-    /// MPPI.
-    Mppi,
-    /// Cross-entropy method (hard elite).
-    Cem,
-    /// Tsallis MPPI.
-    Tsallis,
-}
-
-impl Optimizer {
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Optimizer::Mppi => "mppi",
-            Optimizer::Cem => "cem",
-            Optimizer::Tsallis => "tsallis",
-        }
-    }
-}
+pub use dss_core::{ShapeKind, System};
 
 /// Distributed (DSS) or centralised (one SS over every agent's controls).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
@@ -177,7 +133,7 @@ pub struct Scenario {
     /// Reference control (default zero, hover thrust for quadcopters if given).
     pub u_ref: Vec<f64>,
     /// Shape function.
-    pub optimizer: Optimizer,
+    pub optimizer: ShapeKind,
     /// Sampling std.
     pub sigma: Vec<f64>,
     /// SS iterations per ADMM round.
@@ -253,11 +209,11 @@ impl<T: Copy> PerOptimizer<T> {
     }
 
     /// The value for `optimizer`.
-    pub fn get(&self, optimizer: Optimizer) -> T {
+    pub fn get(&self, optimizer: ShapeKind) -> T {
         match optimizer {
-            Optimizer::Tsallis => self.tsallis,
-            Optimizer::Cem => self.cem,
-            Optimizer::Mppi => self.mppi,
+            ShapeKind::Tsallis => self.tsallis,
+            ShapeKind::Cem | ShapeKind::CemSoft => self.cem,
+            ShapeKind::Mppi => self.mppi,
         }
     }
 }
@@ -268,7 +224,7 @@ pub struct RunOptions {
     /// Distributed or centralised.
     pub mode: Mode,
     /// Shape function (overrides the scenario's).
-    pub optimizer: Optimizer,
+    pub optimizer: ShapeKind,
     /// Noise and radio seed.
     pub seed: u64,
     /// Worker threads (1 or more).
@@ -401,11 +357,11 @@ mod tests {
             "admm_rounds = { tsallis = 40, cem = 40, mppi = 50 }\nrho = { tsallis = 0.85, cem = 1, mppi = 1.5 }\n",
         )
         .unwrap();
-        assert_eq!(s.admm_rounds.get(Optimizer::Tsallis), 40);
-        assert_eq!(s.admm_rounds.get(Optimizer::Mppi), 50);
-        assert_eq!(s.rho.get(Optimizer::Tsallis), 0.85);
-        assert_eq!(s.rho.get(Optimizer::Cem), 1.0);
-        assert_eq!(s.rho.get(Optimizer::Mppi), 1.5);
+        assert_eq!(s.admm_rounds.get(ShapeKind::Tsallis), 40);
+        assert_eq!(s.admm_rounds.get(ShapeKind::Mppi), 50);
+        assert_eq!(s.rho.get(ShapeKind::Tsallis), 0.85);
+        assert_eq!(s.rho.get(ShapeKind::Cem), 1.0);
+        assert_eq!(s.rho.get(ShapeKind::Mppi), 1.5);
         // Without `mu`, the control penalty follows rho per optimizer.
         assert_eq!(s.mu, s.rho);
         let s = with(

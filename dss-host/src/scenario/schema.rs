@@ -1,7 +1,7 @@
 //! The file as read: the serde layout of a scenario file, every number with its span, so
 //! that `validation` can name the line of a bad value.
 
-use super::{FaultKind, Optimizer, System};
+use super::{FaultKind, ShapeKind, System};
 use serde::de::{self, IntoDeserializer, Visitor};
 use serde::Deserialize;
 use toml::Spanned;
@@ -80,7 +80,7 @@ pub(super) struct CostFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct SearchFile {
-    pub(super) optimizer: Optimizer,
+    pub(super) optimizer: ShapeKind,
     pub(super) sigma: Spanned<Vec<f64>>,
     pub(super) ss_iterations: Spanned<i64>,
     pub(super) admm_rounds: Spanned<ByOptimizer<i64>>,

@@ -1,0 +1,63 @@
+//! The built-in robot models by name: what a scenario file or a command line picks.
+
+use core::fmt;
+use core::str::FromStr;
+use serde::{Deserialize, Serialize};
+
+use crate::error::UnknownName;
+
+/// One of the built-in robot models: [`Unicycle`](super::Unicycle), [`Dubins`](super::Dubins)
+/// or [`Quadcopter`](super::Quadcopter). Its name (`unicycle`, `dubins`, `quadcopter`) is what
+/// `Display`, `FromStr` and serde use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum System {
+    /// Kinematic unicycle (3 states, 2 controls).
+    Unicycle,
+    /// Dubins car with speed state (4, 2).
+    Dubins,
+    /// Sabatino quadcopter (12, 4).
+    Quadcopter,
+}
+
+impl System {
+    /// All systems.
+    pub const ALL: [System; 3] = [System::Unicycle, System::Dubins, System::Quadcopter];
+
+    /// Lower-case name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            System::Unicycle => "unicycle",
+            System::Dubins => "dubins",
+            System::Quadcopter => "quadcopter",
+        }
+    }
+
+    /// (states, controls).
+    pub const fn dims(self) -> (usize, usize) {
+        match self {
+            System::Unicycle => (3, 2),
+            System::Dubins => (4, 2),
+            System::Quadcopter => (12, 4),
+        }
+    }
+}
+
+impl fmt::Display for System {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for System {
+    type Err = UnknownName;
+
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
+        System::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or(UnknownName {
+                expected: "unicycle, dubins or quadcopter",
+            })
+    }
+}
