@@ -1,0 +1,101 @@
+//! `dss bench`: the scaling benchmark of the distributed swarm on rings of agents.
+
+use super::Failure;
+use crate::scenario::{AgentSpec, Mode, RunOptions, Scenario};
+use std::time::Instant;
+
+/// Scaling benchmark: per-tick wall time, sample-steps/s and the 1- vs 2-thread speed-up of
+/// the distributed swarm for N = 8, 16, 32, 64 agents.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Agent counts.
+    #[arg(long, num_args = 1.., default_values_t = [8, 16, 32, 64])]
+    pub agents: Vec<usize>,
+    /// Ticks per measurement.
+    #[arg(long, default_value_t = 3)]
+    pub ticks: u32,
+}
+
+impl BenchArgs {
+    /// Times the ring of each agent count on 1 and 2 threads and prints a markdown table.
+    pub fn execute(self) -> Result<(), Failure> {
+        println!(
+            "| agents | threads | wall time per tick (ms) | sample-steps/s | speed-up 2 vs 1 thread |"
+        );
+        println!("|---|---|---|---|---|");
+        for &n in &self.agents {
+            let scn = ring_scenario(n, self.ticks);
+            let mut per_tick = [0.0f64; 2];
+            for (k, threads) in [1usize, 2].into_iter().enumerate() {
+                let options = RunOptions {
+                    mode: Mode::Distributed,
+                    optimizer: scn.optimizer,
+                    seed: 1,
+                    threads,
+                };
+                let start = Instant::now();
+                let _ = crate::swarm::run(&scn, &options, &|_, _| {});
+                per_tick[k] = start.elapsed().as_secs_f64() / self.ticks as f64;
+            }
+            // Sample-steps of the own block per tick (copies add more blocks per sample-step).
+            let steps = (n
+                * scn.admm_rounds.get(scn.optimizer)
+                * scn.ss_iterations
+                * scn.samples
+                * scn.horizon) as f64;
+            for (k, threads) in [1usize, 2].into_iter().enumerate() {
+                let speedup = if k == 1 {
+                    format!("{:.2}", per_tick[0] / per_tick[1])
+                } else {
+                    String::new()
+                };
+                println!(
+                    "| {n} | {threads} | {:.1} | {:.3e} | {speedup} |",
+                    per_tick[k] * 1e3,
+                    steps / per_tick[k]
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Agents on a ring swapping to the antipodes, sized to `n`, for the scaling benchmark.
+fn ring_scenario(n: usize, ticks: u32) -> Scenario {
+    let mut scn = Scenario::quick_default();
+    scn.name = format!("bench-ring-{n}");
+    scn.ticks = ticks;
+    scn.obstacles.clear();
+    let radius = 0.25 * n as f64 / std::f64::consts::PI + 1.0;
+    scn.agents = (0..n)
+        .map(|i| {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            let (x, y) = (radius * a.cos(), radius * a.sin());
+            let th = (-y).atan2(-x);
+            AgentSpec {
+                start: vec![x, y, th],
+                goal: vec![-x, -y, th],
+            }
+        })
+        .collect();
+    scn
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ring_swaps_every_agent_to_its_antipode() {
+        let scn = ring_scenario(8, 3);
+        assert_eq!(
+            (scn.name.as_str(), scn.ticks, scn.agents.len()),
+            ("bench-ring-8", 3, 8)
+        );
+        assert!(scn.obstacles.is_empty());
+        for a in &scn.agents {
+            assert!((a.start[0] + a.goal[0]).abs() < 1e-12);
+            assert!((a.start[1] + a.goal[1]).abs() < 1e-12);
+        }
+    }
+}

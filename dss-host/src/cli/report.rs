@@ -1,0 +1,78 @@
+//! What the run subcommands show and write: the progress bar over ticks, the summary lines of
+//! a result and its output files.
+
+use super::Failure;
+use crate::metrics::RunResult;
+use crate::scenario::{RunOptions, Scenario};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::Path;
+
+/// A progress bar over `ticks` ticks, with the elapsed time and the ETA.
+pub(super) fn tick_bar(ticks: u32) -> ProgressBar {
+    let bar = ProgressBar::new(ticks as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} ticks, {elapsed} elapsed, ETA {eta}")
+            .expect("a valid template"),
+    );
+    bar
+}
+
+/// Runs the thread swarm on `scn` under a progress bar, cleared at the end.
+pub(super) fn run_with_bar(scn: &Scenario, options: &RunOptions) -> RunResult {
+    let bar = tick_bar(scn.ticks);
+    let result = crate::swarm::run(scn, options, &|done, _| bar.set_position(done as u64));
+    bar.finish_and_clear();
+    result
+}
+
+/// Writes the output files of `result` into `out` and names them.
+pub(super) fn write_outputs(result: &RunResult, scn: &Scenario, out: &Path) -> Result<(), Failure> {
+    result
+        .write(scn, out)
+        .map_err(|e| Failure::Input(format!("writing to {}: {e}", out.display())))?;
+    println!(
+        "outputs: {}/results.json, trajectories.csv, trajectories.svg, trajectories.png",
+        out.display()
+    );
+    Ok(())
+}
+
+/// The summary lines of a run: outcome, radio counters, and the security counters when an
+/// attack or a refusal happened.
+pub(super) fn print_summary(r: &RunResult) {
+    println!(
+        "completion {:.1} %, inter-agent collisions {}, obstacle collisions {}, trajectory cost {:.2}, wall time {:.1} s",
+        r.completion_percent, r.inter_agent_collisions, r.obstacle_collisions, r.trajectory_cost, r.wall_time_s
+    );
+    let c = &r.radio;
+    println!(
+        "radio: {} messages, {} frames ({} bytes) sent, {} delivered, {} lost, {} duplicated ({} duplicate frames dropped), {} corrupted ({} rejected), {} other frames rejected, {} messages rejected",
+        c.messages_sent,
+        c.frames_sent,
+        c.bytes_sent,
+        c.delivered,
+        c.lost,
+        c.duplicated,
+        c.duplicate_fragments,
+        c.corrupted,
+        c.rejected_corrupt,
+        c.rejected_fragments,
+        r.rejected_messages
+    );
+    if let Some(i) = &r.inbox {
+        if i.rejected_auth + i.rejected_replay + i.rejected_duplicate + i.guard_full > 0
+            || c.injected_forged + c.injected_replayed > 0
+        {
+            println!(
+                "security: {} forged and {} replayed messages injected; refused {} for their MAC, {} as replays, {} as duplicates, {} for a full replay guard; {} stale",
+                c.injected_forged,
+                c.injected_replayed,
+                i.rejected_auth,
+                i.rejected_replay,
+                i.rejected_duplicate,
+                i.guard_full,
+                i.stale
+            );
+        }
+    }
+}
