@@ -1,9 +1,13 @@
 //! Every instruction set the CPU has computes the same bits as the baseline: the same plans and
 //! the same status after two iterations, for each model and shape, with bounds and obstacles.
+
+#[path = "../benches/common/problems.rs"]
+mod problems;
+
 use dss_core::{
-    ControlBounds, Dubins, Dynamics, Isa, NoiseKey, Obstacle, Quadcopter, Shape, SingleAgent,
-    Solver, SsConfig, SsStatus, TrackingCost, Unicycle,
+    ControlBounds, Dynamics, Isa, NoiseKey, Obstacle, Quadcopter, Shape, Solver, SsConfig, SsStatus,
 };
+use problems::{cylinder, disc, Problem};
 
 const M: usize = 200;
 const H: usize = 12;
@@ -20,33 +24,26 @@ fn shapes() -> [Shape<f32>; 4] {
     ]
 }
 
-/// Plans (as bits) and status of a few solves on `isa`.
+/// Plans (as bits) and status of a few solves of `problem` on `isa`.
 fn solve_on<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
     isa: Isa,
-    dynamics: &D,
-    cost: &TrackingCost<f32, NX, NU, 4>,
-    x0: [f32; NX],
-    sigma: [f32; NU],
+    problem: &Problem<f32, D, NX, NU>,
 ) -> Vec<(Vec<u32>, SsStatus<f32>)> {
     let mut out = Vec::new();
     for shape in shapes() {
-        let mut config = SsConfig::new(M, H, 2, sigma);
+        let mut config = SsConfig::new(M, H, 2, problem.sigma);
         config.shape = shape;
-        config.bounds = Some(ControlBounds::symmetric(sigma.map(|s| 2.0 * s)));
+        config.bounds = Some(ControlBounds::symmetric(problem.sigma.map(|s| 2.0 * s)));
         let mut solver = Solver::<f32, NU, 1, H, M>::new(config).expect("valid");
-        solver.reset(dynamics.rest_control());
+        solver.reset(problem.start_plan);
         for tick in 0..3 {
-            let problem = SingleAgent {
-                dynamics,
-                cost,
-                dt: 0.05,
-                x0,
-            };
             let key = NoiseKey {
                 tick,
                 ..NoiseKey::new(9)
             };
-            let status = solver.solve_on(isa, &problem, key).expect("finite");
+            let status = solver
+                .solve_on(isa, &problem.rollout(0.05), key)
+                .expect("finite");
             let bits = solver.plan(0).iter().flatten().map(|v| v.to_bits());
             out.push((bits.collect(), status));
             solver.shift();
@@ -56,14 +53,11 @@ fn solve_on<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
 }
 
 fn every_isa_matches<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
-    dynamics: D,
-    cost: TrackingCost<f32, NX, NU, 4>,
-    x0: [f32; NX],
-    sigma: [f32; NU],
+    problem: Problem<f32, D, NX, NU>,
 ) {
-    let baseline = solve_on(Isa::Baseline, &dynamics, &cost, x0, sigma);
+    let baseline = solve_on(Isa::Baseline, &problem);
     for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
-        let results = solve_on(isa, &dynamics, &cost, x0, sigma);
+        let results = solve_on(isa, &problem);
         for (k, (a, b)) in baseline.iter().zip(results.iter()).enumerate() {
             assert_eq!(a.0, b.0, "{isa:?}: plan of solve {k}");
             assert_eq!(a.1.best_cost.to_bits(), b.1.best_cost.to_bits(), "{isa:?}");
@@ -72,53 +66,33 @@ fn every_isa_matches<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>
     }
 }
 
-fn discs<const NX: usize, const NU: usize>(cost: &mut TrackingCost<f32, NX, NU, 4>) {
-    cost.agent_radius = 0.1;
-    for (c, r) in [([0.6, 0.05], 0.2), ([1.2, -0.3], 0.15), ([0.3, 0.6], 0.25)] {
-        let disc = Obstacle::Circle {
-            center: c,
-            radius: r,
-        };
-        cost.add_obstacle(disc).expect("capacity");
-    }
-}
+/// Three discs around the planar robots' way.
+const DISCS: [Obstacle<f64>; 3] = [
+    disc([0.6, 0.05], 0.2),
+    disc([1.2, -0.3], 0.15),
+    disc([0.3, 0.6], 0.25),
+];
 
 #[test]
 fn unicycle_bits_on_every_isa() {
-    let mut cost = TrackingCost::new([0.8, 0.8, 0.0], [10.0; 3], [0.1, 0.05], [2.0, 0.3, 0.0]);
-    discs(&mut cost);
-    every_isa_matches(Unicycle, cost, [0.0, 0.0, 0.3], [0.8, 0.8]);
+    let goal = [2.0, 0.3, 0.0];
+    every_isa_matches(Problem::unicycle([10.0; 3], goal, [0.0, 0.0, 0.3], &DISCS));
 }
 
 #[test]
 fn dubins_bits_on_every_isa() {
-    let mut cost = TrackingCost::new(
-        [0.8, 0.8, 0.0, 0.1],
-        [10.0; 4],
-        [0.05, 0.1],
-        [2.0, 0.3, 0.0, 0.0],
-    );
-    discs(&mut cost);
-    every_isa_matches(Dubins, cost, [0.0, 0.0, -0.2, 0.5], [0.8, 1.0]);
+    let (goal, x0) = ([2.0, 0.3, 0.0, 0.0], [0.0, 0.0, -0.2, 0.5]);
+    every_isa_matches(Problem::dubins([10.0; 4], goal, x0, &DISCS));
 }
 
 #[test]
 fn quadcopter_bits_on_every_isa() {
-    let quad = Quadcopter::default();
-    let mut goal = [0.0f32; 12];
-    goal[0] = 2.0;
-    goal[2] = 1.0;
-    let mut cost = TrackingCost::new([1.0; 12], [10.0; 12], [0.01, 0.1, 0.1, 0.1], goal);
-    cost.u_ref = quad.rest_control();
-    cost.agent_radius = 0.2;
-    let cylinder = Obstacle::Cylinder {
-        center: [1.0, 0.0],
-        radius: 0.3,
-        z_min: 0.0,
-        z_max: 1.5,
-    };
-    cost.add_obstacle(cylinder).expect("capacity");
-    let mut x0 = [0.0f32; 12];
-    x0[2] = 1.0;
-    every_isa_matches(quad, cost, x0, [2.0, 0.5, 0.5, 0.5]);
+    let obstacle = cylinder([1.0, 0.0], 0.3, [0.0, 1.5]);
+    let problem = Problem::<f32, Quadcopter<f32>, 12, 4>::quadcopter(
+        [1.0; 12],
+        [10.0; 12],
+        [2.0, 0.0, 1.0],
+        &[obstacle],
+    );
+    every_isa_matches(problem);
 }
