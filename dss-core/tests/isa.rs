@@ -1,28 +1,18 @@
 //! Every instruction set the CPU has computes the same bits as the baseline: the same plans and
 //! the same status after two iterations, for each model and shape, with bounds and obstacles.
 
+mod common;
 #[path = "../benches/common/problems.rs"]
 mod problems;
 
+use common::every_shape;
 use dss_core::{
-    ControlBounds, Dynamics, Isa, NoiseKey, Obstacle, Quadcopter, Shape, Solver, SsConfig, SsStatus,
+    ControlBounds, Dynamics, Isa, NoiseKey, Obstacle, Quadcopter, Solver, SsConfig, SsStatus,
 };
 use problems::{cylinder, disc, Problem};
 
 const M: usize = 200;
 const H: usize = 12;
-
-fn shapes() -> [Shape<f32>; 4] {
-    [
-        Shape::Mppi { eta: 2.0 },
-        Shape::tsallis_default(),
-        Shape::cem_default(),
-        Shape::CemSoft {
-            elite: 0.2,
-            steepness: 10.0,
-        },
-    ]
-}
 
 /// Plans (as bits) and status of a few solves of `problem` on `isa`.
 fn solve_on<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
@@ -30,7 +20,7 @@ fn solve_on<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
     problem: &Problem<f32, D, NX, NU>,
 ) -> Vec<(Vec<u32>, SsStatus<f32>)> {
     let mut out = Vec::new();
-    for shape in shapes() {
+    for shape in every_shape(2.0, 0.2) {
         let mut config = SsConfig::new(M, H, 2, problem.sigma);
         config.shape = shape;
         config.bounds = Some(ControlBounds::symmetric(problem.sigma.map(|s| 2.0 * s)));

@@ -1,7 +1,10 @@
 //! Mathematical properties of the stochastic search, on small synthetic problems.
 
+mod common;
+
+use common::every_shape;
 use dss_core::{
-    ConfigError, LaneScores, Mpc, NoiseKey, Rollout, Shape, SolveError, Solver, SsConfig,
+    ConfigError, LaneScores, Mpc, NoiseKey, Rollout, Scalar, Shape, SolveError, Solver, SsConfig,
     TrackingCost, Unicycle, LANES,
 };
 
@@ -23,9 +26,27 @@ impl Bowl {
             nan_above: f64::INFINITY,
         }
     }
+
+    /// The bowl as a rollout.
+    fn rollout(&self) -> PerStep<impl Fn([f64; 2]) -> (f64, u32) + '_> {
+        PerStep(|u: [f64; 2]| {
+            let d0 = u[0] - self.target[0];
+            let d1 = u[1] - self.target[1];
+            let cost = if u[0] > self.nan_above {
+                f64::NAN
+            } else {
+                self.scale * (d0 * d0 + d1 * d1)
+            };
+            (cost, self.collisions_per_step)
+        })
+    }
 }
 
-impl Rollout<f64, 2, 1> for Bowl {
+/// A stateless rollout that scores every step of a sample by its control alone: `(cost,
+/// collisions)`.
+struct PerStep<F>(F);
+
+impl<S: Scalar, const NU: usize, F: Fn([S; NU]) -> (S, u32)> Rollout<S, NU, 1> for PerStep<F> {
     type State = ();
     fn check_input(&self) -> Result<(), SolveError> {
         Ok(())
@@ -35,21 +56,16 @@ impl Rollout<f64, 2, 1> for Bowl {
         &self,
         _t: usize,
         _state: &mut (),
-        u: &[[[f64; LANES]; 2]; 1],
-        scores: &mut LaneScores<f64>,
+        u: &[[[S; LANES]; NU]; 1],
+        scores: &mut LaneScores<S>,
     ) {
         for l in 0..LANES {
-            let d0 = u[0][0][l] - self.target[0];
-            let d1 = u[0][1][l] - self.target[1];
-            scores.cost[l] += if u[0][0][l] > self.nan_above {
-                f64::NAN
-            } else {
-                self.scale * (d0 * d0 + d1 * d1)
-            };
-            scores.collisions[l] += self.collisions_per_step;
+            let (cost, collisions) = (self.0)(core::array::from_fn(|j| u[0][j][l]));
+            scores.cost[l] += cost;
+            scores.collisions[l] += collisions;
         }
     }
-    fn terminal(&self, _state: &(), _scores: &mut LaneScores<f64>) {}
+    fn terminal(&self, _state: &(), _scores: &mut LaneScores<S>) {}
 }
 
 const H: usize = 5;
@@ -75,21 +91,13 @@ fn converges_to_the_bowl_minimiser_with_every_shape() {
     // plan settles close to the minimiser.
     let target = [1.3, -0.7];
     let bowl = Bowl::new(target);
-    for shape in [
-        Shape::Mppi { eta: 1.0 },
-        Shape::tsallis_default(),
-        Shape::cem_default(),
-        Shape::CemSoft {
-            elite: 0.1,
-            steepness: 10.0,
-        },
-    ] {
+    for shape in every_shape(1.0, 0.1) {
         let mut config = SsConfig::new(M, H, 150, [0.5, 0.5]);
         config.shape = shape;
         config.alpha = 0.2;
         let mut s = Solver::<f64, 2, 1, H, M>::new(config).expect("valid");
         let before = plan_error(&s, target);
-        s.solve(&bowl, NoiseKey::new(3)).expect("finite");
+        s.solve(&bowl.rollout(), NoiseKey::new(3)).expect("finite");
         let after = plan_error(&s, target);
         assert!(before > 1.0, "starts away from the minimiser");
         assert!(after < 0.06, "{shape:?}: max control error {after}");
@@ -101,17 +109,21 @@ fn cem_hard_weights_exactly_the_elite_set() {
     // Continuous costs are distinct almost surely, so the elite set has ceil(0.1 * 512) = 52.
     let bowl = Bowl::new([1.0, 1.0]);
     let mut s = solver(Shape::CemHard { elite: 0.1 }, 1);
-    let status = s.solve(&bowl, NoiseKey::new(5)).expect("finite");
+    let status = s.solve(&bowl.rollout(), NoiseKey::new(5)).expect("finite");
     assert_eq!(status.weighted_samples, 52);
     let mut s = solver(Shape::CemHard { elite: 1.0 }, 1);
     assert_eq!(
-        s.solve(&bowl, NoiseKey::new(5)).unwrap().weighted_samples,
+        s.solve(&bowl.rollout(), NoiseKey::new(5))
+            .unwrap()
+            .weighted_samples,
         M as u32
     );
     // Tsallis gives positive weight to the samples strictly below the threshold: one fewer.
     let mut s = solver(Shape::Tsallis { q: 0.5, elite: 0.1 }, 1);
     assert_eq!(
-        s.solve(&bowl, NoiseKey::new(5)).unwrap().weighted_samples,
+        s.solve(&bowl.rollout(), NoiseKey::new(5))
+            .unwrap()
+            .weighted_samples,
         51
     );
 }
@@ -120,22 +132,14 @@ fn cem_hard_weights_exactly_the_elite_set() {
 fn weights_stay_finite_for_huge_costs_and_all_in_collision() {
     for scale in [1.0, 1e6, 1e12] {
         for collisions in [0, 3] {
-            for shape in [
-                Shape::Mppi { eta: 1.0 },
-                Shape::tsallis_default(),
-                Shape::cem_default(),
-                Shape::CemSoft {
-                    elite: 0.1,
-                    steepness: 10.0,
-                },
-            ] {
+            for shape in every_shape(1.0, 0.1) {
                 let bowl = Bowl {
                     scale,
                     collisions_per_step: collisions,
                     ..Bowl::new([1.0, 0.0])
                 };
                 let mut s = solver(shape, 3);
-                let status = s.solve(&bowl, NoiseKey::new(9)).expect("finite");
+                let status = s.solve(&bowl.rollout(), NoiseKey::new(9)).expect("finite");
                 assert!(status.weighted_samples >= 1);
                 assert_eq!(status.skipped_iterations, 0);
                 assert_eq!(status.best_collisions, collisions * H as u32);
@@ -159,33 +163,12 @@ fn weights_stay_finite_for_huge_costs_and_all_in_collision() {
 fn collision_free_samples_win_over_cheaper_colliding_ones() {
     // A rollout that counts a collision whenever the control is positive: the optimum of the
     // bowl (at +1) is "in collision", so the plan must stay at or below zero.
-    struct Wall;
-    impl Rollout<f32, 1, 1> for Wall {
-        type State = ();
-        fn check_input(&self) -> Result<(), SolveError> {
-            Ok(())
-        }
-        fn initial(&self) {}
-        fn step(
-            &self,
-            _t: usize,
-            _s: &mut (),
-            u: &[[[f32; LANES]; 1]; 1],
-            scores: &mut LaneScores<f32>,
-        ) {
-            for l in 0..LANES {
-                let v = u[0][0][l];
-                scores.cost[l] += (v - 1.0) * (v - 1.0);
-                scores.collisions[l] += (v > 0.0) as u32;
-            }
-        }
-        fn terminal(&self, _s: &(), _scores: &mut LaneScores<f32>) {}
-    }
+    let wall = PerStep(|[v]: [f32; 1]| ((v - 1.0) * (v - 1.0), (v > 0.0) as u32));
     let mut config = SsConfig::new(256, 4, 30, [0.3]);
     config.shape = Shape::Mppi { eta: 0.05 };
     let mut s = Solver::<f32, 1, 1, 4, 256>::new(config).unwrap();
     s.reset([-1.0]);
-    let status = s.solve(&Wall, NoiseKey::new(1)).unwrap();
+    let status = s.solve(&wall, NoiseKey::new(1)).unwrap();
     assert_eq!(status.best_collisions, 0);
     for u in s.plan(0) {
         assert!(u[0] < 0.05 && u[0] > -0.5, "{u:?}");
@@ -200,7 +183,9 @@ fn non_finite_costs_are_excluded_and_never_reach_the_plan() {
         ..Bowl::new([1.0, 0.0])
     };
     let mut s = solver(Shape::tsallis_default(), 5);
-    let status = s.solve(&bowl, NoiseKey::new(2)).expect("finite input");
+    let status = s
+        .solve(&bowl.rollout(), NoiseKey::new(2))
+        .expect("finite input");
     assert!(status.rejected_samples > 0);
     assert_eq!(status.skipped_iterations, 0);
     assert!(s
@@ -215,7 +200,9 @@ fn non_finite_costs_are_excluded_and_never_reach_the_plan() {
     };
     let mut s = solver(Shape::Mppi { eta: 1.0 }, 4);
     s.reset([0.25, -0.5]);
-    let status = s.solve(&all_nan, NoiseKey::new(2)).expect("finite input");
+    let status = s
+        .solve(&all_nan.rollout(), NoiseKey::new(2))
+        .expect("finite input");
     assert_eq!(status.skipped_iterations, 4);
     assert_eq!(status.rejected_samples, 4 * M as u32);
     assert!(s.plan(0).iter().all(|u| *u == [0.25, -0.5]));
@@ -248,7 +235,7 @@ fn same_key_same_plan_other_key_other_plan() {
     let bowl = Bowl::new([0.5, 0.5]);
     let run = |seed| {
         let mut s = solver(Shape::tsallis_default(), 2);
-        s.solve(&bowl, NoiseKey::new(seed)).unwrap();
+        s.solve(&bowl.rollout(), NoiseKey::new(seed)).unwrap();
         s.plan(0).to_vec()
     };
     assert_eq!(run(11), run(11));
@@ -277,99 +264,47 @@ fn invalid_configuration_names_the_field() {
     type S = Solver<f32, 2, 1, 30, 64>;
     let good = SsConfig::<f32, 2>::new(64, 30, 2, [0.8, 0.8]);
     assert!(S::new(good).is_ok());
-    let check = |c: SsConfig<f32, 2>, e: ConfigError| assert_eq!(S::new(c).unwrap_err(), e);
-    check(
-        SsConfig { samples: 0, ..good },
-        ConfigError::NotPositive { field: "samples" },
+    // The error of `good` changed by `edit`.
+    let refused = |edit: fn(&mut SsConfig<f32, 2>)| {
+        let mut c = good;
+        edit(&mut c);
+        S::new(c).unwrap_err()
+    };
+    use ConfigError::{ExceedsCapacity, Negative, NotPositive, OutOfRange};
+    assert_eq!(refused(|c| c.samples = 0), NotPositive { field: "samples" });
+    let (field, value, capacity) = ("samples", 65, 64);
+    let too_many = ExceedsCapacity {
+        field,
+        value,
+        capacity,
+    };
+    assert_eq!(refused(|c| c.samples = 65), too_many);
+    assert_eq!(refused(|c| c.horizon = 0), NotPositive { field: "horizon" });
+    let field = "iterations";
+    assert_eq!(refused(|c| c.iterations = 0), NotPositive { field });
+    let field = "sigma";
+    assert_eq!(refused(|c| c.sigma = [0.8, 0.0]), NotPositive { field });
+    assert_eq!(refused(|c| c.sigma = [0.8, -1.0]), NotPositive { field });
+    assert_eq!(
+        refused(|c| c.sigma = [f32::NAN, 1.0]),
+        NotPositive { field }
     );
-    check(
-        SsConfig {
-            samples: 65,
-            ..good
-        },
-        ConfigError::ExceedsCapacity {
-            field: "samples",
-            value: 65,
-            capacity: 64,
-        },
+    let (field, valid) = ("alpha", "(0, 1]");
+    assert_eq!(refused(|c| c.alpha = 1.5), OutOfRange { field, valid });
+    let field = "collision_penalty";
+    assert_eq!(
+        refused(|c| c.collision_penalty = f32::INFINITY),
+        Negative { field }
     );
-    check(
-        SsConfig { horizon: 0, ..good },
-        ConfigError::NotPositive { field: "horizon" },
-    );
-    check(
-        SsConfig {
-            iterations: 0,
-            ..good
-        },
-        ConfigError::NotPositive {
-            field: "iterations",
-        },
-    );
-    check(
-        SsConfig {
-            sigma: [0.8, 0.0],
-            ..good
-        },
-        ConfigError::NotPositive { field: "sigma" },
-    );
-    check(
-        SsConfig {
-            sigma: [0.8, -1.0],
-            ..good
-        },
-        ConfigError::NotPositive { field: "sigma" },
-    );
-    check(
-        SsConfig {
-            sigma: [f32::NAN, 1.0],
-            ..good
-        },
-        ConfigError::NotPositive { field: "sigma" },
-    );
-    check(
-        SsConfig { alpha: 1.5, ..good },
-        ConfigError::OutOfRange {
-            field: "alpha",
-            valid: "(0, 1]",
-        },
-    );
-    check(
-        SsConfig {
-            collision_penalty: f32::INFINITY,
-            ..good
-        },
-        ConfigError::Negative {
-            field: "collision_penalty",
-        },
-    );
-    check(
-        SsConfig {
-            shape: Shape::Tsallis { q: 1.0, elite: 0.1 },
-            ..good
-        },
-        ConfigError::OutOfRange {
-            field: "tsallis.q",
-            valid: "(-inf, 1)",
-        },
-    );
-    check(
-        SsConfig {
-            shape: Shape::CemHard { elite: 0.0 },
-            ..good
-        },
-        ConfigError::OutOfRange {
-            field: "cem.elite",
-            valid: "(0, 1]",
-        },
-    );
-    check(
-        SsConfig {
-            shape: Shape::Mppi { eta: 0.0 },
-            ..good
-        },
-        ConfigError::NotPositive { field: "mppi.eta" },
-    );
+    let (field, valid) = ("tsallis.q", "(-inf, 1)");
+    let tsallis_q1 = |c: &mut SsConfig<f32, 2>| c.shape = Shape::Tsallis { q: 1.0, elite: 0.1 };
+    assert_eq!(refused(tsallis_q1), OutOfRange { field, valid });
+    let (field, valid) = ("cem.elite", "(0, 1]");
+    let no_elite = |c: &mut SsConfig<f32, 2>| c.shape = Shape::CemHard { elite: 0.0 };
+    assert_eq!(refused(no_elite), OutOfRange { field, valid });
+    let field = "mppi.eta";
+    let cold = |c: &mut SsConfig<f32, 2>| c.shape = Shape::Mppi { eta: 0.0 };
+    assert_eq!(refused(cold), NotPositive { field });
     // dt and cost weights are checked by the MPC constructor.
     let cost = TrackingCost::<f32, 3, 2, 0>::new([1.0; 3], [1.0; 3], [0.1; 2], [0.0; 3]);
     let mpc = |dt: f32, cost: TrackingCost<f32, 3, 2, 0>| {
