@@ -1,14 +1,17 @@
 //! ADMM consensus on small unicycle swarms: direct delivery, over a seeded radio (encoded,
 //! fragmented, reassembled), quantised, lossy; and the agent's inbox checks.
 
+mod common;
+
+use common::{unicycle_cost, unicycle_ss};
 use dss_core::cost::segment_enters_ball;
 use dss_core::msg::{
     decode, encode, fragment, fragment_count, max_encoded_len, Message, Reassembler,
 };
 use dss_core::noise::mix64;
 use dss_core::{
-    Agent, AgentConfig, ControlBounds, Dynamics, Encoding, Inbox, InboxError, Link, Mpc, NoiseKey,
-    Phase, Shape, SolveError, SsConfig, TickDriver, TickError, TrackingCost, Unicycle,
+    Agent, AgentConfig, Dynamics, Encoding, Inbox, InboxError, Link, Mpc, NoiseKey, Phase,
+    SolveError, SsConfig, TickDriver, TickError, TrackingCost, Unicycle,
 };
 
 const H: usize = 30;
@@ -25,21 +28,20 @@ const TOLERANCE: f32 = 0.15;
 type UnicycleAgent = Agent<f32, Unicycle, 3, 2, 0, B, H, M>;
 
 fn ss_config() -> SsConfig<f32, 2> {
-    let mut ss = SsConfig::new(M, H, 2, [0.8, 0.8]);
-    ss.shape = Shape::tsallis_default();
-    ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
-    ss
+    unicycle_ss(M, H, 2)
 }
 
 fn cost(goal: [f32; 2]) -> TrackingCost<f32, 3, 2, 0> {
-    let mut cost = TrackingCost::new(
-        [0.8, 0.8, 0.0],
-        [10.0, 10.0, 0.0],
-        [0.1, 0.05],
-        [goal[0], goal[1], 0.0],
-    );
+    let mut cost = unicycle_cost(goal);
     cost.agent_radius = RADIUS;
     cost
+}
+
+/// Agent `id` driving to `goal` with the test settings and the changes `edit` makes to them.
+fn agent(id: u16, goal: [f32; 2], edit: impl FnOnce(&mut AgentConfig<f32, 2>)) -> UnicycleAgent {
+    let mut config = AgentConfig::new(id, ss_config(), DT);
+    edit(&mut config);
+    UnicycleAgent::new(Unicycle, cost(goal), config).expect("valid agent")
 }
 
 struct Outcome {
@@ -205,10 +207,10 @@ fn run_dss_with(
         .iter()
         .enumerate()
         .map(|(i, goal)| {
-            let mut config = AgentConfig::new(i as u16, ss_config(), DT);
-            config.rounds = rounds;
-            config.seed = seed;
-            Agent::new(Unicycle, cost(*goal), config).expect("valid agent")
+            agent(i as u16, *goal, |c| {
+                c.rounds = rounds;
+                c.seed = seed;
+            })
         })
         .collect();
     let mut air = match delivery {
@@ -498,21 +500,11 @@ fn lost_fragments_degrade_but_never_stall_the_swarm() {
 
 #[test]
 fn copies_age_out_after_max_age_ticks() {
-    let mut a = {
-        let mut config = AgentConfig::new(0, ss_config(), DT);
-        config.max_age = 2;
-        config.seed = 1;
-        UnicycleAgent::new(Unicycle, cost([3.0, 0.0]), config).unwrap()
-    };
-    let mut b = UnicycleAgent::new(
-        Unicycle,
-        cost([0.0, 0.0]),
-        AgentConfig {
-            seed: 1,
-            ..AgentConfig::new(1, ss_config(), DT)
-        },
-    )
-    .unwrap();
+    let mut a = agent(0, [3.0, 0.0], |c| {
+        c.max_age = 2;
+        c.seed = 1;
+    });
+    let mut b = agent(1, [0.0, 0.0], |c| c.seed = 1);
     let (xa, xb) = ([0.0f32, 0.0, 0.0], [1.0f32, 0.0, core::f32::consts::PI]);
     // Tick 0: b holds a copy of a and sends it.
     a.begin_tick(0, &xa).unwrap();
@@ -536,11 +528,11 @@ fn copies_age_out_after_max_age_ticks() {
 #[test]
 fn a_neighbour_gone_silent_is_an_obstacle_at_its_last_heard_position() {
     // a drives along the x axis to (3, 0); b was heard at (1, 0) (in a's way), then fell silent.
-    let mut config = AgentConfig::new(0, ss_config(), DT);
-    config.max_age = 2;
-    config.silent_hold = 50;
-    config.seed = 7;
-    let mut a = UnicycleAgent::new(Unicycle, cost([3.0, 0.0]), config).unwrap();
+    let mut a = agent(0, [3.0, 0.0], |c| {
+        c.max_age = 2;
+        c.silent_hold = 50;
+        c.seed = 7;
+    });
     let xb = [1.0f32, 0.0, core::f32::consts::PI];
     let mut x = [0.0f32, 0.0, 0.0];
     let mut min_gap = f32::INFINITY;
@@ -595,19 +587,9 @@ fn a_neighbour_gone_silent_is_an_obstacle_at_its_last_heard_position() {
 
 #[test]
 fn bad_messages_are_refused_without_changing_the_agent() {
-    let mut a = UnicycleAgent::new(
-        Unicycle,
-        cost([3.0, 0.0]),
-        AgentConfig::new(0, ss_config(), DT),
-    )
-    .unwrap();
+    let mut a = agent(0, [3.0, 0.0], |_| {});
     a.begin_tick(5, &[0.0, 0.0, 0.0]).unwrap();
-    let mut b = UnicycleAgent::new(
-        Unicycle,
-        cost([0.0, 0.0]),
-        AgentConfig::new(1, ss_config(), DT),
-    )
-    .unwrap();
+    let mut b = agent(1, [0.0, 0.0], |_| {});
     b.begin_tick(4, &[1.0, 0.0, 0.0]).unwrap();
     let stale = b.state_message::<N>(Encoding::Plain).unwrap();
     assert_eq!(a.receive(&stale), Err(InboxError::Stale { tick: 4 }));
@@ -637,11 +619,7 @@ fn bad_messages_are_refused_without_changing_the_agent() {
 
 #[test]
 fn tick_driver_calls_out_of_order_are_errors_not_reruns() {
-    let new = |id: u16| {
-        let mut config = AgentConfig::new(id, ss_config(), DT);
-        config.rounds = 2;
-        UnicycleAgent::new(Unicycle, cost([1.0, 0.0]), config).expect("valid agent")
-    };
+    let new = |id: u16| agent(id, [1.0, 0.0], |c| c.rounds = 2);
     let (mut a, mut b) = (new(0), new(1));
     let mut link = TestLink::new(Encoding::Plain);
     let mut d = TickDriver::<f32>::new();

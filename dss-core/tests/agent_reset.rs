@@ -1,10 +1,13 @@
 //! Rebooting an agent in place: `Agent::unconfigured` (the all-zero agent a `static` holds) and
 //! `Agent::reset`, against `Agent::new`, bit for bit; and the same for `Solver`.
 
+mod common;
+
+use common::{unicycle_cost, unicycle_ss};
 use dss_core::msg::{Body, Header, Message, Values};
 use dss_core::{
-    Agent, AgentConfig, ConfigError, ControlBounds, Encoding, NoiseKey, Obstacle, Shape,
-    SingleAgent, Solver, SsConfig, TrackingCost, Unicycle,
+    Agent, AgentConfig, ConfigError, ControlBounds, Encoding, NoiseKey, Obstacle, SingleAgent,
+    Solver, SsConfig, TrackingCost, Unicycle,
 };
 
 const H: usize = 20;
@@ -17,12 +20,7 @@ type TestAgent = Agent<f32, Unicycle, 3, 2, 1, B, H, M>;
 static IDLE: TestAgent = TestAgent::unconfigured(Unicycle);
 
 fn cost(goal: [f32; 2]) -> TrackingCost<f32, 3, 2, 1> {
-    let mut cost = TrackingCost::new(
-        [0.8, 0.8, 0.0],
-        [10.0, 10.0, 0.0],
-        [0.1, 0.05],
-        [goal[0], goal[1], 0.0],
-    );
+    let mut cost = unicycle_cost(goal);
     cost.agent_radius = 0.1;
     let _ = cost.add_obstacle(Obstacle::Circle {
         center: [1.0, 0.3],
@@ -32,10 +30,7 @@ fn cost(goal: [f32; 2]) -> TrackingCost<f32, 3, 2, 1> {
 }
 
 fn config(id: u16, horizon: usize) -> AgentConfig<f32, 2> {
-    let mut ss = SsConfig::new(M, horizon, 2, [0.8, 0.8]);
-    ss.shape = Shape::tsallis_default();
-    ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
-    let mut config = AgentConfig::new(id, ss, 0.02);
+    let mut config = AgentConfig::new(id, unicycle_ss(M, horizon, 2), 0.02);
     config.rounds = 2;
     config.seed = 5;
     config

@@ -1,11 +1,11 @@
 //! Replay and duplicate protection with real agents: `Agent::receive_guarded` and a
 //! `ReplayGuard`, including a sender that reboots (its state and sequence numbers reset).
 
+mod common;
+
+use common::{unicycle_cost, unicycle_ss};
 use dss_core::msg::Message;
-use dss_core::{
-    Agent, AgentConfig, ControlBounds, Encoding, InboxError, ReplayGuard, Shape, SsConfig,
-    TrackingCost, Unicycle,
-};
+use dss_core::{Agent, AgentConfig, Encoding, InboxError, ReplayGuard, Unicycle};
 
 const H: usize = 10;
 const M: usize = 16;
@@ -15,17 +15,9 @@ const N: usize = 32;
 type SmallAgent = Agent<f32, Unicycle, 3, 2, 0, B, H, M>;
 
 fn agent(id: u16, goal: [f32; 2]) -> SmallAgent {
-    let mut ss = SsConfig::new(M, H, 1, [0.8, 0.8]);
-    ss.shape = Shape::tsallis_default();
-    ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
-    let mut cost = TrackingCost::new(
-        [0.8, 0.8, 0.0],
-        [10.0, 10.0, 0.0],
-        [0.1, 0.05],
-        [goal[0], goal[1], 0.0],
-    );
+    let mut cost = unicycle_cost(goal);
     cost.agent_radius = 0.1;
-    let mut config = AgentConfig::new(id, ss, 0.02);
+    let mut config = AgentConfig::new(id, unicycle_ss(M, H, 1), 0.02);
     config.rounds = 2;
     config.seed = 1;
     Agent::new(Unicycle, cost, config).unwrap()
