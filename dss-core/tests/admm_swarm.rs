@@ -3,7 +3,10 @@
 
 mod common;
 
-use common::{unicycle_cost, unicycle_ss};
+use common::{
+    head_on, pair_collisions, unicycle_cost, unicycle_ss, AGENT_RADIUS, SWARM_DT,
+    SWARM_HORIZON as H, SWARM_TICKS as TICKS, SWARM_TOLERANCE,
+};
 use dss_core::cost::segment_enters_ball;
 use dss_core::msg::{
     decode, encode, fragment, fragment_count, max_encoded_len, Message, Reassembler,
@@ -14,16 +17,14 @@ use dss_core::{
     SolveError, SsConfig, TickDriver, TickError, TrackingCost, Unicycle,
 };
 
-const H: usize = 30;
 const M: usize = 256;
 /// One own block plus at most three neighbours.
 const B: usize = 4;
-const DT: f32 = 0.02;
-const RADIUS: f32 = 0.1;
-const TICKS: u32 = 400;
 /// ADMM rounds per tick (the paper uses 50; 10 suffice for two to four agents).
 const ROUNDS: usize = 10;
-const TOLERANCE: f32 = 0.15;
+const DT: f32 = SWARM_DT as f32;
+const RADIUS: f32 = AGENT_RADIUS as f32;
+const TOLERANCE: f32 = SWARM_TOLERANCE as f32;
 
 type UnicycleAgent = Agent<f32, Unicycle, 3, 2, 0, B, H, M>;
 
@@ -54,17 +55,32 @@ struct Outcome {
     residuals: Vec<f32>,
 }
 
-/// Counts inter-agent collisions on the executed motion from `before` to `after`, continuously.
-fn pair_collisions(before: &[[f32; 3]], after: &[[f32; 3]]) -> u32 {
-    let mut hits = 0;
-    for a in 0..before.len() {
-        for b in a + 1..before.len() {
-            let rel0 = [before[a][0] - before[b][0], before[a][1] - before[b][1]];
-            let rel1 = [after[a][0] - after[b][0], after[a][1] - after[b][1]];
-            hits += segment_enters_ball(&rel0, &rel1, &[0.0, 0.0], 2.0 * RADIUS) as u32;
+/// Each agent's distance from its goal at `x`.
+fn final_errors(x: &[[f32; 3]], goals: &[[f32; 2]]) -> Vec<f32> {
+    x.iter()
+        .zip(goals)
+        .map(|(p, g)| ((p[0] - g[0]).powi(2) + (p[1] - g[1]).powi(2)).sqrt())
+        .collect()
+}
+
+impl Outcome {
+    /// Asserts that every agent ended within [`TOLERANCE`] of its goal.
+    fn assert_arrived(&self) {
+        for e in &self.final_errors {
+            assert!(*e < TOLERANCE, "final errors {:?}", self.final_errors);
         }
     }
-    hits
+}
+
+/// The head-on swap (seed `seed`) over the seeded radio.
+fn head_on_over_radio(seed: u64, mtu: usize, encoding: Encoding, loss: f64) -> Outcome {
+    let (starts, goals) = head_on();
+    let radio = Delivery::Radio {
+        mtu,
+        encoding,
+        loss,
+    };
+    run_dss_with(&starts, &goals, ROUNDS, seed, radio)
 }
 
 /// How messages travel between the agents.
@@ -275,15 +291,11 @@ fn run_dss_with(
                 Unicycle.step(s, &u, DT)
             })
             .collect();
-        collisions += pair_collisions(&x, &next);
+        collisions += pair_collisions(&x, &next, RADIUS);
         x = next;
         positions.push(x.clone());
     }
-    let final_errors = x
-        .iter()
-        .zip(goals)
-        .map(|(p, g)| ((p[0] - g[0]).powi(2) + (p[1] - g[1]).powi(2)).sqrt())
-        .collect();
+    let final_errors = final_errors(&x, goals);
     Outcome {
         positions,
         collisions,
@@ -339,14 +351,10 @@ fn run_alone(starts: &[[f32; 3]], goals: &[[f32; 2]], seed: u64) -> Outcome {
                 Unicycle.step(s, &m.tick(s, key).expect("finite").control, DT)
             })
             .collect();
-        collisions += pair_collisions(&x, &next);
+        collisions += pair_collisions(&x, &next, RADIUS);
         x = next;
     }
-    let final_errors = x
-        .iter()
-        .zip(goals)
-        .map(|(p, g)| ((p[0] - g[0]).powi(2) + (p[1] - g[1]).powi(2)).sqrt())
-        .collect();
+    let final_errors = final_errors(&x, goals);
     Outcome {
         positions: Vec::new(),
         collisions,
@@ -355,11 +363,10 @@ fn run_alone(starts: &[[f32; 3]], goals: &[[f32; 2]], seed: u64) -> Outcome {
     }
 }
 
-fn head_on() -> (Vec<[f32; 3]>, Vec<[f32; 2]>) {
-    (
-        vec![[0.0, 0.0, 0.0], [3.0, 0.0, core::f32::consts::PI]],
-        vec![[3.0, 0.0], [0.0, 0.0]],
-    )
+/// Asserts that the agents planning alone (seed `seed`) collide, `why`.
+fn assert_alone_collides(starts: &[[f32; 3]], goals: &[[f32; 2]], seed: u64, why: &str) {
+    let alone = run_alone(starts, goals, seed);
+    assert!(alone.collisions > 0, "planning alone, {why}");
 }
 
 /// A four-way intersection with right-hand lanes 0.4 m apart: every east-west agent's path
@@ -382,26 +389,16 @@ fn crossing() -> (Vec<[f32; 3]>, Vec<[f32; 2]>) {
 #[test]
 fn head_on_swap_consensus_avoids_what_planning_alone_hits() {
     let (starts, goals) = head_on();
-    let alone = run_alone(&starts, &goals, 1);
-    assert!(
-        alone.collisions > 0,
-        "planning alone, the two must meet head-on"
-    );
+    assert_alone_collides(&starts, &goals, 1, "the two must meet head-on");
     let dss = run_dss(&starts, &goals, ROUNDS, 1);
     assert_eq!(dss.collisions, 0, "with consensus: no collision");
-    for e in &dss.final_errors {
-        assert!(*e < TOLERANCE, "final errors {:?}", dss.final_errors);
-    }
+    dss.assert_arrived();
 }
 
 #[test]
 fn four_agent_crossing_consensus_avoids_what_planning_alone_hits() {
     let (starts, goals) = crossing();
-    let alone = run_alone(&starts, &goals, 2);
-    assert!(
-        alone.collisions > 0,
-        "planning alone, they meet in the middle"
-    );
+    assert_alone_collides(&starts, &goals, 2, "they meet in the middle");
     // Two seeds. Collision-free held on every seed tried (1-6, two noise generators); where the
     // agents end is seed luck for one of them: the first east-west agent, last through the
     // crossing, ends 0.06-0.40 m from its goal, so the goal check asks three of the four.
@@ -435,56 +432,22 @@ fn primal_residual_falls_over_the_rounds_of_a_tick() {
 fn over_the_air_plain_is_bit_identical_to_direct_delivery() {
     let (starts, goals) = head_on();
     let direct = run_dss(&starts, &goals, ROUNDS, 1);
-    let radio = run_dss_with(
-        &starts,
-        &goals,
-        ROUNDS,
-        1,
-        Delivery::Radio {
-            mtu: 127,
-            encoding: Encoding::Plain,
-            loss: 0.0,
-        },
-    );
+    let radio = head_on_over_radio(1, 127, Encoding::Plain, 0.0);
     assert_eq!(direct.positions, radio.positions);
 }
 
 #[test]
 fn quantised_messages_over_a_32_byte_radio_still_swap_safely() {
-    let (starts, goals) = head_on();
-    let out = run_dss_with(
-        &starts,
-        &goals,
-        ROUNDS,
-        1,
-        Delivery::Radio {
-            mtu: 32,
-            encoding: Encoding::Quantised,
-            loss: 0.0,
-        },
-    );
+    let out = head_on_over_radio(1, 32, Encoding::Quantised, 0.0);
     assert_eq!(out.collisions, 0);
-    for e in &out.final_errors {
-        assert!(*e < TOLERANCE, "final errors {:?}", out.final_errors);
-    }
+    out.assert_arrived();
 }
 
 #[test]
 fn lost_fragments_degrade_but_never_stall_the_swarm() {
     // 20 % of fragments lost: most multi-fragment messages never complete. Every agent keeps
     // planning (finite controls every tick, asserted inside the run) and the run ends.
-    let (starts, goals) = head_on();
-    let out = run_dss_with(
-        &starts,
-        &goals,
-        ROUNDS,
-        4,
-        Delivery::Radio {
-            mtu: 127,
-            encoding: Encoding::Plain,
-            loss: 0.2,
-        },
-    );
+    let out = head_on_over_radio(4, 127, Encoding::Plain, 0.2);
     assert_eq!(out.positions.len(), TICKS as usize + 1);
     eprintln!(
         "20 % fragment loss: collisions {}, final errors {:?}",

@@ -655,16 +655,10 @@ fn check_largest<const M: usize>() {
 
 #[test]
 fn largest_message_fits_max_encoded_len() {
-    check_largest::<0>();
-    check_largest::<1>();
-    check_largest::<2>();
-    check_largest::<3>();
-    check_largest::<31>();
-    check_largest::<32>();
-    check_largest::<127>();
-    check_largest::<128>();
-    check_largest::<480>();
-    check_largest::<5000>();
+    macro_rules! at {
+        ($($n:literal),*) => { $(check_largest::<$n>();)* };
+    }
+    at!(0, 1, 2, 3, 31, 32, 127, 128, 480, 5000);
 }
 
 #[cfg(feature = "auth")]

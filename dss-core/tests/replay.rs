@@ -23,6 +23,20 @@ fn agent(id: u16, goal: [f32; 2]) -> SmallAgent {
     Agent::new(Unicycle, cost, config).unwrap()
 }
 
+/// Delivers `ma` to `b` and `mb` to `a`, each through its agent's guard; both are admitted.
+/// Returns `ma`.
+fn exchange(
+    a: &mut SmallAgent,
+    b: &mut SmallAgent,
+    ga: &mut ReplayGuard<4>,
+    gb: &mut ReplayGuard<4>,
+    [ma, mb]: [Message<N>; 2],
+) -> Message<N> {
+    assert_eq!(b.receive_guarded(&ma, gb), Ok(()));
+    assert_eq!(a.receive_guarded(&mb, ga), Ok(()));
+    ma
+}
+
 /// One tick of two agents: every message of `a` goes to `b` through the guard, and back.
 /// Returns the messages `a` sent, in order.
 fn tick(
@@ -35,13 +49,8 @@ fn tick(
     let mut sent = Vec::new();
     a.begin_tick(t, &[0.0, 0.0, 0.0]).unwrap();
     b.begin_tick(t, &[0.5, 0.0, 0.0]).unwrap();
-    let (sa, sb) = (
-        a.state_message::<N>(Encoding::Plain).unwrap(),
-        b.state_message::<N>(Encoding::Plain).unwrap(),
-    );
-    assert_eq!(b.receive_guarded(&sa, gb), Ok(()));
-    assert_eq!(a.receive_guarded(&sb, ga), Ok(()));
-    sent.push(sa);
+    let states = [&mut *a, &mut *b].map(|x| x.state_message::<N>(Encoding::Plain).unwrap());
+    sent.push(exchange(a, b, ga, gb, states));
     a.select_neighbours();
     b.select_neighbours();
     for round in 0..2u16 {
@@ -49,18 +58,11 @@ fn tick(
         let _ = b.local_update(round);
         let ca = a.copy_message::<N>(1, Encoding::Plain).unwrap().unwrap();
         let cb = b.copy_message::<N>(0, Encoding::Plain).unwrap().unwrap();
-        assert_eq!(b.receive_guarded(&ca, gb), Ok(()));
-        assert_eq!(a.receive_guarded(&cb, ga), Ok(()));
-        sent.push(ca);
+        sent.push(exchange(a, b, ga, gb, [ca, cb]));
         a.global_update();
         b.global_update();
-        let (ya, yb) = (
-            a.global_message::<N>(Encoding::Plain).unwrap(),
-            b.global_message::<N>(Encoding::Plain).unwrap(),
-        );
-        assert_eq!(b.receive_guarded(&ya, gb), Ok(()));
-        assert_eq!(a.receive_guarded(&yb, ga), Ok(()));
-        sent.push(ya);
+        let globals = [&mut *a, &mut *b].map(|x| x.global_message::<N>(Encoding::Plain).unwrap());
+        sent.push(exchange(a, b, ga, gb, globals));
         a.dual_update();
         b.dual_update();
     }

@@ -11,10 +11,16 @@
 //! a change to the arithmetic that moves a trajectory further than that is a regression to look
 //! at, not a bound to raise.
 
-use dss_core::cost::segment_enters_ball;
+#[path = "../../dss-core/tests/common/mod.rs"]
+mod common;
+
+use common::{
+    head_on, pair_collisions, unicycle_cost, unicycle_ss, AGENT_RADIUS, SWARM_DT,
+    SWARM_HORIZON as H, SWARM_TICKS as TICKS, SWARM_TOLERANCE,
+};
 use dss_core::{
-    Agent, AgentConfig, ControlBounds, Dynamics, Fix32, Fix64, InboxError, Obstacle, Scalar, Shape,
-    SsConfig, TrackingCost, Unicycle,
+    Agent, AgentConfig, Dynamics, Fix32, Fix64, InboxError, Obstacle, Scalar, SsConfig,
+    TrackingCost, Unicycle,
 };
 use dss_host::single::{
     run_single, ShapeKind, SingleOutcome, SingleSettings, System, GOAL_TOLERANCE,
@@ -204,13 +210,9 @@ fn collision_penalty_saturates_to_max() {
 // Swarm: the 2-agent head-on swap of dss-core/tests/admm_swarm.rs, smaller (M = 128, 5 rounds),
 // generic over the number type and with direct delivery through the agent API (no f32 wire).
 
-const H: usize = 30;
 const M: usize = 128;
 const B: usize = 2;
 const ROUNDS: usize = 5;
-const TICKS: u32 = 400;
-const RADIUS: f64 = 0.1;
-const SWARM_TOLERANCE: f64 = 0.15;
 
 struct SwarmOutcome {
     /// Positions of both agents per tick.
@@ -220,32 +222,21 @@ struct SwarmOutcome {
 }
 
 fn swap<S: Scalar>(seed: u64) -> SwarmOutcome {
-    let f = S::from_f64;
-    let dt = f(0.02);
-    let starts = [[0.0, 0.0, 0.0], [3.0, 0.0, core::f64::consts::PI]];
-    let goals = [[3.0, 0.0], [0.0, 0.0]];
+    let dt = S::from_f64(SWARM_DT);
+    let (mut x, goals) = head_on::<S>();
     let mut agents: Vec<Agent<S, Unicycle, 3, 2, 0, B, H, M>> = goals
         .iter()
         .enumerate()
         .map(|(i, g)| {
-            let mut ss = SsConfig::new(M, H, 2, [f(0.8), f(0.8)]);
-            ss.shape = Shape::tsallis_default();
-            ss.bounds = Some(ControlBounds::symmetric([f(1.5), f(3.0)]));
-            let mut config = AgentConfig::new(i as u16, ss, dt);
+            let mut config = AgentConfig::new(i as u16, unicycle_ss(M, H, 2), dt);
             config.rounds = ROUNDS;
             config.seed = seed;
-            let mut cost = TrackingCost::new(
-                [f(0.8), f(0.8), S::ZERO],
-                [f(10.0), f(10.0), S::ZERO],
-                [f(0.1), f(0.05)],
-                [f(g[0]), f(g[1]), S::ZERO],
-            );
-            cost.agent_radius = f(RADIUS);
+            let mut cost = unicycle_cost(*g);
+            cost.agent_radius = S::from_f64(AGENT_RADIUS);
             Agent::new(Unicycle, cost, config).expect("valid agent")
         })
         .collect();
     let n = agents.len();
-    let mut x: Vec<[S; 3]> = starts.iter().map(|s| s.map(f)).collect();
     let to64 = |x: &[[S; 3]]| -> Vec<[f64; 3]> {
         x.iter()
             .map(|p| [p[0].to_f64(), p[1].to_f64(), 0.0])
@@ -302,22 +293,18 @@ fn swap<S: Scalar>(seed: u64) -> SwarmOutcome {
             .zip(&x)
             .map(|(a, s)| Unicycle.step(s, &a.control(), dt))
             .collect();
-        let (p0, p1) = (to64(&x), to64(&next));
-        for a in 0..n {
-            for b in a + 1..n {
-                // Checked in f64 on the executed motion, the same for every number type.
-                let rel0 = [p0[a][0] - p0[b][0], p0[a][1] - p0[b][1]];
-                let rel1 = [p1[a][0] - p1[b][0], p1[a][1] - p1[b][1]];
-                collisions += segment_enters_ball(&rel0, &rel1, &[0.0, 0.0], 2.0 * RADIUS) as u32;
-            }
-        }
+        // Checked in f64 on the executed motion, the same for every number type.
+        collisions += pair_collisions(&to64(&x), &to64(&next), AGENT_RADIUS);
         x = next;
         positions.push(to64(&x));
     }
     let final_errors = x
         .iter()
         .zip(&goals)
-        .map(|(p, g)| ((p[0].to_f64() - g[0]).powi(2) + (p[1].to_f64() - g[1]).powi(2)).sqrt())
+        .map(|(p, g)| {
+            let d = |k: usize| p[k].to_f64() - g[k].to_f64();
+            (d(0).powi(2) + d(1).powi(2)).sqrt()
+        })
         .collect();
     SwarmOutcome {
         positions,

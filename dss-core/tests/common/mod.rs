@@ -1,6 +1,7 @@
 //! Helpers shared by dss-core's integration tests (`mod common;`); each test uses a part.
 #![allow(dead_code)]
 
+use dss_core::cost::segment_enters_ball;
 use dss_core::{ControlBounds, Scalar, Shape, SsConfig, TrackingCost};
 
 /// One shape of each kind: MPPI at temperature `eta`, Tsallis and hard CEM at their defaults,
@@ -40,4 +41,41 @@ pub fn unicycle_ss<S: Scalar>(samples: usize, horizon: usize, iterations: usize)
     ss.shape = Shape::tsallis_default();
     ss.bounds = Some(ControlBounds::symmetric([f(1.5), f(3.0)]));
     ss
+}
+
+/// Horizon of the swarm tests' agents (the paper's T_MPC).
+pub const SWARM_HORIZON: usize = 30;
+/// Control period of the swarm tests in seconds.
+pub const SWARM_DT: f64 = 0.02;
+/// Control ticks of a swarm test run.
+pub const SWARM_TICKS: u32 = 400;
+/// Radius of the swarm tests' agents in metres.
+pub const AGENT_RADIUS: f64 = 0.1;
+/// Distance from its goal (m) under which a swarm agent counts as arrived.
+pub const SWARM_TOLERANCE: f64 = 0.15;
+
+/// The two-agent head-on swap: starts at (0, 0) heading east and (3, 0) heading west, each
+/// agent's goal the other's start.
+pub fn head_on<S: Scalar>() -> (Vec<[S; 3]>, Vec<[S; 2]>) {
+    let starts = [[0.0, 0.0, 0.0], [3.0, 0.0, core::f64::consts::PI]];
+    let goals = [[3.0, 0.0], [0.0, 0.0]];
+    (
+        starts.iter().map(|s| s.map(S::from_f64)).collect(),
+        goals.iter().map(|g| g.map(S::from_f64)).collect(),
+    )
+}
+
+/// Inter-agent collisions on the executed motion from `before` to `after`, checked
+/// continuously for agents of radius `radius`.
+pub fn pair_collisions<S: Scalar>(before: &[[S; 3]], after: &[[S; 3]], radius: S) -> u32 {
+    let mut hits = 0;
+    for a in 0..before.len() {
+        for b in a + 1..before.len() {
+            let rel0 = [before[a][0] - before[b][0], before[a][1] - before[b][1]];
+            let rel1 = [after[a][0] - after[b][0], after[a][1] - after[b][1]];
+            let reach = S::from_f64(2.0) * radius;
+            hits += segment_enters_ball(&rel0, &rel1, &[S::ZERO, S::ZERO], reach) as u32;
+        }
+    }
+    hits
 }
