@@ -66,23 +66,19 @@ const DISCS: [Obstacle<f64>; 3] = [
 #[test]
 fn unicycle_bits_on_every_isa() {
     let goal = [2.0, 0.3, 0.0];
-    every_isa_matches(Problem::unicycle([10.0; 3], goal, [0.0, 0.0, 0.3], &DISCS));
+    every_isa_matches(Problem::unicycle([10.0; 3], goal, [0.0, 0.0, 0.3]).around(&DISCS));
 }
 
 #[test]
 fn dubins_bits_on_every_isa() {
     let (goal, x0) = ([2.0, 0.3, 0.0, 0.0], [0.0, 0.0, -0.2, 0.5]);
-    every_isa_matches(Problem::dubins([10.0; 4], goal, x0, &DISCS));
+    every_isa_matches(Problem::dubins([10.0; 4], goal, x0).around(&DISCS));
 }
 
 #[test]
 fn quadcopter_bits_on_every_isa() {
     let obstacle = cylinder([1.0, 0.0], 0.3, [0.0, 1.5]);
-    let problem = Problem::<f32, Quadcopter<f32>, 12, 4>::quadcopter(
-        [1.0; 12],
-        [10.0; 12],
-        [2.0, 0.0, 1.0],
-        &[obstacle],
-    );
-    every_isa_matches(problem);
+    let problem =
+        Problem::<f32, Quadcopter<f32>, 12, 4>::quadcopter([1.0; 12], [10.0; 12], [2.0, 0.0, 1.0]);
+    every_isa_matches(problem.around(&[obstacle]));
 }

@@ -57,25 +57,19 @@ fn obstacle<S: Scalar>(o: &Obstacle<f64>) -> Obstacle<S> {
 }
 
 impl<S: Scalar, D: Dynamics<S, NX, NU>, const NX: usize, const NU: usize> Problem<S, D, NX, NU> {
-    /// `dynamics` from `x0` to the goal `x_ref` with the weights `q`, `qf`, `r`, the reference
-    /// control and the start plan at the model's rest control, a robot of radius
-    /// `agent_radius` and the obstacles `obstacles`.
-    #[allow(clippy::too_many_arguments)]
+    /// `dynamics` from `x0` to the goal `x_ref` with the weights `q`, `qf`, `r`, sampling noise
+    /// `sigma`, the reference control and the start plan at the model's rest control, a robot of
+    /// radius `agent_radius` and no obstacles.
     fn build(
         name: &'static str,
         dynamics: D,
         [q, qf, x_ref, x0]: [[f64; NX]; 4],
-        r: [f64; NU],
+        [r, sigma]: [[f64; NU]; 2],
         agent_radius: f64,
-        sigma: [f64; NU],
-        obstacles: &[Obstacle<f64>],
     ) -> Self {
         let mut cost = TrackingCost::new(arr(q), arr(qf), arr(r), arr(x_ref));
         cost.u_ref = dynamics.rest_control();
         cost.agent_radius = S::from_f64(agent_radius);
-        for o in obstacles {
-            cost.add_obstacle(obstacle(o)).expect("capacity 4");
-        }
         Problem {
             name,
             start_plan: dynamics.rest_control(),
@@ -84,6 +78,14 @@ impl<S: Scalar, D: Dynamics<S, NX, NU>, const NX: usize, const NU: usize> Proble
             x0: arr(x0),
             sigma: arr(sigma),
         }
+    }
+
+    /// The problem with `obstacles` added.
+    pub fn around(mut self, obstacles: &[Obstacle<f64>]) -> Self {
+        for o in obstacles {
+            self.cost.add_obstacle(obstacle(o)).expect("capacity 4");
+        }
+        self
     }
 
     /// The problem as a rollout with time step `dt`.
@@ -107,21 +109,14 @@ impl<S: Scalar, D: Dynamics<S, NX, NU>, const NX: usize, const NU: usize> Proble
 impl<S: Scalar> Problem<S, Unicycle, 3, 2> {
     /// The unicycle (radius 0.1 m, Q = (0.8, 0.8, 0), R = (0.1, 0.05), sigma = (0.8, 0.8)) from
     /// `x0` to `goal` with terminal weights `qf`.
-    pub fn unicycle(
-        qf: [f64; 3],
-        goal: [f64; 3],
-        x0: [f64; 3],
-        obstacles: &[Obstacle<f64>],
-    ) -> Self {
+    pub fn unicycle(qf: [f64; 3], goal: [f64; 3], x0: [f64; 3]) -> Self {
         let q = [0.8, 0.8, 0.0];
         Self::build(
             "unicycle",
             Unicycle,
             [q, qf, goal, x0],
-            [0.1, 0.05],
+            [[0.1, 0.05], [0.8, 0.8]],
             0.1,
-            [0.8, 0.8],
-            obstacles,
         )
     }
 }
@@ -129,16 +124,14 @@ impl<S: Scalar> Problem<S, Unicycle, 3, 2> {
 impl<S: Scalar> Problem<S, Dubins, 4, 2> {
     /// The Dubins car (radius 0.1 m, Q = (0.8, 0.8, 0, 0.1), R = (0.05, 0.1),
     /// sigma = (0.8, 1.0)) from `x0` to `goal` with terminal weights `qf`.
-    pub fn dubins(qf: [f64; 4], goal: [f64; 4], x0: [f64; 4], obstacles: &[Obstacle<f64>]) -> Self {
+    pub fn dubins(qf: [f64; 4], goal: [f64; 4], x0: [f64; 4]) -> Self {
         let q = [0.8, 0.8, 0.0, 0.1];
         Self::build(
             "dubins",
             Dubins,
             [q, qf, goal, x0],
-            [0.05, 0.1],
+            [[0.05, 0.1], [0.8, 1.0]],
             0.1,
-            [0.8, 1.0],
-            obstacles,
         )
     }
 }
@@ -147,28 +140,15 @@ impl<S: Scalar> Problem<S, Quadcopter<S>, 12, 4> {
     /// The quadcopter (radius 0.2 m, R = (0.01, 0.1, 0.1, 0.1), sigma = (2, 0.5, 0.5, 0.5),
     /// reference control and start plan the hover thrust) hovering at 1 m over the origin, to
     /// hover at `goal` (x, y, z) with weights `q` and `qf`.
-    pub fn quadcopter(
-        q: [f64; 12],
-        qf: [f64; 12],
-        goal: [f64; 3],
-        obstacles: &[Obstacle<f64>],
-    ) -> Self {
+    pub fn quadcopter(q: [f64; 12], qf: [f64; 12], goal: [f64; 3]) -> Self {
         let at = |p: [f64; 3]| {
             let mut x = [0.0; 12];
             x[..3].copy_from_slice(&p);
             x
         };
         let states = [q, qf, at(goal), at([0.0, 0.0, 1.0])];
-        let r = [0.01, 0.1, 0.1, 0.1];
-        Self::build(
-            "quadcopter",
-            Quadcopter::default(),
-            states,
-            r,
-            0.2,
-            [2.0, 0.5, 0.5, 0.5],
-            obstacles,
-        )
+        let noise = [[0.01, 0.1, 0.1, 0.1], [2.0, 0.5, 0.5, 0.5]];
+        Self::build("quadcopter", Quadcopter::default(), states, noise, 0.2)
     }
 }
 
@@ -192,7 +172,7 @@ const DISC: Obstacle<f64> = disc([1.5, 0.0], 0.4);
 
 /// The unicycle benchmark, from the origin to (3, 0), starting from straight ahead at 0.5 m/s.
 pub fn unicycle<S: Scalar>() -> Problem<S, Unicycle, 3, 2> {
-    let mut p = Problem::unicycle([10.0, 10.0, 0.0], [3.0, 0.0, 0.0], [0.0; 3], &[DISC]);
+    let mut p = Problem::unicycle([10.0, 10.0, 0.0], [3.0, 0.0, 0.0], [0.0; 3]).around(&[DISC]);
     p.start_plan = arr([0.5, 0.0]);
     p
 }
@@ -200,7 +180,7 @@ pub fn unicycle<S: Scalar>() -> Problem<S, Unicycle, 3, 2> {
 /// The Dubins benchmark, from the origin at 0.5 m/s to rest at (3, 0).
 pub fn dubins<S: Scalar>() -> Problem<S, Dubins, 4, 2> {
     let goal = [3.0, 0.0, 0.0, 0.0];
-    Problem::dubins([10.0, 10.0, 0.0, 1.0], goal, [0.0, 0.0, 0.0, 0.5], &[DISC])
+    Problem::dubins([10.0, 10.0, 0.0, 1.0], goal, [0.0, 0.0, 0.0, 0.5]).around(&[DISC])
 }
 
 /// The quadcopter benchmark, from hover at (0, 0, 1) to hover at (3, 0, 1) past a cylinder.
@@ -210,5 +190,5 @@ pub fn quadcopter<S: Scalar>() -> Problem<S, Quadcopter<S>, 12, 4> {
         10.0, 10.0, 10.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
     let obstacle = cylinder([1.5, 0.0], 0.4, [0.0, 2.0]);
-    Problem::quadcopter(q, qf, [3.0, 0.0, 1.0], &[obstacle])
+    Problem::quadcopter(q, qf, [3.0, 0.0, 1.0]).around(&[obstacle])
 }
