@@ -111,13 +111,8 @@ impl<S: Scalar> Problem<S, Unicycle, 3, 2> {
     /// `x0` to `goal` with terminal weights `qf`.
     pub fn unicycle(qf: [f64; 3], goal: [f64; 3], x0: [f64; 3]) -> Self {
         let q = [0.8, 0.8, 0.0];
-        Self::build(
-            "unicycle",
-            Unicycle,
-            [q, qf, goal, x0],
-            [[0.1, 0.05], [0.8, 0.8]],
-            0.1,
-        )
+        let noise = [[0.1, 0.05], [0.8, 0.8]];
+        Self::build("unicycle", Unicycle, [q, qf, goal, x0], noise, 0.1)
     }
 }
 
@@ -126,13 +121,8 @@ impl<S: Scalar> Problem<S, Dubins, 4, 2> {
     /// sigma = (0.8, 1.0)) from `x0` to `goal` with terminal weights `qf`.
     pub fn dubins(qf: [f64; 4], goal: [f64; 4], x0: [f64; 4]) -> Self {
         let q = [0.8, 0.8, 0.0, 0.1];
-        Self::build(
-            "dubins",
-            Dubins,
-            [q, qf, goal, x0],
-            [[0.05, 0.1], [0.8, 1.0]],
-            0.1,
-        )
+        let noise = [[0.05, 0.1], [0.8, 1.0]];
+        Self::build("dubins", Dubins, [q, qf, goal, x0], noise, 0.1)
     }
 }
 
