@@ -202,7 +202,7 @@ fn agent_receive() -> Seeds {
         for round in 0..2u8 {
             for k in 0..3 {
                 rec::op(&mut admm, 2, k, false);
-                admm.extend_from_slice(&[round, 1]);
+                admm.push(round);
             }
             for (kind, t) in [(7, Some(1)), (3, None), (7, Some(2)), (4, None)] {
                 for k in 0..3 {
@@ -224,7 +224,7 @@ fn agent_receive() -> Seeds {
         rec::frame(&mut r, 0, &state);
         rec::op(&mut r, 1, 0, false);
         rec::op(&mut r, 2, 0, false);
-        r.extend_from_slice(&[0, 1]);
+        r.push(0);
         rec::frame(&mut r, 0, &copy);
         rec::op(&mut r, 3, 0, false);
         rec::frame(&mut r, 0, &global);
