@@ -2,14 +2,14 @@
 //!
 //! Host runs of the dss agent core: the swarm simulator ([`swarm`]), whose agents are joined
 //! only by a seeded radio model ([`radio`]); scenario files ([`scenario`]); metrics and outputs
-//! ([`metrics`], [`plot`]); the single-agent MPC tasks ([`single`]); and the firmware swarm,
+//! ([`metrics`], [`series`], [`plot`]); the single-agent MPC tasks ([`single`]); and the firmware swarm,
 //! agents as QEMU instances joined to the same radio over loopback TCP ([`firmware`]); the
 //! radio fault campaign ([`faults`]); the output files ([`outputs`]); the `dss` command line
 //! ([`cli`]).
 //!
 //! The modules import one way: [`config`] at the bottom (settings shared by the layers),
 //! [`scenario`] and [`radio`] on it, [`swarm`] (and [`firmware`], [`single`]) on those;
-//! [`metrics`] (with [`clearance`]), [`plot`] and [`outputs`] read results; [`faults`] runs
+//! [`metrics`] (with [`clearance`] and [`series`]), [`plot`] and [`outputs`] read results; [`faults`] runs
 //! campaigns and [`table`] the Table I runs on top; [`cli`] is the front end over them all.
 
 pub mod clearance;
@@ -22,6 +22,7 @@ pub mod outputs;
 pub mod plot;
 pub mod radio;
 pub mod scenario;
+pub mod series;
 pub mod single;
 pub mod swarm;
 pub mod table;

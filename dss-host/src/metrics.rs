@@ -24,9 +24,11 @@ use crate::config::RadioConfig;
 use crate::radio::RadioCounters;
 use crate::scenario::RunOptions;
 use crate::scenario::{goal_position, Fault, InteractionSpec, Scenario};
+use crate::series::Series;
 use dss_core::cost::agents_meet;
 use dss_core::{Obstacle, SolveError, SsStatus};
 use serde::Serialize;
+use std::time::Instant;
 
 /// The layout version of `results.json`: 2 adds `schema_version`, `program_version`,
 /// `settings`, `ss` and the per-agent arrival, clearance, collision and solver fields to the
@@ -278,6 +280,9 @@ pub struct RunResult {
     /// Executed positions `[x, y, z]`, per tick (the start first), per agent.
     #[serde(skip)]
     pub trajectories: Vec<Vec<[f64; 3]>>,
+    /// The run over time (the summary figure's data, the planned trajectories).
+    #[serde(skip)]
+    pub series: Series,
 }
 
 /// Per reception (one complete message, one receiver): what became of it.
@@ -355,6 +360,9 @@ pub struct Metrics {
     /// Per agent: its collision events.
     agent_events: Vec<Vec<AgentContact>>,
     obstacle_events: Vec<Vec<ObstacleContact>>,
+    /// The run over time, and when the last step was recorded.
+    series: Series,
+    last_step: Instant,
 }
 
 impl Metrics {
@@ -390,7 +398,14 @@ impl Metrics {
             min_obstacles: vec![f64::INFINITY; n],
             agent_events: vec![Vec::new(); n],
             obstacle_events: vec![Vec::new(); n],
+            series: Series::default(),
+            last_step: Instant::now(),
         }
+    }
+
+    /// The run over time so far, to add the swarm's own records (residuals, plans) to.
+    pub fn series_mut(&mut self) -> &mut Series {
+        &mut self.series
     }
 
     /// Records one step of every agent: positions before and after, and each agent's stage cost.
@@ -403,6 +418,7 @@ impl Metrics {
     ) {
         let n = before.len();
         let (radius, tick) = (scenario.agent_radius, self.steps);
+        let mut closest = f64::INFINITY;
         for a in 0..n {
             for b in a + 1..n {
                 let contact =
@@ -417,6 +433,7 @@ impl Metrics {
                 let gap = clearance::agents(&before[a], &after[a], &before[b], &after[b], radius);
                 self.min_agents[a] = self.min_agents[a].min(gap);
                 self.min_agents[b] = self.min_agents[b].min(gap);
+                closest = closest.min(gap);
             }
             for (k, o) in self.obstacles.iter().enumerate() {
                 let contact = o.swept_hit(&before[a], &after[a], radius);
@@ -433,6 +450,37 @@ impl Metrics {
         }
         self.cost += stage_cost.iter().sum::<f64>();
         self.steps += 1;
+        self.record_series(scenario, after, stage_cost, closest);
+    }
+
+    /// The step in the series: closest approach (centre to centre), agents at their goal, stage
+    /// cost and the tick's wall time.
+    fn record_series(
+        &mut self,
+        scenario: &Scenario,
+        after: &[[f64; 3]],
+        stage_cost: &[f64],
+        closest_gap: f64,
+    ) {
+        let now = Instant::now();
+        let s = &mut self.series;
+        s.tick_wall_s
+            .push(now.duration_since(self.last_step).as_secs_f64());
+        self.last_step = now;
+        if closest_gap.is_finite() {
+            s.min_distance_m
+                .push(closest_gap + 2.0 * scenario.agent_radius);
+        }
+        let within = after
+            .iter()
+            .zip(&scenario.agents)
+            .filter(|(p, a)| {
+                let g = goal_position(scenario, &a.goal);
+                distance(p, &g) < scenario.goal_tolerance
+            })
+            .count();
+        s.within_goal.push(within as u32);
+        s.stage_cost.push(stage_cost.iter().sum());
     }
 
     /// The result of the run.
@@ -472,6 +520,7 @@ impl Metrics {
             faults: scenario.faults.clone(),
             ss: None,
             trajectories: self.trajectories,
+            series: self.series,
         }
     }
 
@@ -481,10 +530,7 @@ impl Metrics {
         let mut per_agent = Vec::new();
         for (a, (traj, spec)) in self.trajectories.iter().zip(&scenario.agents).enumerate() {
             let goal = goal_position(scenario, &spec.goal);
-            let error = |p: &[f64; 3]| {
-                ((p[0] - goal[0]).powi(2) + (p[1] - goal[1]).powi(2) + (p[2] - goal[2]).powi(2))
-                    .sqrt()
-            };
+            let error = |p: &[f64; 3]| distance(p, &goal);
             let within = |p: &[f64; 3]| error(p) < scenario.goal_tolerance;
             let end = traj.last().copied().unwrap_or_default();
             // The samples from the last one outside the tolerance on are all within it.
@@ -507,4 +553,9 @@ impl Metrics {
         }
         per_agent
     }
+}
+
+/// The distance between two points (m).
+fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }

@@ -1,4 +1,5 @@
-//! A run's output files: `results.json`, `trajectories.csv` and the trajectory plots.
+//! A run's output files: `results.json`, `trajectories.csv`, the trajectory picture and the
+//! summary figure.
 
 use crate::metrics::RunResult;
 use crate::scenario::Scenario;
@@ -6,7 +7,8 @@ use std::io::Write;
 use std::path::Path;
 
 impl RunResult {
-    /// `results.json`, `trajectories.csv`, `trajectories.svg` and `trajectories.png` in `dir`.
+    /// `results.json`, `trajectories.csv`, `trajectories.svg`/`.png` and `summary.svg`/`.png`
+    /// in `dir`.
     pub fn write(&self, scenario: &Scenario, dir: &Path) -> std::io::Result<()> {
         std::fs::create_dir_all(dir)?;
         let json = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
@@ -19,6 +21,6 @@ impl RunResult {
             }
         }
         csv.flush()?;
-        crate::plot::draw(scenario, &self.trajectories, dir).map_err(std::io::Error::other)
+        crate::plot::draw(self, scenario, dir).map_err(std::io::Error::other)
     }
 }

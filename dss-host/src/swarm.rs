@@ -23,6 +23,7 @@ use crate::scenario::{
     FaultKind, Mode, Scenario, ShapeKind, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
     MAX_SAMPLES,
 };
+use crate::series::{Plan, RoundResidual};
 use dss_core::msg::{
     check_auth, encode, encode_auth, max_encoded_auth_len, CheckedFrame, DecodeError, Message,
     SwarmKey,
@@ -30,7 +31,7 @@ use dss_core::msg::{
 use dss_core::{
     Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, Inbox, InboxError, Interaction,
     JointMpc, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Scalar, Shape, ShapeParams,
-    SsConfig, TickDriver, TickReport, TrackingCost, Unicycle,
+    SsConfig, TickDriver, TickReport, TrackingCost, Trajectory, Unicycle,
 };
 use rayon::prelude::*;
 use std::convert::Infallible;
@@ -56,16 +57,31 @@ pub type Progress<'a> = &'a (dyn Fn(u32, u32) + Sync);
 
 /// Runs a scenario.
 pub fn run(scenario: &Scenario, options: &RunOptions, progress: Progress) -> RunResult {
+    run_with_plans(scenario, options, &[], progress)
+}
+
+/// Runs a scenario and records every agent's planned trajectory at `plan_ticks`
+/// ([`crate::series::Series::plans`]); the run itself is the same as [`run`]'s.
+pub fn run_with_plans(
+    scenario: &Scenario,
+    options: &RunOptions,
+    plan_ticks: &[u32],
+    progress: Progress,
+) -> RunResult {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads.max(1))
         .build()
         .expect("a thread pool");
+    let job = Job {
+        scenario,
+        options,
+        plan_ticks,
+        progress,
+    };
     pool.install(|| match scenario.system {
-        System::Unicycle => run_system::<Unicycle, 3, 2>(Unicycle, scenario, options, progress),
-        System::Dubins => run_system::<Dubins, 4, 2>(Dubins, scenario, options, progress),
-        System::Quadcopter => {
-            run_system::<Quadcopter<f32>, 12, 4>(Quadcopter::default(), scenario, options, progress)
-        }
+        System::Unicycle => run_system::<Unicycle, 3, 2>(Unicycle, job),
+        System::Dubins => run_system::<Dubins, 4, 2>(Dubins, job),
+        System::Quadcopter => run_system::<Quadcopter<f32>, 12, 4>(Quadcopter::default(), job),
     })
 }
 
@@ -128,15 +144,26 @@ fn ss_config<const NU: usize>(
     ss
 }
 
-fn run_system<D, const NX: usize, const NU: usize>(
-    dynamics: D,
-    scenario: &Scenario,
-    options: &RunOptions,
-    progress: Progress,
-) -> RunResult
+/// What to run: the scenario, the run's settings, the ticks whose plans are recorded, and the
+/// progress callback.
+#[derive(Clone, Copy)]
+struct Job<'a> {
+    scenario: &'a Scenario,
+    options: &'a RunOptions,
+    plan_ticks: &'a [u32],
+    progress: Progress<'a>,
+}
+
+fn run_system<D, const NX: usize, const NU: usize>(dynamics: D, job: Job) -> RunResult
 where
     D: Dynamics<f32, NX, NU> + Clone + Send + Sync,
 {
+    let Job {
+        scenario,
+        options,
+        plan_ticks,
+        progress,
+    } = job;
     let started = Instant::now();
     let mut states: Vec<[f32; NX]> = scenario.agents.iter().map(|a| arr(&a.start)).collect();
     let mut metrics = Metrics::new(
@@ -150,6 +177,7 @@ where
         dynamics: &dynamics,
         scenario,
         options,
+        plan_ticks,
         progress,
     };
     let (radio_counters, inbox, solvers, ss) = match options.mode {
@@ -191,7 +219,39 @@ struct World<'a, D> {
     dynamics: &'a D,
     scenario: &'a Scenario,
     options: &'a RunOptions,
+    /// The ticks at which every agent's planned trajectory is recorded.
+    plan_ticks: &'a [u32],
     progress: Progress<'a>,
+}
+
+impl<D> World<'_, D> {
+    /// Every agent's planned positions from its state `x` over the plan `controls` (`None`:
+    /// down), if `tick` is one of the plan ticks.
+    fn plan<'p, const NX: usize, const NU: usize>(
+        &self,
+        tick: u32,
+        agents: impl Iterator<Item = Option<(&'p [f32; NX], &'p [[f32; NU]])>>,
+    ) -> Option<Plan>
+    where
+        D: Dynamics<f32, NX, NU>,
+    {
+        if !self.plan_ticks.contains(&tick) {
+            return None;
+        }
+        let dt = self.scenario.plan_dt() as f32;
+        let paths = agents
+            .map(|a| {
+                a.map_or_else(Vec::new, |(x, u)| {
+                    let t = Trajectory::<f32, NX, NU, H>::rollout(self.dynamics, dt, x, u);
+                    let steps = u.len().min(H);
+                    std::iter::once(position(self.dynamics, x))
+                        .chain(t.x[..steps].iter().map(|x| position(self.dynamics, x)))
+                        .collect()
+                })
+            })
+            .collect();
+        Some(Plan { tick, paths })
+    }
 }
 
 /// Agent `i`'s configuration.
@@ -250,6 +310,10 @@ struct Station<D, const NX: usize, const NU: usize> {
     ss: SsCounters,
     /// Copies dropped by its cores before the current one (reboots).
     dropped_copies: u32,
+    /// This tick's ADMM residuals, per round.
+    residuals: Vec<RoundResidual>,
+    /// Its global of the round before in this tick (for the dual residual).
+    last_global: Option<Trajectory<f32, NX, NU, H>>,
 }
 
 impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, NU> {
@@ -266,7 +330,40 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
             counters: InboxCounters::default(),
             ss: SsCounters::default(),
             dropped_copies: 0,
+            residuals: Vec::new(),
+            last_global: None,
         }
+    }
+
+    /// Starts the tick's residuals: `rounds` rounds, none run yet.
+    fn begin_residuals(&mut self, rounds: usize) {
+        self.residuals.clear();
+        self.residuals.resize(rounds, RoundResidual::default());
+        self.last_global = None;
+    }
+
+    /// The dual residual of `round`: how far its global moved since the round before, scaled
+    /// by the penalties (`rho`, `mu`).
+    fn record_dual_residual(&mut self, round: u16) {
+        let global = *self.agent.global();
+        if let (Some(last), Some(slot)) =
+            (&self.last_global, self.residuals.get_mut(round as usize))
+        {
+            let config = self.agent.config();
+            let (rho, mu) = (config.rho as f64, config.mu as f64);
+            let steps = config.ss.horizon.min(H);
+            let sq = |a: &[f32], b: &[f32]| -> f64 {
+                a.iter()
+                    .zip(b)
+                    .map(|(a, b)| (*a as f64 - *b as f64).powi(2))
+                    .sum()
+            };
+            for t in 0..steps {
+                slot.dual_states_sq += rho * rho * sq(&global.x[t], &last.x[t]);
+                slot.dual_controls_sq += mu * mu * sq(&global.u[t], &last.u[t]);
+            }
+        }
+        self.last_global = Some(global);
     }
 
     /// Back from a reboot: a fresh core and replay guard, as after power-on.
@@ -293,11 +390,16 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
             guard: &mut self.guard,
             counters: &mut self.counters,
             ss: &mut self.ss,
+            residuals: &mut self.residuals,
         };
-        match self.driver.advance(&mut *self.agent, &mut link) {
+        let phase = match self.driver.advance(&mut *self.agent, &mut link) {
             Ok(phase) => phase,
             Err(e) => panic!("agent {}: {e}", self.agent.id()),
+        };
+        if let Phase::GlobalOut { round } = phase {
+            self.record_dual_residual(round);
         }
+        phase
     }
 }
 
@@ -336,7 +438,8 @@ where
     let nothing = vec![Delivered::default(); stations.len()];
     // Every tick has the same exchanges, whether or not an agent runs: the radio's clock
     // (latency) counts them.
-    let exchanges = Phase::exchanges(scenario.admm_rounds.get(world.options.optimizer) as u16);
+    let rounds = scenario.admm_rounds.get(world.options.optimizer);
+    let exchanges = Phase::exchanges(rounds as u16);
     for tick in 0..scenario.ticks {
         for f in scenario.faults.iter().filter(|f| f.tick == tick) {
             down[f.agent] = Some(match f.kind {
@@ -354,6 +457,7 @@ where
         let running: Vec<bool> = down.iter().map(Option::is_none).collect();
         let positions: Vec<[f64; 3]> = states.iter().map(|x| position(dynamics, x)).collect();
         on_running(&mut stations, &running, |i, s| {
+            s.begin_residuals(rounds);
             let mut link = RadioLink {
                 air,
                 delivered: &nothing[i],
@@ -361,6 +465,7 @@ where
                 guard: &mut s.guard,
                 counters: &mut s.counters,
                 ss: &mut s.ss,
+                residuals: &mut s.residuals,
             };
             s.driver
                 .begin(&mut *s.agent, &mut link, tick, &states[i])
@@ -390,6 +495,7 @@ where
             .zip(&running)
             .map(|(s, &run)| run.then(|| s.agent.control()))
             .collect();
+        record_tick(world, tick, &stations, &running, states, metrics);
         step_all(dynamics, scenario, states, &controls, metrics);
         (world.progress)(tick + 1, scenario.ticks);
     }
@@ -402,6 +508,45 @@ where
         inbox,
         stations.iter().map(Station::solver).collect(),
     )
+}
+
+/// The series of a distributed tick: the swarm's ADMM residuals per round (over the agents that
+/// ran) and, at a plan tick, every agent's plan.
+fn record_tick<D, const NX: usize, const NU: usize>(
+    world: &World<D>,
+    tick: u32,
+    stations: &[Station<D, NX, NU>],
+    running: &[bool],
+    states: &[[f32; NX]],
+    metrics: &mut Metrics,
+) where
+    D: Dynamics<f32, NX, NU>,
+{
+    let rounds = stations
+        .iter()
+        .map(|s| s.residuals.len())
+        .max()
+        .unwrap_or(0);
+    let mut swarm = vec![RoundResidual::default(); rounds];
+    for s in stations
+        .iter()
+        .zip(running)
+        .filter(|(_, &run)| run)
+        .map(|(s, _)| s)
+    {
+        for (sum, r) in swarm.iter_mut().zip(&s.residuals) {
+            sum.add(r);
+        }
+    }
+    let agents = stations
+        .iter()
+        .zip(running)
+        .zip(states)
+        .map(|((s, &run), x)| run.then(|| (x, s.agent.plan())));
+    let plan = world.plan(tick, agents);
+    let series = metrics.series_mut();
+    series.residuals.push(swarm);
+    series.plans.extend(plan);
 }
 
 /// The centralised mode: one stochastic search over the joint controls of all agents. Returns
@@ -446,6 +591,13 @@ where
         let controls: Vec<Option<[f32; NU]>> = (0..states.len())
             .map(|b| Some(planner.control(b)))
             .collect();
+        let agents = states
+            .iter()
+            .enumerate()
+            .map(|(b, x)| Some((x, planner.plan(b))));
+        if let Some(plan) = world.plan(tick, agents) {
+            metrics.series_mut().plans.push(plan);
+        }
         planner.end_tick(tick);
         step_all(dynamics, scenario, states, &controls, metrics);
         (world.progress)(tick + 1, scenario.ticks);
@@ -500,7 +652,8 @@ struct Air<'a> {
 /// One agent's end of the radio for one stretch of its tick: it frames what the agent sends
 /// (plain, or authenticated) into `outbox`, and feeds what the last exchange `delivered` to it
 /// through its replay guard into the agent, counting what became of each; it counts the status
-/// of every local update into `ss`.
+/// of every local update into `ss` and the primal residual of every dual update into
+/// `residuals`.
 struct RadioLink<'a> {
     air: Air<'a>,
     delivered: &'a Delivered,
@@ -508,6 +661,8 @@ struct RadioLink<'a> {
     guard: &'a mut ReplayGuard<GUARD_SENDERS>,
     counters: &'a mut InboxCounters,
     ss: &'a mut SsCounters,
+    /// This tick's residuals per round: the primal residual of each dual update goes in.
+    residuals: &'a mut [RoundResidual],
 }
 
 impl Link<MSG_CAPACITY> for RadioLink<'_> {
@@ -525,6 +680,12 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
     fn after<S: Scalar>(&mut self, phase: Phase, report: &TickReport<S>) -> Result<(), Infallible> {
         if let (Phase::Local { .. }, Some(local)) = (phase, &report.local) {
             self.ss.add(local);
+        }
+        if let (Phase::Dual { round }, Some(r)) = (phase, &report.residual) {
+            if let Some(slot) = self.residuals.get_mut(round as usize) {
+                slot.primal_states_sq += r.states.to_f64().powi(2);
+                slot.primal_controls_sq += r.controls.to_f64().powi(2);
+            }
         }
         Ok(())
     }

@@ -17,10 +17,12 @@ pub(super) fn tick_bar(ticks: u32) -> ProgressBar {
     bar
 }
 
-/// Runs the thread swarm on `scn` under a progress bar, cleared at the end.
-pub(super) fn run_with_bar(scn: &Scenario, options: &RunOptions) -> RunResult {
+/// Runs the thread swarm on `scn` under a progress bar, cleared at the end, recording the
+/// plans at `plan_ticks`.
+pub(super) fn run_with_bar(scn: &Scenario, options: &RunOptions, plan_ticks: &[u32]) -> RunResult {
     let bar = tick_bar(scn.ticks);
-    let result = crate::swarm::run(scn, options, &|done, _| bar.set_position(done as u64));
+    let progress = |done, _| bar.set_position(done as u64);
+    let result = crate::swarm::run_with_plans(scn, options, plan_ticks, &progress);
     bar.finish_and_clear();
     result
 }
@@ -31,7 +33,7 @@ pub(super) fn write_outputs(result: &RunResult, scn: &Scenario, out: &Path) -> R
         .write(scn, out)
         .map_err(|e| Failure::Input(format!("writing to {}: {e}", out.display())))?;
     println!(
-        "outputs: {}/results.json, trajectories.csv, trajectories.svg, trajectories.png",
+        "outputs: {}/results.json, trajectories.csv, trajectories.svg, trajectories.png, summary.svg, summary.png",
         out.display()
     );
     Ok(())

@@ -6,7 +6,7 @@ use crate::scenario::{Mode, RunOptions, Scenario, ShapeKind};
 use std::path::PathBuf;
 
 /// Runs a swarm scenario (default: the built-in quick swap of 4 unicycles) and writes
-/// results.json, trajectories.csv and trajectories.svg/.png into --out.
+/// results.json, trajectories.csv, trajectories.svg/.png and summary.svg/.png into --out.
 #[derive(clap::Args)]
 pub struct RunArgs {
     /// Scenario file (TOML); omitted: the built-in quick default.
@@ -33,6 +33,10 @@ pub struct RunArgs {
     /// `plan_dt`, `[interaction]`, `avoid_globals` and `escape_contacts` are ignored).
     #[arg(long)]
     pub paper: bool,
+    /// Ticks at which every agent's planned trajectory is recorded and drawn dashed in the
+    /// trajectory picture, e.g. `0,50,100` (ticks past the run's end are ignored).
+    #[arg(long, value_delimiter = ',')]
+    pub plan_ticks: Vec<u32>,
     /// Worker threads (results do not depend on it).
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
@@ -68,7 +72,7 @@ impl RunArgs {
             scn.ticks,
             self.seed
         );
-        let result = run_with_bar(&scn, &options);
+        let result = run_with_bar(&scn, &options, &self.plan_ticks);
         print_summary(&result);
         write_outputs(&result, &scn, &self.out)
     }
@@ -99,20 +103,25 @@ mod tests {
         assert_eq!(a.mode, Mode::Distributed);
         assert_eq!((a.loss, a.auth, a.paper), (None, false, false));
         assert_eq!((a.seed, a.threads), (1, 2));
+        assert!(a.plan_ticks.is_empty());
         assert_eq!(a.out, PathBuf::from("out/run"));
     }
 
     #[test]
     fn flags() {
         let line = "dss run s.toml --optimizer cem-soft --mode centralized --loss 0.5 --auth";
-        let a: RunArgs = parse(&format!("{line} --seed 7 --paper --threads 1 --out o"));
+        let a: RunArgs = parse(&format!(
+            "{line} --seed 7 --paper --threads 1 --out o --plan-ticks 0,50,100"
+        ));
         assert_eq!(a.scenario, Some(PathBuf::from("s.toml")));
         assert_eq!(a.optimizer, Some(ShapeKind::CemSoft));
         assert_eq!(a.mode, Mode::Centralized);
         assert_eq!((a.loss, a.auth, a.paper), (Some(0.5), true, true));
         assert_eq!((a.seed, a.threads), (7, 1));
         assert_eq!(a.out, PathBuf::from("o"));
+        assert_eq!(a.plan_ticks, vec![0, 50, 100]);
         assert!(refused("dss run --optimizer adam"));
+        assert!(refused("dss run --plan-ticks 1,x"));
     }
 
     #[test]

@@ -69,7 +69,7 @@ impl TableArgs {
             k += 1;
             println!("[{k}/{total}] {}", run_line(run, done));
         };
-        run_plan(&plan, &self.out, &|s, o| run_with_bar(s, o), &mut each)
+        run_plan(&plan, &self.out, &|s, o| run_with_bar(s, o, &[]), &mut each)
             .map_err(|e| Failure::Input(format!("writing to {}: {e}", self.out.display())))?;
         println!("summary: {}", self.out.join("summary.csv").display());
         Ok(())
