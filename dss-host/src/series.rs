@@ -57,7 +57,8 @@ pub struct Series {
     pub within_goal: Vec<u32>,
     /// Per step: the stage cost of the step, summed over the agents.
     pub stage_cost: Vec<f64>,
-    /// Per step: the wall time of the tick (s). Not deterministic.
+    /// Per step: the wall time since the step before (s; the first since the run's metrics
+    /// started, so it includes building the agents). Not deterministic.
     pub tick_wall_s: Vec<f64>,
     /// Per tick, per ADMM round: the swarm's residuals (distributed thread swarm only; empty
     /// otherwise).
