@@ -435,7 +435,7 @@ where
         key: key.as_ref(),
     };
     let mut radio = Radio::new(scenario.radio, stations.len(), world.options.seed);
-    let nothing = vec![Delivered::default(); stations.len()];
+    let nothing = Delivered::default();
     // Every tick has the same exchanges, whether or not an agent runs: the radio's clock
     // (latency) counts them.
     let rounds = scenario.admm_rounds.get(world.options.optimizer);
@@ -460,7 +460,7 @@ where
             s.begin_residuals(rounds);
             let mut link = RadioLink {
                 air,
-                delivered: &nothing[i],
+                delivered: &nothing,
                 outbox: &mut s.outbox,
                 guard: &mut s.guard,
                 counters: &mut s.counters,
@@ -471,11 +471,14 @@ where
                 .begin(&mut *s.agent, &mut link, tick, &states[i])
                 .expect("true states are finite");
         });
-        let mut delivered: &[Delivered] = &nothing;
         for k in 0..=exchanges {
-            let phases = on_running(&mut stations, &running, |i, s| {
-                Some(s.advance(&delivered[i], air))
-            });
+            let phases = if k == 0 {
+                on_running(&mut stations, &running, |_, s| {
+                    Some(s.advance(&nothing, air))
+                })
+            } else {
+                hear(&mut radio, &mut stations, &running, air)
+            };
             debug_assert!(phases
                 .iter()
                 .flatten()
@@ -488,7 +491,7 @@ where
                     radio.send(from, &f, &positions);
                 }
             }
-            delivered = radio.deliver();
+            radio.end_phase();
         }
         let controls: Vec<Option<[f32; NU]>> = stations
             .iter()
@@ -547,6 +550,32 @@ fn record_tick<D, const NX: usize, const NU: usize>(
     let series = metrics.series_mut();
     series.residuals.push(swarm);
     series.plans.extend(plan);
+}
+
+/// Receivers the radio reassembles (and whose messages it holds) at a time.
+const HEARING_BATCH: usize = 64;
+
+/// Every agent's next phase after the exchange that ended: the radio's receivers are read a
+/// batch at a time, and each batch's running agents advance in parallel on what they heard, so
+/// the messages of one batch only are held at once.
+fn hear<D: Dynamics<f32, NX, NU> + Send, const NX: usize, const NU: usize>(
+    radio: &mut Radio,
+    stations: &mut [Station<D, NX, NU>],
+    running: &[bool],
+    air: Air,
+) -> Vec<Option<Phase>> {
+    let mut phases = Vec::with_capacity(stations.len());
+    let batches = stations
+        .chunks_mut(HEARING_BATCH)
+        .zip(running.chunks(HEARING_BATCH));
+    for (b, (batch, running)) in batches.enumerate() {
+        let first = b * HEARING_BATCH;
+        let delivered = radio.receive(first..first + batch.len());
+        phases.extend(on_running(batch, running, |i, s| {
+            Some(s.advance(&delivered[i], air))
+        }));
+    }
+    phases
 }
 
 /// The centralised mode: one stochastic search over the joint controls of all agents. Returns

@@ -256,8 +256,35 @@ impl Slot {
     }
 }
 
-/// Reassembles frames from fragments with fixed buffers: up to `SLOTS` frames in flight at once,
-/// each of at most `MAX` bytes (`MAX = max_encoded_len(N)` takes any `Message<N>`).
+/// Where a [`Reassembler`] keeps the bytes of its frames: a buffer for each slot that holds an
+/// incomplete frame. The reassembler opens a slot's buffer when the slot starts a frame and
+/// releases it once the slot's completed frame has been handed out (at the next
+/// [`Reassembler::push`]) or forgotten ([`Reassembler::clear`]), so a store that allocates on
+/// demand holds about as many buffers as there are frames in flight.
+pub trait FrameStore {
+    /// Gives `slot` a buffer of at least `len` bytes for a new frame (`len` at most the
+    /// reassembler's `MAX`); a buffer it still holds may be reused.
+    fn open(&mut self, slot: usize, len: usize);
+    /// The buffer of `slot` (empty if it has none).
+    fn buffer(&mut self, slot: usize) -> &mut [u8];
+    /// `slot` no longer needs its buffer.
+    fn release(&mut self, slot: usize);
+}
+
+/// Fixed buffers, `MAX` bytes for each of the `SLOTS` slots, without allocation.
+impl<const SLOTS: usize, const MAX: usize> FrameStore for [[u8; MAX]; SLOTS] {
+    fn open(&mut self, _slot: usize, _len: usize) {}
+
+    fn buffer(&mut self, slot: usize) -> &mut [u8] {
+        self.get_mut(slot).map_or(&mut [], |b| &mut b[..])
+    }
+
+    fn release(&mut self, _slot: usize) {}
+}
+
+/// Reassembles frames from fragments: up to `SLOTS` frames in flight at once, each of at most
+/// `MAX` bytes (`MAX = max_encoded_len(N)` takes any `Message<N>`), their bytes in a
+/// [`FrameStore`] `B` (by default fixed buffers in the reassembler itself).
 ///
 /// Fragments of different senders and message ids interleave and arrive in any order. Every
 /// fragment's CRC-16 is checked first: a corrupted one is [`FragmentError::BadCrc`] and changes
@@ -273,14 +300,18 @@ impl Slot {
 /// [`Reassembler::evictions`] counts these. On a lossy radio an incomplete frame may never
 /// complete, so eviction, not refusal, keeps the reassembler live.
 ///
-/// Memory is about `SLOTS * (MAX + 48)` bytes.
+/// Memory is about `SLOTS * 52` bytes plus the store's: `SLOTS * MAX` bytes for the fixed
+/// buffers.
 #[derive(Clone, Debug)]
-pub struct Reassembler<const SLOTS: usize, const MAX: usize> {
+pub struct Reassembler<const SLOTS: usize, const MAX: usize, B: FrameStore = [[u8; MAX]; SLOTS]> {
     /// What each slot holds, apart from its bytes: the search for a fragment's slot reads
-    /// these only (52 bytes a slot, not the frame buffers 4 KiB apart).
+    /// these only (52 bytes a slot, not the frame buffers).
     slots: [Slot; SLOTS],
     /// The bytes of each slot's frame.
-    bufs: [[u8; MAX]; SLOTS],
+    bufs: B,
+    /// The slot whose completed frame the last push handed out: its buffer is released at the
+    /// next push.
+    handed_out: Option<usize>,
     clock: u32,
     evictions: u32,
     duplicates: u32,
@@ -293,15 +324,28 @@ impl<const SLOTS: usize, const MAX: usize> Default for Reassembler<SLOTS, MAX> {
 }
 
 impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
-    /// An empty reassembler.
+    /// An empty reassembler with fixed buffers.
     pub const fn new() -> Self {
+        Self::with_store([[0; MAX]; SLOTS])
+    }
+}
+
+impl<const SLOTS: usize, const MAX: usize, B: FrameStore> Reassembler<SLOTS, MAX, B> {
+    /// An empty reassembler keeping its frames' bytes in `bufs`.
+    pub const fn with_store(bufs: B) -> Self {
         Reassembler {
             slots: [Slot::EMPTY; SLOTS],
-            bufs: [[0; MAX]; SLOTS],
+            bufs,
+            handed_out: None,
             clock: 0,
             evictions: 0,
             duplicates: 0,
         }
+    }
+
+    /// The store of the frames' bytes.
+    pub fn store(&self) -> &B {
+        &self.bufs
     }
 
     /// Incomplete frames evicted so far to make room for new ones.
@@ -325,8 +369,10 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
 
     /// Forgets every frame (the eviction and duplicate counts are kept).
     pub fn clear(&mut self) {
-        for s in self.slots.iter_mut() {
+        self.handed_out = None;
+        for (i, s) in self.slots.iter_mut().enumerate() {
             s.state = SlotState::Free;
+            self.bufs.release(i);
         }
     }
 
@@ -336,6 +382,9 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
     pub fn push(&mut self, fragment: &[u8]) -> Result<Option<&[u8]>, FragmentError> {
         if SLOTS == 0 {
             return Err(FragmentError::NoSlots);
+        }
+        if let Some(i) = self.handed_out.take() {
+            self.bufs.release(i);
         }
         let (h, payload) = parse_header(fragment)?;
         if h.len as usize > MAX {
@@ -373,12 +422,20 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
             return Ok(None);
         }
         let (start, end) = range(h.len as usize, h.count as usize, h.index as usize);
-        self.bufs[i][start..end].copy_from_slice(payload);
+        let buf = self.bufs.buffer(i);
+        let Some(place) = buf.get_mut(start..end) else {
+            return Err(FragmentError::TooLarge {
+                len: h.len as usize,
+                capacity: buf.len(),
+            });
+        };
+        place.copy_from_slice(payload);
         s.have[(h.index / 32) as usize] |= 1 << (h.index % 32);
         s.received += 1;
         if s.received == s.count as u16 {
             s.state = SlotState::Done;
-            return Ok(Some(&self.bufs[i][..s.len as usize]));
+            self.handed_out = Some(i);
+            return Ok(self.bufs.buffer(i).get(..s.len as usize));
         }
         Ok(None)
     }
@@ -396,6 +453,7 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
         s.received = 0;
         s.have = [0; 8];
         s.stamp = stamp;
+        self.bufs.open(i, h.len as usize);
         i
     }
 

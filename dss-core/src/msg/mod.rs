@@ -90,7 +90,9 @@ pub use codec::{
     decode, encode, max_encoded_cobs_len, max_encoded_len, wire_size, CheckedFrame, Front, CRC_LEN,
 };
 pub use error::{CapacityError, DecodeError, EncodeError, FragmentError, QuantiseError};
-pub use fragment::{fragment, fragment_count, Fragmenter, Reassembler, FRAGMENT_HEADER_LEN};
+pub use fragment::{
+    fragment, fragment_count, Fragmenter, FrameStore, Reassembler, FRAGMENT_HEADER_LEN,
+};
 
 use heapless::Vec;
 use postcard::experimental::max_size::MaxSize;

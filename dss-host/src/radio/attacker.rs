@@ -13,6 +13,7 @@ use dss_core::msg::{
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use std::collections::VecDeque;
+use std::ops::Range;
 
 /// Messages the attacker remembers for replays.
 const CAPTURED: usize = 256;
@@ -107,9 +108,13 @@ impl<T: Air> Transport for Attacker<T> {
         self.inner.send(from, frame, positions);
     }
 
-    fn deliver(&mut self) -> &[Delivered] {
+    fn end_phase(&mut self) {
         self.inject();
-        self.inner.deliver()
+        self.inner.end_phase();
+    }
+
+    fn receive(&mut self, receivers: Range<usize>) -> &[Delivered] {
+        self.inner.receive(receivers)
     }
 
     fn counters(&self) -> RadioCounters {

@@ -1,15 +1,16 @@
 //! The channel: broadcast of fragments with range, per-sender byte budget, iid or bursty loss,
 //! duplication, corruption, latency and reordering, all drawn from one seeded stream in a fixed
-//! order; each receiver reassembles what reaches it.
+//! order; each receiver reassembles what reaches it when it is read.
 
-use super::reassembly::receive;
+use super::reassembly::{receive, Pooled, Receiver};
 use super::storage::{Delivered, InFlight, OnAir};
-use super::{Air, RadioCounters, Transport, MAX_FRAME, SLOTS};
+use super::{Air, RadioCounters, Transport};
 use crate::config::RadioConfig;
-use dss_core::msg::{fragment, fragment_count, Reassembler};
+use dss_core::msg::{fragment, fragment_count};
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// The seeded radio model.
 pub struct Channel {
@@ -18,21 +19,23 @@ pub struct Channel {
     agents: usize,
     /// Gilbert-Elliott state per (sender, receiver) link: true = bad.
     link_bad: Vec<bool>,
-    /// Per receiver: the fragments in flight to it, in sending order.
+    /// Per receiver: the fragments in flight to it, in sending order (so those due by a phase
+    /// come first: the latency is the same for all).
     queues: Vec<Vec<InFlight>>,
     /// Receptions queued so far (the next [`InFlight::order`]).
     sent_order: u64,
     on_air: OnAir,
-    /// Per receiver: the fragments arriving in this phase (kept between phases for capacity).
-    arrivals: Vec<Vec<(bool, InFlight)>>,
-    /// Per receiver: the messages delivered in the last phase.
+    /// The messages of the receivers read last ([`Transport::receive`]), one per receiver of
+    /// the range read: only a batch of receivers holds its messages at a time.
     delivered: Vec<Delivered>,
-    receivers: Vec<Box<Reassembler<SLOTS, MAX_FRAME>>>,
+    receivers: Vec<Receiver>,
+    /// The exchange phase on the air (the one that ended is `phase - 1`).
     phase: u64,
     budget_used: Vec<usize>,
     msg_ids: Vec<u16>,
-    /// The foreign transmitter's receptions of this phase, one per agent and fragment.
-    foreign: Vec<InFlight>,
+    /// The foreign transmitter's fragments (in [`OnAir`]) with the phase they are sent in:
+    /// every agent hears each in that phase.
+    foreign: Vec<(u64, u32)>,
     counters: RadioCounters,
 }
 
@@ -47,9 +50,10 @@ impl Channel {
             queues: (0..agents).map(|_| Vec::new()).collect(),
             sent_order: 0,
             on_air: OnAir::default(),
-            arrivals: (0..agents).map(|_| Vec::new()).collect(),
-            delivered: vec![Delivered::default(); agents],
-            receivers: (0..agents).map(|_| Box::new(Reassembler::new())).collect(),
+            delivered: Vec::new(),
+            receivers: (0..agents)
+                .map(|_| Receiver::with_store(Pooled::default()))
+                .collect(),
             phase: 0,
             budget_used: vec![0; agents],
             msg_ids: vec![0; agents],
@@ -88,15 +92,7 @@ impl Air for Channel {
                 continue;
             };
             let fragment = self.on_air.push(&air[..n]);
-            for to in 0..self.agents {
-                self.foreign.push(InFlight {
-                    due: self.phase,
-                    order: 0,
-                    to: to as u32,
-                    fragment,
-                    flipped_bit: None,
-                });
-            }
+            self.foreign.push((self.phase, fragment));
         }
     }
 }
@@ -163,63 +159,78 @@ impl Transport for Channel {
         }
     }
 
-    fn deliver(&mut self) -> &[Delivered] {
-        let phase = self.phase;
+    fn end_phase(&mut self) {
         self.budget_used.iter_mut().for_each(|b| *b = 0);
-        // What arrives now, per receiver in sending order (each receiver's queue is).
-        let arrivals = &mut self.arrivals;
-        arrivals
-            .par_iter_mut()
-            .zip(self.queues.par_iter_mut())
-            .for_each(|(arrivals, queue)| {
-                arrivals.clear();
-                queue.retain(|f| {
-                    let now = f.due <= phase;
-                    if now {
-                        arrivals.push((false, *f));
-                    }
-                    !now
-                });
-            });
+        // The foreign fragments of earlier phases were heard then; those of this phase stay.
+        let phase = self.phase;
+        self.foreign.retain(|&(sent, _)| sent == phase);
+        self.on_air.keep_only(&mut self.queues, &mut self.foreign);
         if self.config.reorder {
-            // Fisher-Yates over all arrivals in sending order, with the radio's stream:
-            // deterministic for a seed.
-            let mut due: Vec<InFlight> = arrivals
-                .iter_mut()
-                .flat_map(|a| a.drain(..))
-                .map(|(_, f)| f)
-                .collect();
-            due.sort_unstable_by_key(|f| f.order);
-            for i in (1..due.len()).rev() {
-                let j = (self.rng.next_u64() % (i as u64 + 1)) as usize;
-                due.swap(i, j);
-            }
-            for f in due {
-                arrivals[f.to as usize].push((false, f));
-            }
-        }
-        for f in self.foreign.drain(..) {
-            self.arrivals[f.to as usize].push((true, f));
+            self.shuffle_due();
         }
         self.phase += 1;
+    }
+
+    fn receive(&mut self, receivers: Range<usize>) -> &[Delivered] {
+        let ended = self.phase.wrapping_sub(1);
+        if self.delivered.len() < receivers.len() {
+            self.delivered
+                .resize_with(receivers.len(), Delivered::default);
+        }
+        let foreign: Vec<u32> = self
+            .foreign
+            .iter()
+            .filter(|&&(sent, _)| sent == ended)
+            .map(|&(_, f)| f)
+            .collect();
         let on_air = &self.on_air;
-        let counters = self
-            .receivers
+        let counters = self.receivers[receivers.clone()]
             .par_iter_mut()
-            .zip(self.arrivals.par_iter())
+            .zip(self.queues[receivers.clone()].par_iter_mut())
             .zip(self.delivered.par_iter_mut())
-            .map(|((rx, arrivals), delivered)| receive(rx, arrivals, on_air, delivered))
+            .map(|((rx, queue), delivered)| {
+                let due = queue.partition_point(|f| f.due <= ended);
+                let c = receive(rx, &queue[..due], &foreign, on_air, delivered);
+                queue.drain(..due);
+                c
+            })
             .reduce(RadioCounters::default, |mut a, b| {
                 a.add_receptions(&b);
                 a
             });
-        self.on_air.keep_only(&mut self.queues);
         self.counters.add_receptions(&counters);
-        &self.delivered
+        &self.delivered[..receivers.len()]
     }
 
     fn counters(&self) -> RadioCounters {
         self.counters
+    }
+}
+
+impl Channel {
+    /// Shuffles the receptions due in the phase that ends (Fisher-Yates over all of them in
+    /// sending order, with the radio's stream: deterministic for a seed) and puts them back in
+    /// front of their receivers' queues in the shuffled order.
+    fn shuffle_due(&mut self) {
+        let phase = self.phase;
+        let mut due: Vec<InFlight> = Vec::new();
+        for queue in &mut self.queues {
+            let n = queue.partition_point(|f| f.due <= phase);
+            due.extend(queue.drain(..n));
+        }
+        due.sort_unstable_by_key(|f| f.order);
+        for i in (1..due.len()).rev() {
+            let j = (self.rng.next_u64() % (i as u64 + 1)) as usize;
+            due.swap(i, j);
+        }
+        let mut front: Vec<Vec<InFlight>> = vec![Vec::new(); self.agents];
+        for f in due {
+            front[f.to as usize].push(f);
+        }
+        for (queue, mut first) in self.queues.iter_mut().zip(front) {
+            first.append(queue);
+            *queue = first;
+        }
     }
 }
 

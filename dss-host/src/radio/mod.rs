@@ -7,7 +7,8 @@
 //! (`bandwidth`, excess frames are not sent), loss (iid `loss`, or a Gilbert-Elliott two-state
 //! channel per link), duplication (delivered twice), and for each copy delivered, corruption (one
 //! random bit flipped). Delivered frames wait `latency` exchange phases, may be shuffled per
-//! receiver (`reorder`), and are reassembled per receiver into frames in fixed slots, where every
+//! receiver (`reorder`), and are reassembled per receiver, when the receiver is read, into frames
+//! in fixed slots (a slot holds a buffer only while its frame is in flight), where every
 //! fragment's CRC-16 is checked on arrival: each corrupted reception is refused and counted
 //! (`rejected_corrupt == corrupted`, both counted when the frame reaches its receiver). All
 //! randomness comes from one seeded PCG stream drawn in a fixed order, so a run is the same
@@ -36,6 +37,7 @@ pub use channel::Channel;
 pub use storage::Delivered;
 
 use serde::Serialize;
+use std::ops::Range;
 
 /// Largest encoded frame the receivers reassemble (a quadcopter global is under 2 KiB).
 pub const MAX_FRAME: usize = 4096;
@@ -101,9 +103,13 @@ pub trait Transport {
     /// Broadcasts one encoded message from agent `from`; `positions` are the agents' true
     /// positions (for the range limit).
     fn send(&mut self, from: usize, frame: &[u8], positions: &[[f64; 3]]);
-    /// Ends an exchange phase: the complete messages that arrive now, per receiver (one entry
-    /// per agent), each in delivery order.
-    fn deliver(&mut self) -> &[Delivered];
+    /// Ends an exchange phase; what arrives now is then read with [`Transport::receive`],
+    /// every receiver once, before the next phase's first send.
+    fn end_phase(&mut self);
+    /// The complete messages that arrive at the agents `receivers` in the phase that ended,
+    /// one entry per receiver, each in delivery order. Receivers are reassembled when they are
+    /// read, so the messages of only one range are held at a time.
+    fn receive(&mut self, receivers: Range<usize>) -> &[Delivered];
     /// Counters so far.
     fn counters(&self) -> RadioCounters;
 }
@@ -121,6 +127,7 @@ pub trait Air: Transport {
 /// have one.
 pub struct Radio {
     inner: Box<dyn Transport + Send>,
+    agents: usize,
 }
 
 impl Radio {
@@ -131,13 +138,14 @@ impl Radio {
             None => Box::new(channel),
             Some(attack) => Box::new(Attacker::new(channel, attack, &config, agents, seed)),
         };
-        Radio { inner }
+        Radio { inner, agents }
     }
 
-    /// [`Transport::deliver`] as `(receiver, frame)` pairs, receiver by receiver, each in
-    /// delivery order.
+    /// Ends the exchange phase and reads every receiver: `(receiver, frame)` pairs, receiver
+    /// by receiver, each in delivery order.
     pub fn deliver_frames(&mut self) -> Vec<(usize, Vec<u8>)> {
-        let delivered = self.deliver();
+        self.end_phase();
+        let delivered = self.receive(0..self.agents);
         let mut out = Vec::new();
         for (to, frames) in delivered.iter().enumerate() {
             out.extend(frames.iter().map(|f| (to, f.to_vec())));
@@ -151,8 +159,12 @@ impl Transport for Radio {
         self.inner.send(from, frame, positions);
     }
 
-    fn deliver(&mut self) -> &[Delivered] {
-        self.inner.deliver()
+    fn end_phase(&mut self) {
+        self.inner.end_phase();
+    }
+
+    fn receive(&mut self, receivers: Range<usize>) -> &[Delivered] {
+        self.inner.receive(receivers)
     }
 
     fn counters(&self) -> RadioCounters {

@@ -80,10 +80,12 @@ impl OnAir {
         &self.bytes[self.starts[i]..end]
     }
 
-    /// Forgets the fragments stored before the first one a reception in `queues` still refers
-    /// to (all of them when nothing is in flight) and renumbers the queues' references.
-    pub(super) fn keep_only(&mut self, queues: &mut [Vec<InFlight>]) {
-        let Some(first) = queues.iter().flatten().map(|f| f.fragment).min() else {
+    /// Forgets the fragments stored before the first one a reception in `queues` or a foreign
+    /// fragment in `foreign` (phase, index) still refers to (all of them when nothing is in
+    /// flight) and renumbers the references.
+    pub(super) fn keep_only(&mut self, queues: &mut [Vec<InFlight>], foreign: &mut [(u64, u32)]) {
+        let genuine = queues.iter().flatten().map(|f| f.fragment);
+        let Some(first) = genuine.chain(foreign.iter().map(|f| f.1)).min() else {
             self.bytes.clear();
             self.starts.clear();
             return;
@@ -96,6 +98,7 @@ impl OnAir {
             .iter_mut()
             .flatten()
             .for_each(|f| f.fragment -= first);
+        foreign.iter_mut().for_each(|f| f.1 -= first);
     }
 }
 
@@ -134,7 +137,8 @@ mod tests {
             flipped_bit: None,
         };
         let mut queues = vec![vec![late(3)], vec![], vec![late(2)]];
-        air.keep_only(&mut queues);
+        let mut foreign = [(0, 3)];
+        air.keep_only(&mut queues, &mut foreign);
         // The two fragments before the first one in flight are gone; references renumbered.
         assert_eq!(
             queues
@@ -144,10 +148,11 @@ mod tests {
                 .collect::<Vec<_>>(),
             [1, 0]
         );
+        assert_eq!(foreign, [(0, 1)]);
         assert_eq!(air.get(0), b"f");
         assert_eq!(air.get(1), b"ghij");
         assert_eq!(air.push(b"kl"), 2);
-        air.keep_only(&mut []);
+        air.keep_only(&mut [], &mut []);
         assert!(air.bytes.is_empty() && air.starts.is_empty());
     }
 }
