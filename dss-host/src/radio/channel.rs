@@ -237,3 +237,92 @@ impl Channel {
 fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A frame of `len` bytes (the channel carries any bytes; the receivers only reassemble).
+    fn frame(len: usize, tag: u8) -> Vec<u8> {
+        (0..len).map(|i| (i as u8).wrapping_mul(31) ^ tag).collect()
+    }
+
+    /// Every agent broadcasts a frame of several fragments per phase; each receiver is read.
+    fn broadcast(channel: &mut Channel, agents: usize, phases: usize, len: usize) {
+        let positions = vec![[0.0; 3]; agents];
+        for p in 0..phases {
+            for from in 0..agents {
+                channel.send(from, &frame(len, (p + from) as u8), &positions);
+            }
+            channel.end_phase();
+            let delivered = channel.receive(0..agents);
+            assert!(delivered.iter().all(|d| d.len() == agents - 1));
+        }
+    }
+
+    #[test]
+    fn reassembly_buffers_follow_the_frames_in_flight_not_the_agents() {
+        // On a lossless channel a receiver completes each frame before the next one starts:
+        // it holds one buffer for the frame in flight and one for the frame handed out,
+        // however many agents send (64 fixed 4 KiB slots would be 256 KiB).
+        let len = 300;
+        for agents in [8, 200] {
+            let config = RadioConfig {
+                mtu: 32,
+                ..RadioConfig::default()
+            };
+            let mut channel = Channel::new(config, agents, 1);
+            broadcast(&mut channel, agents, 3, len);
+            for rx in &channel.receivers {
+                assert!(rx.store().allocated() <= 2, "{}", rx.store().allocated());
+                assert!(rx.store().bytes() <= 2 * len, "{}", rx.store().bytes());
+            }
+        }
+    }
+
+    #[test]
+    fn receivers_read_in_batches_hear_what_they_hear_read_at_once() {
+        let config = RadioConfig {
+            loss: 0.2,
+            duplication: 0.2,
+            corruption: 0.1,
+            latency: 1,
+            reorder: true,
+            mtu: 40,
+            ..RadioConfig::default()
+        };
+        let agents = 23;
+        let positions = vec![[0.0; 3]; agents];
+        let mut whole = Channel::new(config, agents, 4);
+        let mut batched = Channel::new(config, agents, 4);
+        let mut heard = 0;
+        for p in 0..6 {
+            for channel in [&mut whole, &mut batched] {
+                for from in 0..agents {
+                    channel.send(from, &frame(50 + 13 * from, p as u8), &positions);
+                }
+                channel.end_phase();
+            }
+            let all: Vec<Vec<Vec<u8>>> = whole
+                .receive(0..agents)
+                .iter()
+                .map(|d| d.iter().map(<[u8]>::to_vec).collect())
+                .collect();
+            let mut read = Vec::new();
+            for first in (0..agents).step_by(5) {
+                let range = first..(first + 5).min(agents);
+                read.extend(
+                    batched
+                        .receive(range)
+                        .iter()
+                        .map(|d| d.iter().map(<[u8]>::to_vec).collect::<Vec<_>>()),
+                );
+            }
+            assert_eq!(all, read, "phase {p}");
+            heard += all.iter().flatten().count();
+        }
+        assert!(heard > 0);
+        assert_eq!(whole.counters(), batched.counters());
+        assert!(whole.counters().rejected_corrupt > 0 && whole.counters().duplicate_fragments > 0);
+    }
+}
