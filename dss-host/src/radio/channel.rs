@@ -17,7 +17,7 @@ pub struct Channel {
     config: RadioConfig,
     rng: Pcg64,
     agents: usize,
-    /// Gilbert-Elliott state per (sender, receiver) link: true = bad.
+    /// Gilbert-Elliott state per (sender, receiver) link: true = bad (empty without `burst`).
     link_bad: Vec<bool>,
     /// Per receiver: the fragments in flight to it, in sending order (so those due by a phase
     /// come first: the latency is the same for all).
@@ -46,7 +46,14 @@ impl Channel {
             config,
             rng: Pcg64::seed_from_u64(seed ^ 0x7261_6469_6f00_0000),
             agents,
-            link_bad: vec![false; agents * agents],
+            link_bad: vec![
+                false;
+                if config.burst.is_some() {
+                    agents * agents
+                } else {
+                    0
+                }
+            ],
             queues: (0..agents).map(|_| Vec::new()).collect(),
             sent_order: 0,
             on_air: OnAir::default(),
