@@ -810,3 +810,23 @@ fn interaction(scenario: &Scenario) -> Interaction<f32> {
         band: i.band as f32,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::mem::size_of;
+
+    #[test]
+    fn an_agent_at_the_host_capacities_is_a_small_part_of_a_megabyte() {
+        // The core of each agent (H = 30, M = 1024, 8 neighbours, 16 obstacle slots) and its
+        // replay guard: what every agent costs apart from the radio's share.
+        let sizes = [
+            size_of::<SwarmAgent<Unicycle, 3, 2>>(),
+            size_of::<SwarmAgent<Dubins, 4, 2>>(),
+            size_of::<SwarmAgent<Quadcopter<f32>, 12, 4>>(),
+            size_of::<ReplayGuard<GUARD_SENDERS>>(),
+        ];
+        eprintln!("unicycle, Dubins, quadcopter agent, replay guard: {sizes:?} bytes");
+        assert!(sizes.iter().all(|&s| s < 128 * 1024), "{sizes:?}");
+    }
+}
