@@ -65,7 +65,7 @@ pub mod ss;
 pub mod tick;
 pub mod wire;
 
-pub use admm::{Agent, AgentConfig, Residual, Trajectory};
+pub use admm::{Agent, AgentConfig, Residual, Selection, Trajectory};
 pub use centralized::JointMpc;
 pub use cost::{ControlBounds, Obstacle, TrackingCost};
 pub use dynamics::{Dubins, Dynamics, Quadcopter, System, Unicycle};

@@ -114,8 +114,8 @@ pub fn unsupported(scenario: &Scenario, options: &RunOptions) -> Option<String> 
     }
     if scenario.method_on() {
         return Some(
-            "the firmware agent runs the method as published: remove plan_dt, avoid_globals, \
-             escape_contacts and [interaction] from the scenario"
+            "the firmware agent runs the method as published: remove plan_dt, approach_radius, \
+             avoid_globals, escape_contacts and [interaction] from the scenario"
                 .into(),
         );
     }

@@ -130,7 +130,7 @@ impl SsCounters {
 pub struct RunSettings {
     /// `paper` (the method as published, `--paper`) or `method` (the scenario as written).
     pub preset: &'static str,
-    /// The scenario sets method keys (`plan_dt`, `[interaction]`, `avoid_globals`,
+    /// The scenario sets method keys (`plan_dt`, `[interaction]`, `approach_radius`, `avoid_globals`,
     /// `escape_contacts`); without them the two presets are the same run.
     pub method_keys: bool,
     /// distributed or centralized.
@@ -177,6 +177,9 @@ pub struct RunSettings {
     pub max_neighbours: usize,
     /// Soft interaction terms.
     pub interaction: InteractionSpec,
+    /// Neighbours by predicted closest approach under this many metres (absent: the nearest).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub approach_radius: Option<f64>,
     /// Plans kept clear of the neighbours' announced globals.
     pub avoid_globals: bool,
     /// Contacts counted only while closing in.
@@ -218,6 +221,7 @@ impl RunSettings {
             neighbour_radius: scenario.neighbour_radius,
             max_neighbours: scenario.max_neighbours,
             interaction: scenario.interaction,
+            approach_radius: scenario.approach_radius,
             avoid_globals: scenario.avoid_globals,
             escape_contacts: scenario.escape_contacts,
             quantised: scenario.quantised,

@@ -30,8 +30,8 @@ use dss_core::msg::{
 };
 use dss_core::{
     Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, Inbox, InboxError, Interaction,
-    JointMpc, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Scalar, Shape, ShapeParams,
-    SsConfig, TickDriver, TickReport, TrackingCost, Trajectory, Unicycle,
+    JointMpc, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Scalar, Selection, Shape,
+    ShapeParams, SsConfig, TickDriver, TickReport, TrackingCost, Trajectory, Unicycle,
 };
 use rayon::prelude::*;
 use std::convert::Infallible;
@@ -269,6 +269,11 @@ pub(crate) fn agent_config<const NU: usize>(
     config.ticks_per_step = scenario.ticks_per_step;
     config.interaction = interaction(scenario);
     config.avoid_globals = scenario.avoid_globals;
+    if let Some(radius) = scenario.approach_radius {
+        config.selection = Selection::Approach {
+            radius: radius as f32,
+        };
+    }
     config.escape_contacts = scenario.escape_contacts;
     config.rounds = scenario.admm_rounds.get(optimizer);
     config.rho = scenario.rho.get(optimizer) as f32;

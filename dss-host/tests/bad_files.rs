@@ -285,6 +285,12 @@ fn a_value_out_of_range() {
             "sigma = ",
             "search.sigma",
         ),
+        (
+            "approach.toml",
+            edit("plan_dt = 0.1", "plan_dt = 0.1\napproach_radius = 0"),
+            "approach_radius = ",
+            "approach_radius",
+        ),
     ] {
         check(&d, name, &text, prefix, key);
     }

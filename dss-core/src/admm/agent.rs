@@ -2,6 +2,7 @@
 //! gives. The phases of a round live with the state they work on: [`neighbours`](super::neighbours),
 //! [`copies`](super::copies) and [`lagrangian`](super::lagrangian).
 
+use super::approach::Watched;
 use super::config::AgentConfig;
 use super::copies::Received;
 use super::neighbours::{Heard, Neighbour, Silent};
@@ -38,6 +39,8 @@ pub struct Agent<
     pub(super) neighbours: Vec<Neighbour<S, NX, NU, H>, B>,
     /// Former neighbours gone silent, held as obstacles (the nearest `B` when more).
     pub(super) silent: Vec<Silent<S>, B>,
+    /// The last globals of agents heard this tick that are not neighbours (approach selection).
+    pub(super) watched: Watched<S, NX, NU, H, B>,
     /// This agent's own global `y_i, z_i` and duals.
     pub(super) global: Trajectory<S, NX, NU, H>,
     pub(super) has_global: bool,
@@ -116,6 +119,7 @@ where
             heard: Vec::new(),
             neighbours: Vec::new(),
             silent: Vec::new(),
+            watched: Watched::new(),
             global: Trajectory::zero(),
             has_global: false,
             dual: Trajectory::zero(),
@@ -152,6 +156,7 @@ where
         self.heard.clear();
         self.neighbours.clear();
         self.silent.clear();
+        self.watched.clear();
         zero_trajectory(&mut self.global);
         self.has_global = false;
         zero_trajectory(&mut self.dual);
@@ -247,7 +252,11 @@ where
             }
         }
         // The plans advance one planning step every `ticks_per_step` ticks.
-        if tick / per_step != self.tick / per_step {
+        let shift = tick / per_step != self.tick / per_step;
+        let max_age = self.config.max_age;
+        self.watched
+            .advance(tick, max_age, shift.then_some(horizon));
+        if shift {
             self.solver.shift();
             self.global.shift(horizon);
             for n in self.neighbours.iter_mut() {

@@ -1,5 +1,6 @@
 //! The settings of an ADMM agent and their validation.
 
+use super::approach::Selection;
 use crate::error::ConfigError;
 use crate::interaction::{require_feature, Interaction};
 use crate::scalar::Scalar;
@@ -21,9 +22,11 @@ pub struct AgentConfig<S, const NU: usize> {
     /// Neighbourhood radius `delta` in metres. It should cover the closing distance over the
     /// horizon, about `2 v_max H dt`.
     pub neighbour_radius: S,
-    /// Most neighbours to keep (the nearest), at most `B - 1` (default: `B - 1`, written as
-    /// `usize::MAX`).
+    /// Most neighbours to keep, at most `B - 1` (default: `B - 1`, written as `usize::MAX`).
     pub max_neighbours: usize,
+    /// Which of the agents heard within `neighbour_radius` become neighbours (default
+    /// [`Selection::Nearest`]: the `max_neighbours` nearest).
+    pub selection: Selection<S>,
     /// Extra clearance in metres the planner keeps between agents on top of the two radii
     /// (default 0.05): executed motion differs a little from the agreed plans, and a plan that
     /// grazes its neighbour at exactly twice the radius collides in practice. The radius of every
@@ -72,6 +75,7 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             mu: S::from_f64(0.2),
             neighbour_radius: S::from_f64(2.0),
             max_neighbours: usize::MAX,
+            selection: Selection::Nearest,
             safety_margin: S::from_f64(0.05),
             seed: 0,
             max_age: 2,
@@ -95,6 +99,7 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             mu: S::ZERO,
             neighbour_radius: S::ZERO,
             max_neighbours: 0,
+            selection: Selection::Nearest,
             safety_margin: S::ZERO,
             seed: 0,
             max_age: 0,
@@ -137,13 +142,15 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             });
         }
         self.interaction.validate()?;
+        self.selection.validate()?;
         let published = self.ticks_per_step == 1
+            && self.selection.is_published()
             && !self.interaction.is_on()
             && !self.avoid_globals
             && !self.escape_contacts;
         require_feature(
             published,
-            "ticks_per_step, interaction, avoid_globals, escape_contacts",
+            "ticks_per_step, interaction, selection, avoid_globals, escape_contacts",
         )
     }
 }

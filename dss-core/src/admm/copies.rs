@@ -161,8 +161,9 @@ where
         mean
     }
 
-    /// Phase 3 inbox: neighbour `sender`'s global. Ignored (Ok) if `sender` is not a neighbour
-    /// this tick.
+    /// Phase 3 inbox: neighbour `sender`'s global. From an agent that is not a neighbour this
+    /// tick it is kept only for [`Selection::Approach`](crate::Selection) (when `sender` was heard
+    /// within the neighbour radius), else ignored (Ok).
     pub fn hear_global(
         &mut self,
         sender: u16,
@@ -176,21 +177,24 @@ where
         }
         let (tick, round) = (self.tick, self.round);
         let horizon = self.config.ss.horizon;
-        if let Some(k) = self.neighbours.iter().position(|n| n.id == sender) {
-            let n = &mut self.neighbours[k];
-            n.global = Some(Received {
-                value: *global,
-                tick,
-                round,
-            });
-            if !n.seeded {
-                // A new neighbour's copy adopts its announced plan instead of "at rest".
-                n.seeded = true;
-                let plan = self.solver.plan_mut(k + 1);
-                plan.copy_from_slice(&global.u[..horizon]);
-                if let Some(bounds) = &self.config.ss.bounds {
-                    plan.iter_mut().for_each(|u| bounds.clamp(u));
-                }
+        let received = Received {
+            value: *global,
+            tick,
+            round,
+        };
+        let Some(k) = self.neighbours.iter().position(|n| n.id == sender) else {
+            self.watch(sender, received);
+            return Ok(());
+        };
+        let n = &mut self.neighbours[k];
+        n.global = Some(received);
+        if !n.seeded {
+            // A new neighbour's copy adopts its announced plan instead of "at rest".
+            n.seeded = true;
+            let plan = self.solver.plan_mut(k + 1);
+            plan.copy_from_slice(&global.u[..horizon]);
+            if let Some(bounds) = &self.config.ss.bounds {
+                plan.iter_mut().for_each(|u| bounds.clamp(u));
             }
         }
         Ok(())

@@ -2,6 +2,8 @@
 //! own block and the copies, with collision and consensus terms) and the dual update.
 
 use super::agent::Agent;
+#[cfg(feature = "interaction")]
+use super::approach::announced;
 use super::config::AgentConfig;
 use super::trajectory::Trajectory;
 use crate::cost::{agents_meet_lanes, collision_reach, TrackingCost};
@@ -11,6 +13,8 @@ use crate::interaction::closing_contact_lanes;
 use crate::noise::NoiseKey;
 use crate::scalar::Scalar;
 use crate::ss::{LaneScores, Rollout, SsStatus, LANES};
+#[cfg(feature = "interaction")]
+use heapless::Vec;
 
 /// The primal residual of a round, over the blocks that have a global: the consensus gap.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -67,6 +71,19 @@ where
         for (k, s) in self.silent.iter().enumerate() {
             silent[k] = s.position;
         }
+        // Approaching agents beyond the neighbourhood, with their announced plans if known.
+        #[cfg(feature = "interaction")]
+        let passing: Vec<Passing<S, NX, NU, H>, B> = self
+            .watched
+            .passing()
+            .iter()
+            .map(|(id, x)| {
+                let plan = announced(&self.neighbours, &self.watched, *id, (tick, max_age));
+                (*x, plan)
+            })
+            .collect();
+        #[cfg(not(feature = "interaction"))]
+        let passing: [Passing<S, NX, NU, H>; 0] = [];
         let problem = Augmented {
             dynamics: &self.dynamics,
             cost: &self.cost,
@@ -76,6 +93,7 @@ where
             targets,
             duals,
             silent: &silent[..self.silent.len()],
+            passing: &passing,
         };
         self.solver.solve(&problem, key)
     }
@@ -174,7 +192,14 @@ struct Augmented<
     duals: [&'a Trajectory<S, NX, NU, H>; B],
     /// Silent former neighbours: static agents at these positions.
     silent: &'a [[S; 3]],
+    /// Approaching agents beyond the neighbourhood.
+    passing: &'a [Passing<'a, S, NX, NU, H>],
 }
+
+/// An approaching agent beyond the neighbourhood: its state at the start of the tick and its
+/// announced plan (`None`: not heard, it counts as standing where it is).
+type Passing<'a, S, const NX: usize, const NU: usize, const H: usize> =
+    ([S; NX], Option<&'a Trajectory<S, NX, NU, H>>);
 
 impl<S, D, const NX: usize, const NU: usize, const NO: usize, const B: usize, const H: usize>
     Rollout<S, NU, B> for Augmented<'_, S, D, NX, NU, NO, B, H>
@@ -257,7 +282,7 @@ where
             if let Some(g) = self.targets[b]
                 .filter(|_| cfg!(feature = "interaction") && self.config.avoid_globals)
             {
-                self.add_global_hits(t, b, g, &before, &after, reach, scores);
+                self.add_announced_hits(t, &self.x0[b], Some(g), &before, &after, reach, scores);
             }
         }
         // Silent former neighbours stand still where they were last heard.
@@ -269,6 +294,11 @@ where
             }
             if cfg!(feature = "interaction") && interaction.is_on() {
                 scores.add_costs(&interaction.step_lanes(&before, &after, &at, &at, reach));
+            }
+        }
+        if cfg!(feature = "interaction") {
+            for (x0, g) in self.passing {
+                self.add_announced_hits(t, x0, *g, &before, &after, reach, scores);
             }
         }
         // Consensus terms: lam' (x - y) + rho/2 |x - y|^2 + xi' (u - z) + mu/2 |u - z|^2.
@@ -309,24 +339,31 @@ where
     S: Scalar,
     D: Dynamics<S, NX, NU>,
 {
-    /// Collisions of the own motion `before -> after` over step `t` with the announced global
-    /// `g` of block `b` ([`AgentConfig::avoid_globals`]). Out of line: the paper's method never
-    /// calls it, and inlined into every rollout step it would cost the firmware its flash.
+    /// Collisions of the own motion `before -> after` over step `t` with an agent that
+    /// announced the global `g` from state `x0` (a neighbour's under
+    /// [`AgentConfig::avoid_globals`], an approaching agent's beyond the neighbourhood), or that
+    /// stands at `x0` if `g` is `None`. Out of
+    /// line: the paper's method never calls it, and inlined into every rollout step it would
+    /// cost the firmware its flash.
     #[inline(never)]
     #[allow(clippy::too_many_arguments)]
-    fn add_global_hits(
+    fn add_announced_hits(
         &self,
         t: usize,
-        b: usize,
-        g: &Trajectory<S, NX, NU, H>,
+        x0: &[S; NX],
+        g: Option<&Trajectory<S, NX, NU, H>>,
         before: &[[S; LANES]; 3],
         after: &[[S; LANES]; 3],
         reach: S,
         scores: &mut LaneScores<S>,
     ) {
-        let from = if t == 0 { &self.x0[b] } else { &g.x[t - 1] };
+        let (from, to) = match g {
+            Some(g) if t > 0 => (&g.x[t - 1], &g.x[t]),
+            Some(g) => (x0, &g.x[t]),
+            None => (x0, x0),
+        };
         let p0 = self.dynamics.position(from).map(|v| [v; LANES]);
-        let p1 = self.dynamics.position(&g.x[t]).map(|v| [v; LANES]);
+        let p1 = self.dynamics.position(to).map(|v| [v; LANES]);
         let hits = if self.config.escape_contacts {
             closing_contact_lanes(before, after, &p0, &p1, reach)
         } else {

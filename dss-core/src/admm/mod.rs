@@ -21,9 +21,10 @@
 //! is the same here: with every dual starting at zero and updated against the same global, the
 //! duals of the holders of one agent's trajectory sum to zero after every round.
 //!
-//! **Neighbourhood.** [`Agent::hear_state`] keeps, at most, the `B - 1` nearest agents within
-//! `neighbour_radius` whose state it heard this tick; [`Agent::select_neighbours`] makes them the
-//! neighbourhood of the tick. A neighbour that stays keeps its copy plan, global and duals (all
+//! **Neighbourhood.** [`Agent::hear_state`] keeps, at most, the `max_neighbours` nearest agents
+//! within `neighbour_radius` whose state it heard this tick; [`Agent::select_neighbours`] makes
+//! them the neighbourhood of the tick. With [`Selection::Approach`] it keeps up to `B - 1` and
+//! selects those whose announced plans come near its own (the module `approach`). A neighbour that stays keeps its copy plan, global and duals (all
 //! shifted by one step at each tick, like the warm start); a new neighbour's copy starts from
 //! rest, with zero duals and no global until one arrives.
 //!
@@ -39,6 +40,7 @@
 //! producing a plan whatever arrives.
 
 mod agent;
+mod approach;
 mod config;
 mod copies;
 mod lagrangian;
@@ -46,6 +48,7 @@ mod neighbours;
 mod trajectory;
 
 pub use agent::Agent;
+pub use approach::Selection;
 pub use config::AgentConfig;
 pub use lagrangian::Residual;
 pub use trajectory::Trajectory;

@@ -1,12 +1,16 @@
 //! The neighbour table: discovery (the states heard this tick), the selection of the
-//! neighbourhood, and the neighbours that fell silent and are held as obstacles.
+//! neighbourhood (the nearest, or by closest approach: [`approach`](super::approach)), and the
+//! neighbours that fell silent and are held as obstacles.
 
 use super::agent::Agent;
+use super::approach::{announced, Selection};
 use super::copies::Received;
 use super::trajectory::Trajectory;
+use crate::cost::closest_approach_sq;
 use crate::dynamics::Dynamics;
 use crate::error::InboxError;
 use crate::scalar::Scalar;
+use core::cmp::Ordering;
 use heapless::Vec;
 
 /// A neighbour that fell silent: an obstacle at its last heard position.
@@ -106,7 +110,8 @@ where
         }
         self.silent.retain(|s| s.id != sender);
         if let Some(entry) = self.candidate(sender, state, self.tick) {
-            offer(&mut self.heard, entry, self.config.max_neighbours);
+            let cap = self.candidate_cap();
+            offer(&mut self.heard, entry, cap);
         }
         Ok(())
     }
@@ -150,9 +155,10 @@ where
                 continue;
             }
             if let Some(entry) = self.candidate(id, &x0, heard_tick) {
-                offer(&mut heard, entry, self.config.max_neighbours);
+                offer(&mut heard, entry, self.candidate_cap());
             }
         }
+        self.keep_approaching(&mut heard);
         heard.sort_unstable_by_key(|h| h.id);
         let rest = self.dynamics.rest_control();
         // The list is rearranged in place, each neighbour with its copy's plan (solver block
@@ -164,6 +170,10 @@ where
             if heard.iter().any(|h| h.id == self.neighbours[k].id) {
                 k += 1;
             } else {
+                if let Some(global) = self.neighbours[k].global {
+                    let id = self.neighbours[k].id;
+                    self.watch(id, global);
+                }
                 let last = self.neighbours.len() - 1;
                 self.neighbours.swap(k, last);
                 self.solver.swap_blocks(k + 1, last + 1);
@@ -210,6 +220,87 @@ where
             self.solver.reset_block(k, rest);
         }
         // Copies from agents that no longer hold one are aged out in `global_update`.
+    }
+
+    /// The radius of approach selection, if it is on.
+    pub(super) fn approach_radius(&self) -> Option<S> {
+        match self.config.selection {
+            Selection::Approach { radius } if cfg!(feature = "interaction") => Some(radius),
+            _ => None,
+        }
+    }
+
+    /// How many of the heard agents discovery keeps: all it can (`B - 1`) when the selection
+    /// ranks them by approach afterwards, else the `max_neighbours` nearest.
+    pub(super) fn candidate_cap(&self) -> usize {
+        match self.approach_radius() {
+            Some(_) => B - 1,
+            None => self.config.max_neighbours,
+        }
+    }
+
+    /// Keeps the global of `id`, not a neighbour, if approach selection is on and `id` is a
+    /// candidate of this tick.
+    pub(super) fn watch(&mut self, id: u16, global: Received<Trajectory<S, NX, NU, H>>) {
+        if self.approach_radius().is_some() && self.heard.iter().any(|h| h.id == id) {
+            self.watched.put(id, global);
+        }
+    }
+
+    /// The latest fresh global announced by `id` ([`announced`]).
+    fn announced(&self, id: u16) -> Option<&Trajectory<S, NX, NU, H>> {
+        let age = (self.tick, self.config.max_age);
+        announced(&self.neighbours, &self.watched, id, age)
+    }
+
+    /// Approach selection: keeps of `heard` the agents predicted to come within the radius, the
+    /// nearest now first (ties: the lower id), at most `max_neighbours`. Does nothing under
+    /// [`Selection::Nearest`].
+    pub(super) fn keep_approaching(&mut self, heard: &mut Vec<Heard<S, NX>, B>) {
+        let Some(radius) = self.approach_radius() else {
+            return;
+        };
+        let own = self.own_trajectory();
+        let mut ranked: Vec<(S, u16), B> = Vec::new();
+        for h in heard.iter() {
+            let approach = match self.announced(h.id) {
+                Some(other) => self.closest_approach(&own, &h.x0, other),
+                None => S::ZERO,
+            };
+            if approach < radius * radius {
+                let _ = ranked.push((h.distance_sq, h.id)); // at most B - 1 heard
+            }
+        }
+        ranked.sort_unstable_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
+        let cap = self.config.max_neighbours.min(ranked.len());
+        let (kept, passing) = ranked.split_at(cap);
+        let state = |id: u16| heard.iter().find(|h| h.id == id).map(|h| (id, h.x0));
+        self.watched
+            .set_passing(passing.iter().filter_map(|r| state(r.1)));
+        heard.retain(|h| kept.iter().any(|r| r.1 == h.id));
+    }
+
+    /// Squared closest approach over the horizon between this agent on `own` (from its state)
+    /// and another from `x0` along `other`, both piecewise linear per step.
+    pub(super) fn closest_approach(
+        &self,
+        own: &Trajectory<S, NX, NU, H>,
+        x0: &[S; NX],
+        other: &Trajectory<S, NX, NU, H>,
+    ) -> S {
+        let position = |x: &[S; NX]| self.dynamics.position(x);
+        let relative = |a: [S; 3], b: [S; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let mut r0 = relative(position(&self.x0), position(x0));
+        let mut best = closest_approach_sq(&r0, &r0, &[S::ZERO; 3]);
+        for t in 0..self.config.ss.horizon.min(H) {
+            let r1 = relative(position(&own.x[t]), position(&other.x[t]));
+            let d = closest_approach_sq(&r0, &r1, &[S::ZERO; 3]);
+            if d < best {
+                best = d;
+            }
+            r0 = r1;
+        }
+        best
     }
 
     /// The neighbourhood of this tick, by id.

@@ -30,7 +30,8 @@ pub struct RunArgs {
     pub seed: u64,
     /// Run the method as published: planning at the control period, no interaction terms,
     /// no check against announced globals, every contact counted (the scenario's
-    /// `plan_dt`, `[interaction]`, `avoid_globals` and `escape_contacts` are ignored).
+    /// `plan_dt`, `[interaction]`, `approach_radius`, `avoid_globals` and `escape_contacts` are
+    /// ignored).
     #[arg(long)]
     pub paper: bool,
     /// Ticks at which every agent's planned trajectory is recorded and drawn dashed in the

@@ -171,6 +171,9 @@ pub struct Scenario {
     pub ticks_per_step: u32,
     /// Soft interaction terms (key `[interaction]`, default off: the paper's cost).
     pub interaction: InteractionSpec,
+    /// Neighbours by predicted closest approach under this many metres
+    /// (`dss_core::Selection::Approach`; default none: the `max_neighbours` nearest, the paper).
+    pub approach_radius: Option<f64>,
     /// Plans also keep clear of the neighbours' announced globals
     /// (`dss_core::AgentConfig::avoid_globals`; default false, the paper).
     pub avoid_globals: bool,
@@ -257,13 +260,15 @@ impl Scenario {
         self.paper_reset_method |= self.method_on();
         self.ticks_per_step = 1;
         self.interaction = InteractionSpec::default();
+        self.approach_radius = None;
         self.avoid_globals = false;
         self.escape_contacts = false;
         self.paper = true;
     }
 
     /// Whether the scenario as written differs from the method as published: it sets one of
-    /// the method keys (`plan_dt`, `[interaction]`, `avoid_globals`, `escape_contacts`). If not,
+    /// the method keys (`plan_dt`, `[interaction]`, `approach_radius`, `avoid_globals`,
+    /// `escape_contacts`). If not,
     /// the paper and the method presets are the same run.
     pub fn has_method_keys(&self) -> bool {
         self.paper_reset_method || self.method_on()
@@ -273,6 +278,7 @@ impl Scenario {
     pub fn method_on(&self) -> bool {
         self.ticks_per_step != 1
             || self.interaction != InteractionSpec::default()
+            || self.approach_radius.is_some()
             || self.avoid_globals
             || self.escape_contacts
     }

@@ -38,6 +38,8 @@ pub(super) struct File {
     #[serde(default)]
     pub(super) plan_dt: Option<Spanned<f64>>,
     #[serde(default)]
+    pub(super) approach_radius: Option<Spanned<f64>>,
+    #[serde(default)]
     pub(super) avoid_globals: bool,
     #[serde(default)]
     pub(super) escape_contacts: bool,

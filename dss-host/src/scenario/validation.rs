@@ -46,6 +46,10 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
     };
     let faults = c.faults(&raw.faults, agents.len(), ticks)?;
     let ticks_per_step = c.ticks_per_step(&raw.plan_dt, dt)?;
+    let approach_radius = match &raw.approach_radius {
+        Some(v) => Some(c.number("approach_radius", v, 0.0, 1e6, true)?),
+        None => None,
+    };
     let interaction = c.interaction(&raw.interaction)?;
     Ok(Scenario {
         name: raw.name,
@@ -84,6 +88,7 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         faults,
         ticks_per_step,
         interaction,
+        approach_radius,
         avoid_globals: raw.avoid_globals,
         escape_contacts: raw.escape_contacts,
         paper: false,
