@@ -68,8 +68,12 @@ pub fn run_with_plans(
     plan_ticks: &[u32],
     progress: Progress,
 ) -> RunResult {
+    // The run executes on the pool's threads, whose default stack (2 MiB) the centralised
+    // joint rollout of 64 quadcopters nearly fills (its lane state alone is 49 KB per copy, and
+    // an address-sanitised build overflowed it); 16 MiB is reserved, not committed.
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads.max(1))
+        .stack_size(16 << 20)
         .build()
         .expect("a thread pool");
     let job = Job {
