@@ -219,19 +219,29 @@ fn run_dss_with(
     seed: u64,
     delivery: Delivery,
 ) -> Outcome {
+    run_dss_configured(starts, goals, delivery, |c| {
+        c.rounds = rounds;
+        c.seed = seed;
+    })
+}
+
+/// The swarm of `starts` and `goals`, every agent configured by `edit`, over `delivery`.
+fn run_dss_configured(
+    starts: &[[f32; 3]],
+    goals: &[[f32; 2]],
+    delivery: Delivery,
+    edit: impl Fn(&mut AgentConfig<f32, 2>),
+) -> Outcome {
     let mut agents: Vec<UnicycleAgent> = goals
         .iter()
         .enumerate()
-        .map(|(i, goal)| {
-            agent(i as u16, *goal, |c| {
-                c.rounds = rounds;
-                c.seed = seed;
-            })
-        })
+        .map(|(i, goal)| agent(i as u16, *goal, &edit))
         .collect();
     let mut air = match delivery {
         Delivery::Direct => None,
-        Delivery::Radio { mtu, loss, .. } => Some(Air::new(agents.len(), mtu, loss, seed)),
+        Delivery::Radio { mtu, loss, .. } => {
+            Some(Air::new(agents.len(), mtu, loss, agents[0].config().seed))
+        }
     };
     let encoding = match delivery {
         Delivery::Direct => Encoding::Plain,
@@ -399,9 +409,11 @@ fn head_on_swap_consensus_avoids_what_planning_alone_hits() {
 fn four_agent_crossing_consensus_avoids_what_planning_alone_hits() {
     let (starts, goals) = crossing();
     assert_alone_collides(&starts, &goals, 2, "they meet in the middle");
-    // Two seeds. Collision-free held on every seed tried (1-6, two noise generators); where the
-    // agents end is seed luck for one of them: the first east-west agent, last through the
-    // crossing, ends 0.06-0.40 m from its goal, so the goal check asks three of the four.
+    // The method as published. Two seeds. Collision-free held on every seed tried (1-6, two
+    // noise generators); where the agents end is seed luck for one of them: with the 0.6 s
+    // look-ahead the first east-west agent, last through the crossing, ends 0.06-0.40 m from its
+    // goal, so the goal check asks three of the four. With the dss method's look-ahead all four
+    // arrive (the next test).
     for seed in [1, 2] {
         let dss = run_dss(&starts, &goals, ROUNDS, seed);
         assert_eq!(
@@ -414,6 +426,28 @@ fn four_agent_crossing_consensus_avoids_what_planning_alone_hits() {
             "seed {seed}: final errors {:?}",
             dss.final_errors
         );
+    }
+}
+
+/// The four-way crossing with the dss method's settings for the unicycle (`plan_dt = 0.1`, a
+/// 3 s look-ahead, `avoid_globals`, `escape_contacts`; docs/interaction.md): no collision and
+/// all four agents within the tolerance. Measured on seeds 1-6 (2026-12-17): final errors at most
+/// 0.083 m, no collision; the paper's settings leave the first east-west agent 0.09-0.39 m short
+/// on the same seeds.
+#[cfg(feature = "interaction")]
+#[test]
+fn four_agent_crossing_all_arrive_with_the_method() {
+    let (starts, goals) = crossing();
+    for seed in [1, 2] {
+        let dss = run_dss_configured(&starts, &goals, Delivery::Direct, |c| {
+            c.rounds = ROUNDS;
+            c.seed = seed;
+            c.ticks_per_step = 5;
+            c.avoid_globals = true;
+            c.escape_contacts = true;
+        });
+        assert_eq!(dss.collisions, 0, "seed {seed}: collided");
+        dss.assert_arrived();
     }
 }
 
