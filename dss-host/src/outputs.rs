@@ -1,5 +1,5 @@
 //! A run's output files: `results.json`, `trajectories.csv`, the trajectory picture and the
-//! summary figure.
+//! summary figure, the replay.
 
 use crate::metrics::RunResult;
 use crate::scenario::Scenario;
@@ -7,8 +7,8 @@ use std::io::Write;
 use std::path::Path;
 
 impl RunResult {
-    /// `results.json`, `trajectories.csv`, `trajectories.svg`/`.png` and `summary.svg`/`.png`
-    /// in `dir`.
+    /// `results.json`, `trajectories.csv`, `trajectories.svg`/`.png`, `summary.svg`/`.png` and
+    /// `replay.html` in `dir`.
     pub fn write(&self, scenario: &Scenario, dir: &Path) -> std::io::Result<()> {
         std::fs::create_dir_all(dir)?;
         let json = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
@@ -21,6 +21,7 @@ impl RunResult {
             }
         }
         csv.flush()?;
+        crate::replay::write(self, scenario, dir)?;
         crate::plot::draw(self, scenario, dir).map_err(std::io::Error::other)
     }
 }

@@ -33,7 +33,7 @@ pub(super) fn write_outputs(result: &RunResult, scn: &Scenario, out: &Path) -> R
         .write(scn, out)
         .map_err(|e| Failure::Input(format!("writing to {}: {e}", out.display())))?;
     println!(
-        "outputs: {}/results.json, trajectories.csv, trajectories.svg, trajectories.png, summary.svg, summary.png",
+        "outputs: {}/results.json, trajectories.csv, trajectories.svg, trajectories.png, summary.svg, summary.png, replay.html",
         out.display()
     );
     Ok(())

@@ -6,7 +6,8 @@ use crate::scenario::{Mode, RunOptions, Scenario, ShapeKind};
 use std::path::PathBuf;
 
 /// Runs a swarm scenario (default: the built-in quick swap of 4 unicycles) and writes
-/// results.json, trajectories.csv, trajectories.svg/.png and summary.svg/.png into --out.
+/// results.json, trajectories.csv, trajectories.svg/.png, summary.svg/.png and replay.html
+/// into --out.
 #[derive(clap::Args)]
 pub struct RunArgs {
     /// Scenario file (TOML); omitted: the built-in quick default.
