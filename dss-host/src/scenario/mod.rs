@@ -5,15 +5,18 @@
 //! layouts.
 //!
 //! The file's serde layout is `schema`, its checks `validation`, the line and key of a TOML
-//! reading error `diagnostics`, the built-in scenario `presets`.
+//! reading error `diagnostics`, keys overridden on the command line `overrides`, the built-in
+//! scenarios `presets`.
 
 mod diagnostics;
+mod overrides;
 mod presets;
 mod schema;
 mod validation;
 
 pub use diagnostics::ScenarioError;
-pub use presets::QUICK_DEFAULT;
+pub use overrides::Override;
+pub use presets::{QUICK_DEFAULT, QUICK_FORMATION};
 
 use crate::config::RadioConfig;
 use serde::{Deserialize, Serialize};
@@ -187,6 +190,10 @@ pub struct Scenario {
     pub paper: bool,
     /// Whether the file's method keys were set before [`Scenario::as_published`] reset them.
     pub paper_reset_method: bool,
+    /// The file's TOML document with the overrides applied: the scenario as it runs, in the
+    /// file's layout (`resolved_scenario` of `results.json`).
+    #[serde(skip)]
+    pub document: toml::Table,
 }
 
 /// A search setting per optimizer (the file gives one number for all, or a table
@@ -290,6 +297,11 @@ impl Scenario {
 
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        Self::load_with(path, &[])
+    }
+
+    /// Reads a scenario file, applies `overrides` and validates it ([`Override`]).
+    pub fn load_with(path: &Path, overrides: &[Override]) -> Result<Self, ScenarioError> {
         let name = path.display().to_string();
         let src = std::fs::read_to_string(path).map_err(|e| ScenarioError {
             file: name.clone(),
@@ -297,12 +309,21 @@ impl Scenario {
             key: String::new(),
             message: format!("cannot read: {e}"),
         })?;
-        Self::parse(&name, &src)
+        Self::parse_with(&name, &src, overrides)
     }
 
     /// Parses and validates scenario text; `file` names it in errors.
     pub fn parse(file: &str, src: &str) -> Result<Self, ScenarioError> {
         validation::validate(file, src)
+    }
+
+    /// Parses scenario text, applies `overrides` and validates it; `file` names it in errors.
+    pub fn parse_with(
+        file: &str,
+        src: &str,
+        overrides: &[Override],
+    ) -> Result<Self, ScenarioError> {
+        overrides::parse_with(file, src, overrides)
     }
 }
 

@@ -93,6 +93,7 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         escape_contacts: raw.escape_contacts,
         paper: false,
         paper_reset_method: false,
+        document: toml::from_str(src).unwrap_or_default(),
     })
 }
 
