@@ -16,6 +16,7 @@
 use crate::metrics::{Metrics, RunResult};
 use crate::radio::{Radio, Transport};
 use crate::scenario::{Mode, Scenario, System};
+use crate::series::AgentTick;
 use crate::swarm::{arr, paper_cost, shape, RunOptions};
 use dss_core::msg::{CobsAccumulator, CobsFeed};
 use dss_core::{Dynamics, Phase, Unicycle};
@@ -373,13 +374,24 @@ pub fn run(
             .collect();
         let before: Vec<[f64; 3]> = states.iter().map(position).collect();
         let after: Vec<[f64; 3]> = next.iter().map(position).collect();
-        let stage: Vec<f64> = next
+        let stage: Vec<f32> = next
             .iter()
             .zip(&controls)
             .zip(&scenario.agents)
-            .map(|((x, u), a)| paper_cost::<3, 2, 0>(scenario, &a.goal).stage(x, u) as f64)
+            .map(|((x, u), a)| paper_cost::<3, 2, 0>(scenario, &a.goal).stage(x, u))
             .collect();
-        metrics.record(scenario, &before, &after, &stage);
+        let stage_f64: Vec<f64> = stage.iter().map(|&c| c as f64).collect();
+        metrics.record(scenario, &before, &after, &stage_f64);
+        let rows = (0..n)
+            .map(|a| AgentTick {
+                up: true,
+                state: next[a].to_vec(),
+                control: controls[a].to_vec(),
+                stage_cost: stage[a],
+                ..AgentTick::default()
+            })
+            .collect();
+        metrics.record_agents(scenario, rows);
         states = next;
         progress(tick + 1, scenario.ticks);
     }

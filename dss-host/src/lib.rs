@@ -4,12 +4,12 @@
 //! only by a seeded radio model ([`radio`]); scenario files ([`scenario`]); metrics and outputs
 //! ([`metrics`], [`series`], [`plot`]); the single-agent MPC tasks ([`single`]); and the firmware swarm,
 //! agents as QEMU instances joined to the same radio over loopback TCP ([`firmware`]); the
-//! radio fault campaign ([`faults`]); the output files ([`outputs`]) with the replay in the
-//! browser ([`replay`]); the `dss` command line ([`cli`]).
+//! radio fault campaign ([`faults`]); the output files ([`outputs`]) with the telemetry
+//! ([`telemetry`]) and the replay in the browser ([`replay`]); the `dss` command line ([`cli`]).
 //!
 //! The modules import one way: [`config`] at the bottom (settings shared by the layers),
 //! [`scenario`] and [`radio`] on it, [`swarm`] (and [`firmware`], [`single`]) on those;
-//! [`metrics`] (with [`clearance`] and [`series`]), [`plot`], [`replay`] and [`outputs`] read results; [`faults`] runs
+//! [`metrics`] (with [`clearance`] and [`series`]), [`plot`], [`replay`], [`telemetry`] and [`outputs`] read results; [`faults`] runs
 //! campaigns and [`table`] the Table I runs on top; [`cli`] is the front end over them all.
 
 pub mod clearance;
@@ -27,3 +27,5 @@ pub mod series;
 pub mod single;
 pub mod swarm;
 pub mod table;
+pub mod telemetry;
+pub mod units;

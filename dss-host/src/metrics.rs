@@ -24,7 +24,7 @@ use crate::config::RadioConfig;
 use crate::radio::RadioCounters;
 use crate::scenario::RunOptions;
 use crate::scenario::{goal_position, Fault, InteractionSpec, Scenario};
-use crate::series::Series;
+use crate::series::{AgentTick, Series};
 use dss_core::cost::agents_meet;
 use dss_core::{Obstacle, SolveError, SsStatus};
 use serde::Serialize;
@@ -32,12 +32,15 @@ use std::time::Instant;
 
 /// The layout version of `results.json`: 2 adds `schema_version`, `program_version`,
 /// `settings`, `ss` and the per-agent arrival, clearance, collision and solver fields to the
-/// keys of version 1, which are unchanged.
-pub const SCHEMA_VERSION: u32 = 2;
+/// keys of version 1; 3 adds `git_commit`, `resolved_scenario`, `units` and the per-agent
+/// `id`. The keys of earlier versions are unchanged.
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// One agent at the end of a run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AgentOutcome {
+    /// Its index in the scenario's `[[agents]]` (its agent id on the radio).
+    pub id: usize,
     /// Distance from the goal at the end (m).
     pub final_error: f64,
     /// Within the goal tolerance at the end.
@@ -238,8 +241,14 @@ pub struct RunResult {
     pub schema_version: u32,
     /// The dss-host version that ran it.
     pub program_version: String,
+    /// The git commit the program was built from (`unknown` when built outside a checkout).
+    pub git_commit: String,
     /// The settings it ran with.
     pub settings: RunSettings,
+    /// The scenario as it ran: the file's keys after the command line's overrides (`--set`,
+    /// `--ticks`, ...), in the file's layout (TOML as JSON). With `settings.preset` `paper`,
+    /// the method keys it lists were ignored.
+    pub resolved_scenario: serde_json::Value,
     /// Scenario name.
     pub scenario: String,
     /// Robot model.
@@ -281,6 +290,9 @@ pub struct RunResult {
     /// Stochastic search over the run: every agent's local updates summed (distributed), or
     /// the one joint search (centralised); `None` for the firmware swarm.
     pub ss: Option<SsCounters>,
+    /// The unit of every quantity of this file, by dotted key (`per_agent[].final_error`):
+    /// [`crate::units::RESULT_UNITS`].
+    pub units: std::collections::BTreeMap<&'static str, &'static str>,
     /// Executed positions `[x, y, z]`, per tick (the start first), per agent.
     #[serde(skip)]
     pub trajectories: Vec<Vec<[f64; 3]>>,
@@ -457,6 +469,27 @@ impl Metrics {
         self.record_series(scenario, after, stage_cost, closest);
     }
 
+    /// Records every agent over the step just recorded ([`Metrics::record`]): `rows` hold
+    /// its state, control, stage cost and solver status; its distances to its goal and to the
+    /// nearest other agent are filled in here, from the positions after the step.
+    pub fn record_agents(&mut self, scenario: &Scenario, mut rows: Vec<AgentTick>) {
+        let now: Vec<[f64; 3]> = self
+            .trajectories
+            .iter()
+            .map(|t| t.last().copied().unwrap_or_default())
+            .collect();
+        for (a, (row, spec)) in rows.iter_mut().zip(&scenario.agents).enumerate() {
+            row.goal_distance_m = distance(&now[a], &goal_position(scenario, &spec.goal));
+            row.nearest_m = now
+                .iter()
+                .enumerate()
+                .filter(|&(b, _)| b != a)
+                .map(|(_, p)| distance(&now[a], p))
+                .reduce(f64::min);
+        }
+        self.series.agents.push(rows);
+    }
+
     /// The step in the series: closest approach (centre to centre), agents at their goal, stage
     /// cost and the tick's wall time.
     fn record_series(
@@ -503,7 +536,10 @@ impl Metrics {
         RunResult {
             schema_version: SCHEMA_VERSION,
             program_version: env!("CARGO_PKG_VERSION").to_string(),
+            git_commit: env!("DSS_GIT_COMMIT").to_string(),
             settings: RunSettings::of(scenario, options),
+            resolved_scenario: serde_json::to_value(&scenario.document)
+                .unwrap_or(serde_json::Value::Null),
             scenario: scenario.name.clone(),
             system: format!("{:?}", scenario.system).to_lowercase(),
             mode: options.mode.name().to_string(),
@@ -523,6 +559,7 @@ impl Metrics {
             per_agent,
             faults: scenario.faults.clone(),
             ss: None,
+            units: crate::units::RESULT_UNITS.iter().copied().collect(),
             trajectories: self.trajectories,
             series: self.series,
         }
@@ -544,6 +581,7 @@ impl Metrics {
                     .map_or(0, |t| t as u32 + 1)
             });
             per_agent.push(AgentOutcome {
+                id: a,
                 final_error: error(&end),
                 arrived: within(&end),
                 arrival_tick,

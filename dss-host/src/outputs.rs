@@ -1,5 +1,5 @@
-//! A run's output files: `results.json`, `trajectories.csv`, the trajectory picture and the
-//! summary figure, the replay.
+//! A run's output files: `results.json`, `trajectories.csv`, the telemetry (`timeseries.csv`,
+//! `residuals.csv`), the trajectory picture and the summary figure, the replay.
 
 use crate::metrics::RunResult;
 use crate::scenario::Scenario;
@@ -7,8 +7,8 @@ use std::io::Write;
 use std::path::Path;
 
 impl RunResult {
-    /// `results.json`, `trajectories.csv`, `trajectories.svg`/`.png`, `summary.svg`/`.png` and
-    /// `replay.html` in `dir`.
+    /// `results.json`, `trajectories.csv`, `timeseries.csv`, `residuals.csv`,
+    /// `trajectories.svg`/`.png`, `summary.svg`/`.png` and `replay.html` in `dir`.
     pub fn write(&self, scenario: &Scenario, dir: &Path) -> std::io::Result<()> {
         std::fs::create_dir_all(dir)?;
         let json = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
@@ -21,6 +21,12 @@ impl RunResult {
             }
         }
         csv.flush()?;
+        let mut ts = std::io::BufWriter::new(std::fs::File::create(dir.join("timeseries.csv"))?);
+        crate::telemetry::write_timeseries(self, scenario.system, &mut ts)?;
+        ts.flush()?;
+        let mut res = std::io::BufWriter::new(std::fs::File::create(dir.join("residuals.csv"))?);
+        crate::telemetry::write_residuals(self, &mut res)?;
+        res.flush()?;
         crate::replay::write(self, scenario, dir)?;
         crate::plot::draw(self, scenario, dir).map_err(std::io::Error::other)
     }

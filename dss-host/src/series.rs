@@ -1,5 +1,8 @@
-//! What a run records over time, for the summary figure (`summary.png`/`.svg`) and the planned
-//! trajectories of the trajectory picture: none of it goes into `results.json`.
+//! What a run records over time, for the summary figure (`summary.png`/`.svg`), the planned
+//! trajectories of the trajectory picture and the telemetry files (`timeseries.csv`,
+//! `residuals.csv`, `dss run --jsonl`): none of it goes into `results.json`.
+
+use dss_core::{Scalar, SolveError, SsStatus};
 
 /// The swarm's ADMM residuals of one round of one tick, as sums of squares over the agents
 /// that ran it (the swarm's residual is the square root: [`RoundResidual::norms`]).
@@ -47,6 +50,50 @@ pub struct Plan {
     pub paths: Vec<Vec<[f64; 3]>>,
 }
 
+/// What stochastic search did for one agent in one tick: its local updates of the tick (one
+/// per ADMM round; the centralised mode's one joint search).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TickSs {
+    /// Best sample cost of the tick's last solve that ran (`dss_core::SsStatus::best_cost`);
+    /// `None` when no solve of the tick ran.
+    pub best_cost: Option<f32>,
+    /// Samples excluded for a non-finite cost, summed over the tick's solves.
+    pub rejected_samples: u32,
+    /// Iterations without a valid sample, summed over the tick's solves.
+    pub skipped_iterations: u32,
+}
+
+impl TickSs {
+    /// Counts one solve.
+    pub fn add<S: Scalar>(&mut self, solve: &Result<SsStatus<S>, SolveError>) {
+        if let Ok(s) = solve {
+            self.best_cost = Some(s.best_cost.to_f64() as f32);
+            self.rejected_samples += s.rejected_samples;
+            self.skipped_iterations += s.skipped_iterations;
+        }
+    }
+}
+
+/// One agent over one step (tick `t` to `t + 1`): a row of `timeseries.csv`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AgentTick {
+    /// Whether its controller ran in the tick (false while down after a fault).
+    pub up: bool,
+    /// Its state after the step (the robot model's components, SI units).
+    pub state: Vec<f32>,
+    /// The control applied in the step (the rest control while down).
+    pub control: Vec<f32>,
+    /// Stage cost of the step (`x_(t+1)`, `u_t`), the term of the trajectory cost.
+    pub stage_cost: f32,
+    /// Distance from its position after the step to its goal (m).
+    pub goal_distance_m: f64,
+    /// Distance from its position after the step to the nearest other agent's, centre to
+    /// centre (m); `None` when it is alone.
+    pub nearest_m: Option<f64>,
+    /// Its solver in the tick; `None` while down, and for the firmware swarm.
+    pub ss: Option<TickSs>,
+}
+
 /// A run over time.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Series {
@@ -65,6 +112,8 @@ pub struct Series {
     pub residuals: Vec<Vec<RoundResidual>>,
     /// The planned trajectories at the ticks asked for (`dss run --plan-ticks`).
     pub plans: Vec<Plan>,
+    /// Per step, per agent: the agent over the step.
+    pub agents: Vec<Vec<AgentTick>>,
 }
 
 impl Series {

@@ -23,7 +23,7 @@ use crate::scenario::{
     FaultKind, Mode, Scenario, ShapeKind, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
     MAX_SAMPLES,
 };
-use crate::series::{Plan, RoundResidual};
+use crate::series::{AgentTick, Plan, RoundResidual, TickSs};
 use dss_core::msg::{
     check_auth, encode, encode_auth, max_encoded_auth_len, CheckedFrame, DecodeError, Message,
     SwarmKey,
@@ -317,6 +317,8 @@ struct Station<D, const NX: usize, const NU: usize> {
     counters: InboxCounters,
     /// Its local updates, over the run.
     ss: SsCounters,
+    /// Its local updates of this tick.
+    tick_ss: TickSs,
     /// Copies dropped by its cores before the current one (reboots).
     dropped_copies: u32,
     /// This tick's ADMM residuals, per round.
@@ -338,14 +340,17 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
             outbox: Vec::new(),
             counters: InboxCounters::default(),
             ss: SsCounters::default(),
+            tick_ss: TickSs::default(),
             dropped_copies: 0,
             residuals: Vec::new(),
             last_global: None,
         }
     }
 
-    /// Starts the tick's residuals: `rounds` rounds, none run yet.
-    fn begin_residuals(&mut self, rounds: usize) {
+    /// Starts the tick's records: its solver status, and `rounds` rounds of residuals, none
+    /// run yet.
+    fn begin_tick(&mut self, rounds: usize) {
+        self.tick_ss = TickSs::default();
         self.residuals.clear();
         self.residuals.resize(rounds, RoundResidual::default());
         self.last_global = None;
@@ -399,6 +404,7 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
             guard: &mut self.guard,
             counters: &mut self.counters,
             ss: &mut self.ss,
+            tick_ss: &mut self.tick_ss,
             residuals: &mut self.residuals,
         };
         let phase = match self.driver.advance(&mut *self.agent, &mut link) {
@@ -466,7 +472,7 @@ where
         let running: Vec<bool> = down.iter().map(Option::is_none).collect();
         let positions: Vec<[f64; 3]> = states.iter().map(|x| position(dynamics, x)).collect();
         on_running(&mut stations, &running, |i, s| {
-            s.begin_residuals(rounds);
+            s.begin_tick(rounds);
             let mut link = RadioLink {
                 air,
                 delivered: &nothing,
@@ -474,6 +480,7 @@ where
                 guard: &mut s.guard,
                 counters: &mut s.counters,
                 ss: &mut s.ss,
+                tick_ss: &mut s.tick_ss,
                 residuals: &mut s.residuals,
             };
             s.driver
@@ -507,8 +514,13 @@ where
             .zip(&running)
             .map(|(s, &run)| run.then(|| s.agent.control()))
             .collect();
+        let solves: Vec<Option<TickSs>> = stations
+            .iter()
+            .zip(&running)
+            .map(|(s, &run)| run.then_some(s.tick_ss))
+            .collect();
         record_tick(world, tick, &stations, &running, states, metrics);
-        step_all(dynamics, scenario, states, &controls, metrics);
+        step_all(dynamics, scenario, states, &controls, &solves, metrics);
         (world.progress)(tick + 1, scenario.ticks);
     }
     let mut inbox = InboxCounters::default();
@@ -625,7 +637,10 @@ where
             ..NoiseKey::new(options.seed)
         };
         // A non-finite joint state would be refused (counted); true states stay finite.
-        ss.add(&planner.solve(states, key));
+        let solve = planner.solve(states, key);
+        ss.add(&solve);
+        let mut joint = TickSs::default();
+        joint.add(&solve);
         let controls: Vec<Option<[f32; NU]>> = (0..states.len())
             .map(|b| Some(planner.control(b)))
             .collect();
@@ -637,7 +652,8 @@ where
             metrics.series_mut().plans.push(plan);
         }
         planner.end_tick(tick);
-        step_all(dynamics, scenario, states, &controls, metrics);
+        let solves = vec![Some(joint); states.len()];
+        step_all(dynamics, scenario, states, &controls, &solves, metrics);
         (world.progress)(tick + 1, scenario.ticks);
     }
     ss
@@ -690,7 +706,7 @@ struct Air<'a> {
 /// One agent's end of the radio for one stretch of its tick: it frames what the agent sends
 /// (plain, or authenticated) into `outbox`, and feeds what the last exchange `delivered` to it
 /// through its replay guard into the agent, counting what became of each; it counts the status
-/// of every local update into `ss` and the primal residual of every dual update into
+/// of every local update into `ss` (the run) and `tick_ss` (the tick) and the primal residual of every dual update into
 /// `residuals`.
 struct RadioLink<'a> {
     air: Air<'a>,
@@ -699,6 +715,8 @@ struct RadioLink<'a> {
     guard: &'a mut ReplayGuard<GUARD_SENDERS>,
     counters: &'a mut InboxCounters,
     ss: &'a mut SsCounters,
+    /// The agent's local updates of this tick.
+    tick_ss: &'a mut TickSs,
     /// This tick's residuals per round: the primal residual of each dual update goes in.
     residuals: &'a mut [RoundResidual],
 }
@@ -718,6 +736,7 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
     fn after<S: Scalar>(&mut self, phase: Phase, report: &TickReport<S>) -> Result<(), Infallible> {
         if let (Phase::Local { .. }, Some(local)) = (phase, &report.local) {
             self.ss.add(local);
+            self.tick_ss.add(local);
         }
         if let (Phase::Dual { round }, Some(r)) = (phase, &report.residual) {
             if let Some(slot) = self.residuals.get_mut(round as usize) {
@@ -764,11 +783,14 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
     }
 }
 
+/// Steps every agent by its control (`None`: down, it stands still) and records the step: the
+/// metrics, and each agent's row of the telemetry with its tick's solver status `solves`.
 fn step_all<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
     dynamics: &D,
     scenario: &Scenario,
     states: &mut [[f32; NX]],
     controls: &[Option<[f32; NU]>],
+    solves: &[Option<TickSs>],
     metrics: &mut Metrics,
 ) {
     // An agent without a control (down) stands still; it was stopped when it went down.
@@ -781,16 +803,28 @@ fn step_all<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
             None => *x,
         })
         .collect();
-    let controls: Vec<[f32; NU]> = controls.iter().map(|u| u.unwrap_or(rest)).collect();
+    let applied: Vec<[f32; NU]> = controls.iter().map(|u| u.unwrap_or(rest)).collect();
     let before: Vec<[f64; 3]> = states.iter().map(|x| position(dynamics, x)).collect();
     let after: Vec<[f64; 3]> = next.iter().map(|x| position(dynamics, x)).collect();
-    let stage: Vec<f64> = next
+    let stage: Vec<f32> = next
         .iter()
-        .zip(&controls)
+        .zip(&applied)
         .zip(&scenario.agents)
-        .map(|((x, u), a)| paper_cost::<NX, NU, 0>(scenario, &a.goal).stage(x, u) as f64)
+        .map(|((x, u), a)| paper_cost::<NX, NU, 0>(scenario, &a.goal).stage(x, u))
         .collect();
-    metrics.record(scenario, &before, &after, &stage);
+    let stage_f64: Vec<f64> = stage.iter().map(|&c| c as f64).collect();
+    metrics.record(scenario, &before, &after, &stage_f64);
+    let rows = (0..next.len())
+        .map(|a| AgentTick {
+            up: controls[a].is_some(),
+            state: next[a].to_vec(),
+            control: applied[a].to_vec(),
+            stage_cost: stage[a],
+            ss: solves[a],
+            ..AgentTick::default()
+        })
+        .collect();
+    metrics.record_agents(scenario, rows);
     states.copy_from_slice(&next);
 }
 
