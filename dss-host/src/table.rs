@@ -191,9 +191,78 @@ pub const SUMMARY_COLUMNS: &[&str] = &[
     "program_version",
 ];
 
+/// The file format of a summary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SummaryFormat {
+    /// `summary.csv`: a header line of [`SUMMARY_COLUMNS`], a line per run.
+    Csv,
+    /// `summary.md`: the same as a markdown table.
+    Md,
+    /// `summary.json`: an array with an object per run, keyed by the columns (numbers and
+    /// booleans as such, `null` for an empty cell).
+    Json,
+}
+
+impl SummaryFormat {
+    /// The file's extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            SummaryFormat::Csv => "csv",
+            SummaryFormat::Md => "md",
+            SummaryFormat::Json => "json",
+        }
+    }
+
+    /// The text of the summary of `rows`.
+    fn render(self, rows: &[Vec<String>]) -> String {
+        match self {
+            SummaryFormat::Csv => {
+                let mut csv = SUMMARY_COLUMNS.join(",") + "\n";
+                for r in rows {
+                    csv += &r.join(",");
+                    csv += "\n";
+                }
+                csv
+            }
+            SummaryFormat::Md => {
+                let line = |cells: &[&str]| format!("| {} |\n", cells.join(" | "));
+                let mut md = line(SUMMARY_COLUMNS);
+                md += &line(&vec!["---"; SUMMARY_COLUMNS.len()]);
+                for r in rows {
+                    md += &line(&r.iter().map(String::as_str).collect::<Vec<_>>());
+                }
+                md
+            }
+            SummaryFormat::Json => {
+                let typed = |cell: &str| match cell {
+                    "" => Value::Null,
+                    _ => serde_json::from_str::<Value>(cell)
+                        .ok()
+                        .filter(|v| v.is_number() || v.is_boolean())
+                        .unwrap_or_else(|| Value::String(cell.to_string())),
+                };
+                let runs: Vec<Value> = rows
+                    .iter()
+                    .map(|r| {
+                        let fields = SUMMARY_COLUMNS.iter().zip(r);
+                        Value::Object(fields.map(|(k, c)| (k.to_string(), typed(c))).collect())
+                    })
+                    .collect();
+                serde_json::to_string_pretty(&runs).expect("JSON values") + "\n"
+            }
+        }
+    }
+}
+
 /// Rewrites `out/summary.csv` from every `out/<task>/*.json`, one line per run, sorted by
 /// task, preset, mode, optimizer and seed.
 pub fn write_summary(out: &Path) -> std::io::Result<()> {
+    write_summary_as(out, SummaryFormat::Csv).map(drop)
+}
+
+/// Rewrites `out/summary.<csv|md|json>` in `format` from every `out/<task>/*.json` (as
+/// [`write_summary`]); returns its path.
+pub fn write_summary_as(out: &Path, format: SummaryFormat) -> std::io::Result<PathBuf> {
     let mut rows = Vec::new();
     if out.is_dir() {
         for task in std::fs::read_dir(out)? {
@@ -213,13 +282,10 @@ pub fn write_summary(out: &Path) -> std::io::Result<()> {
         }
     }
     rows.sort_by(|a, b| row_key(a).cmp(&row_key(b)));
-    let mut csv = SUMMARY_COLUMNS.join(",") + "\n";
-    for r in &rows {
-        csv += &r.join(",");
-        csv += "\n";
-    }
     std::fs::create_dir_all(out)?;
-    std::fs::write(out.join("summary.csv"), csv)
+    let path = out.join(format!("summary.{}", format.extension()));
+    std::fs::write(&path, format.render(&rows))?;
+    Ok(path)
 }
 
 /// The sort key of a summary row: task, preset, mode, optimizer, then the seed as a number.

@@ -4,8 +4,11 @@ use super::Failure;
 use crate::scenario::{AgentSpec, Mode, RunOptions, Scenario};
 use std::time::Instant;
 
-/// Scaling benchmark: per-tick wall time, sample-steps/s and the 1- vs 2-thread speed-up of
-/// the distributed swarm for N = 8, 16, 32, 64 agents.
+/// Times the distributed swarm on rings of agents over thread counts.
+///
+/// Scaling benchmark: per-tick wall time, sample-steps/s and the speed-up over the first
+/// thread count of the distributed swarm for N = 8, 16, 32, 64 agents on 1 and 2 threads
+/// (--agents, --threads to change them).
 #[derive(clap::Args)]
 pub struct BenchArgs {
     /// Agent counts.
@@ -14,19 +17,26 @@ pub struct BenchArgs {
     /// Ticks per measurement.
     #[arg(long, default_value_t = 3)]
     pub ticks: u32,
+    /// Thread counts to time, e.g. `1,2,4`; the speed-up is over the first.
+    #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
+    pub threads: Vec<usize>,
 }
 
 impl BenchArgs {
-    /// Times the ring of each agent count on 1 and 2 threads and prints a markdown table.
+    /// Times the ring of each agent count on each thread count and prints a markdown table.
     pub fn execute(self) -> Result<(), Failure> {
+        if self.threads.contains(&0) {
+            return Err(Failure::Input("--threads: thread counts start at 1".into()));
+        }
+        let first = self.threads.first().copied().unwrap_or(1);
         println!(
-            "| agents | threads | wall time per tick (ms) | sample-steps/s | speed-up 2 vs 1 thread |"
+            "| agents | threads | wall time per tick (ms) | sample-steps/s | speed-up vs {first} thread(s) |"
         );
         println!("|---|---|---|---|---|");
         for &n in &self.agents {
             let scn = ring_scenario(n, self.ticks);
-            let mut per_tick = [0.0f64; 2];
-            for (k, threads) in [1usize, 2].into_iter().enumerate() {
+            let mut per_tick = vec![0.0f64; self.threads.len()];
+            for (k, &threads) in self.threads.iter().enumerate() {
                 let options = RunOptions {
                     mode: Mode::Distributed,
                     optimizer: scn.optimizer,
@@ -43,9 +53,9 @@ impl BenchArgs {
                 * scn.ss_iterations
                 * scn.samples
                 * scn.horizon) as f64;
-            for (k, threads) in [1usize, 2].into_iter().enumerate() {
-                let speedup = if k == 1 {
-                    format!("{:.2}", per_tick[0] / per_tick[1])
+            for (k, &threads) in self.threads.iter().enumerate() {
+                let speedup = if k > 0 {
+                    format!("{:.2}", per_tick[0] / per_tick[k])
                 } else {
                     String::new()
                 };
@@ -84,6 +94,20 @@ fn ring_scenario(n: usize, ticks: u32) -> Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cli::parse;
+
+    #[test]
+    fn thread_counts() {
+        let a: BenchArgs = parse("dss bench");
+        assert_eq!(
+            (a.agents, a.ticks, a.threads),
+            (vec![8, 16, 32, 64], 3, vec![1, 2])
+        );
+        let a: BenchArgs = parse("dss bench --threads 1,2,4 --agents 8");
+        assert_eq!((a.agents, a.threads), (vec![8], vec![1, 2, 4]));
+        let zero: BenchArgs = parse("dss bench --threads 0");
+        assert_eq!(zero.execute().unwrap_err().code(), 2);
+    }
 
     #[test]
     fn the_ring_swaps_every_agent_to_its_antipode() {

@@ -1,28 +1,29 @@
 //! `dss faults`: the radio fault campaign on one scenario, as a markdown table.
 
-use super::{load, Failure};
+use super::{default_threads, load, Failure};
 use crate::scenario::{Mode, RunOptions};
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Radio fault campaign: runs a scenario (default: scenarios/quick-formation-8.toml) under
+/// Runs the radio fault campaign (loss, duplication, reordering, corruption, attacks).
+///
+/// Runs a scenario (default: scenarios/quick-formation-8.toml, built in) under
 /// iid and bursty loss, duplication, reordering, corruption, and with the MAC on under
 /// injected forged and replayed frames; checks every run (no stall, every corrupted
 /// fragment refused, nothing corrupted or forged delivered) and prints a markdown table.
 /// Exit code 1 if a check fails.
 #[derive(clap::Args)]
 pub struct FaultsArgs {
-    /// Scenario file (TOML).
-    #[arg(default_value = "scenarios/quick-formation-8.toml")]
-    pub scenario: PathBuf,
+    /// Scenario file (TOML); omitted: the built-in scenarios/quick-formation-8.toml.
+    pub scenario: Option<PathBuf>,
     /// Ticks per run (default: the scenario's).
     #[arg(long)]
     pub ticks: Option<u32>,
     /// Seed of the noise and of the radio.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Worker threads (results do not depend on it).
-    #[arg(long, default_value_t = 2)]
+    /// Worker threads (default: the machine's parallelism; results do not depend on it).
+    #[arg(long, default_value_t = default_threads())]
     pub threads: usize,
 }
 
@@ -30,7 +31,11 @@ impl FaultsArgs {
     /// Runs the campaign ([`crate::faults::campaign`]), a progress line per run on stderr,
     /// and prints the table; [`Failure::Check`] when a run fails a check.
     pub fn execute(self) -> Result<(), Failure> {
-        let scn = load(Some(&self.scenario))?;
+        let formation = (
+            "scenarios/quick-formation-8.toml (built in)",
+            crate::scenario::QUICK_FORMATION,
+        );
+        let scn = load(self.scenario.as_deref(), formation, &[])?;
         let options = RunOptions {
             mode: Mode::Distributed,
             optimizer: scn.optimizer,

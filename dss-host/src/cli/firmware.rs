@@ -2,13 +2,15 @@
 //! ([`crate::firmware::run`]), optionally compared with the thread swarm.
 
 use super::report::{print_summary, tick_bar, write_outputs};
-use super::{load, override_loss, Failure};
+use super::{load, loss_overrides, Failure, QUICK};
 use crate::firmware::{first_difference, unsupported, FirmwareOptions};
 use crate::metrics::RunResult;
 use crate::scenario::{Mode, RunOptions, Scenario};
 use std::path::PathBuf;
 use std::time::Duration;
 
+/// Runs a swarm scenario with every agent a firmware instance under QEMU.
+///
 /// Runs a swarm scenario (unicycles, distributed) with every agent a QEMU firmware instance
 /// (firmware-sim built with feature `swarm` for thumbv7em-none-eabihf) joined over loopback
 /// TCP to the host's radio model; writes the same outputs as `run`.
@@ -44,8 +46,7 @@ impl FirmwareArgs {
     /// Loads the scenario, runs the firmware swarm under a progress bar, prints the summary,
     /// writes the outputs and, with `--compare`, checks them against the thread swarm.
     pub fn execute(self) -> Result<(), Failure> {
-        let mut scn = load(self.scenario.as_deref())?;
-        override_loss(&mut scn, self.loss)?;
+        let scn = load(self.scenario.as_deref(), QUICK, &loss_overrides(self.loss)?)?;
         let options = RunOptions {
             mode: Mode::Distributed,
             optimizer: scn.optimizer,
@@ -80,8 +81,8 @@ impl FirmwareArgs {
                 fw.log_dir.display()
             ))
         })?;
-        print_summary(&result);
-        write_outputs(&result, &scn, &self.out)?;
+        print_summary(&result, &mut std::io::stdout());
+        write_outputs(&result, &scn, &self.out, &mut std::io::stdout())?;
         if self.compare {
             compare(&result, &scn, &options)?;
         }

@@ -10,6 +10,7 @@ mod faults;
 mod firmware;
 mod report;
 mod run;
+mod seeds;
 mod single;
 mod table;
 
@@ -17,17 +18,33 @@ pub use bench::BenchArgs;
 pub use faults::FaultsArgs;
 pub use firmware::FirmwareArgs;
 pub use run::RunArgs;
+pub use seeds::SeedList;
 pub use single::SingleArgs;
 pub use table::TableArgs;
 
-use crate::scenario::{Scenario, ShapeKind};
+use crate::scenario::{Override, Scenario, ShapeKind};
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 use std::path::Path;
 
+/// The version `--version` prints: the crate's, and the git commit it was built from
+/// (`unknown` when built outside a git checkout).
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("DSS_GIT_COMMIT"),
+    ")"
+);
+
+/// What the exit codes mean (the end of `--help`).
+const EXIT_CODES: &str = "Exit codes: 0 success; 1 a check failed or a run failed or disagreed \
+with its reference (dss faults, dss firmware --compare); 2 bad input: a bad option or value, \
+a scenario file that cannot be read or is invalid, an --out that cannot be written, an I/O \
+error.";
+
 /// Distributed stochastic search for multi-agent MPC: swarm runs on the host.
 #[derive(Parser)]
-#[command(name = "dss", version, about)]
+#[command(name = "dss", version = VERSION, about, after_help = EXIT_CODES)]
 pub struct Cli {
     /// The subcommand to run.
     #[command(subcommand)]
@@ -80,26 +97,48 @@ fn shape_kind() -> impl TypedValueParser<Value = ShapeKind> {
         .map(|name| name.parse::<ShapeKind>().expect("one of the listed names"))
 }
 
-/// The scenario at `path`, or the built-in quick default when there is none.
-fn load(path: Option<&Path>) -> Result<Scenario, Failure> {
+/// A scenario built into the binary: what it is called in messages and its text.
+type BuiltIn = (&'static str, &'static str);
+
+/// The built-in default of `dss run` and `dss firmware`.
+const QUICK: BuiltIn = (
+    "scenarios/quick-swap-4.toml (built in)",
+    crate::scenario::QUICK_DEFAULT,
+);
+
+/// The scenario at `path` (or the built-in `default` when there is none) with `overrides`.
+fn load(
+    path: Option<&Path>,
+    default: BuiltIn,
+    overrides: &[Override],
+) -> Result<Scenario, Failure> {
     match path {
-        None => Ok(Scenario::quick_default()),
-        Some(p) => Scenario::load(p).map_err(|e| Failure::Input(e.to_string())),
+        None => Scenario::parse_with(default.0, default.1, overrides),
+        Some(p) => Scenario::load_with(p, overrides),
     }
+    .map_err(|e| Failure::Input(e.to_string()))
 }
 
-/// `--loss P`: iid loss `P` in place of the scenario's radio loss model.
-fn override_loss(scn: &mut Scenario, loss: Option<f64>) -> Result<(), Failure> {
-    if let Some(loss) = loss {
-        if !(0.0..=1.0).contains(&loss) {
-            return Err(Failure::Input(format!(
-                "--loss must be in [0, 1], got {loss}"
-            )));
-        }
-        scn.radio.loss = loss;
-        scn.radio.burst = None;
+/// `--loss P`: iid loss `P` in place of the scenario's radio loss model (`radio.loss = P`,
+/// `radio.burst` removed).
+fn loss_overrides(loss: Option<f64>) -> Result<Vec<Override>, Failure> {
+    let Some(loss) = loss else {
+        return Ok(Vec::new());
+    };
+    if !(0.0..=1.0).contains(&loss) {
+        return Err(Failure::Input(format!(
+            "--loss must be in [0, 1], got {loss}"
+        )));
     }
-    Ok(())
+    Ok(vec![
+        Override::set("radio.loss", loss),
+        Override::remove("radio.burst"),
+    ])
+}
+
+/// The worker threads when `--threads` is not given: the machine's parallelism.
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 /// The arguments of the subcommand of `line` (words split at spaces, program name first), as
@@ -132,17 +171,21 @@ mod tests {
 
     #[test]
     fn loss_outside_the_unit_interval_is_bad_input() {
-        let mut scn = Scenario::quick_default();
-        let e = override_loss(&mut scn, Some(1.5)).unwrap_err();
+        let e = loss_overrides(Some(1.5)).unwrap_err();
         assert_eq!(e.code(), 2);
         assert_eq!(e.message(), Some("--loss must be in [0, 1], got 1.5"));
-        override_loss(&mut scn, Some(0.25)).unwrap();
+        let burst = format!("{}\n[radio.burst]\ngood_to_bad = 0.1\nbad_to_good = 0.5\nloss_good = 0.0\nloss_bad = 0.9\n", QUICK.1);
+        let bursty = Scenario::parse("b.toml", &burst).unwrap();
+        assert!(bursty.radio.burst.is_some());
+        let scn =
+            Scenario::parse_with("b.toml", &burst, &loss_overrides(Some(0.25)).unwrap()).unwrap();
         assert_eq!((scn.radio.loss, scn.radio.burst), (0.25, None));
+        assert!(loss_overrides(None).unwrap().is_empty());
     }
 
     #[test]
     fn a_missing_scenario_file_is_bad_input() {
-        let e = load(Some(Path::new("/nonexistent.toml"))).unwrap_err();
+        let e = load(Some(Path::new("/nonexistent.toml")), QUICK, &[]).unwrap_err();
         assert_eq!(e.code(), 2);
         assert!(e
             .message()

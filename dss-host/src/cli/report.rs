@@ -5,6 +5,7 @@ use super::Failure;
 use crate::metrics::RunResult;
 use crate::scenario::{RunOptions, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::io::Write;
 use std::path::Path;
 
 /// A progress bar over `ticks` ticks, with the elapsed time and the ETA.
@@ -27,27 +28,45 @@ pub(super) fn run_with_bar(scn: &Scenario, options: &RunOptions, plan_ticks: &[u
     result
 }
 
-/// Writes the output files of `result` into `out` and names them.
-pub(super) fn write_outputs(result: &RunResult, scn: &Scenario, out: &Path) -> Result<(), Failure> {
+/// Writes the output files of `result` into `out` and names them on `say`.
+pub(super) fn write_outputs(
+    result: &RunResult,
+    scn: &Scenario,
+    out: &Path,
+    say: &mut dyn Write,
+) -> Result<(), Failure> {
     result
         .write(scn, out)
         .map_err(|e| Failure::Input(format!("writing to {}: {e}", out.display())))?;
-    println!(
-        "outputs: {}/results.json, trajectories.csv, trajectories.svg, trajectories.png, summary.svg, summary.png, replay.html",
+    let _ = writeln!(
+        say,
+        "outputs: {}/results.json, trajectories.csv, timeseries.csv, residuals.csv, trajectories.svg, trajectories.png, summary.svg, summary.png, replay.html",
         out.display()
     );
     Ok(())
 }
 
-/// The summary lines of a run: outcome, radio counters, and the security counters when an
-/// attack or a refusal happened.
-pub(super) fn print_summary(r: &RunResult) {
-    println!(
+/// Whether files can be created in `out` (made if missing): checked before a run, so that a
+/// bad `--out` fails at once (exit code 2) rather than after the run.
+pub(super) fn check_writable(out: &Path) -> Result<(), Failure> {
+    let probe = out.join(".dss-write-check");
+    std::fs::create_dir_all(out)
+        .and_then(|()| std::fs::write(&probe, b""))
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| Failure::Input(format!("cannot write to --out {}: {e}", out.display())))
+}
+
+/// The summary lines of a run on `say`: outcome, radio counters, and the security counters
+/// when an attack or a refusal happened.
+pub(super) fn print_summary(r: &RunResult, say: &mut dyn Write) {
+    let _ = writeln!(
+        say,
         "completion {:.1} %, inter-agent collisions {}, obstacle collisions {}, trajectory cost {:.2}, wall time {:.1} s",
         r.completion_percent, r.inter_agent_collisions, r.obstacle_collisions, r.trajectory_cost, r.wall_time_s
     );
     let c = &r.radio;
-    println!(
+    let _ = writeln!(
+        say,
         "radio: {} messages, {} frames ({} bytes) sent, {} delivered, {} lost, {} duplicated ({} duplicate frames dropped), {} corrupted ({} rejected), {} other frames rejected, {} messages rejected",
         c.messages_sent,
         c.frames_sent,
@@ -65,7 +84,8 @@ pub(super) fn print_summary(r: &RunResult) {
         if i.rejected_auth + i.rejected_replay + i.rejected_duplicate + i.guard_full > 0
             || c.injected_forged + c.injected_replayed > 0
         {
-            println!(
+            let _ = writeln!(
+                say,
                 "security: {} forged and {} replayed messages injected; refused {} for their MAC, {} as replays, {} as duplicates, {} for a full replay guard; {} stale",
                 c.injected_forged,
                 c.injected_replayed,

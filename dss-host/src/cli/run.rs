@@ -1,34 +1,53 @@
 //! `dss run`: one swarm run of a scenario, with its summary and output files.
 
-use super::report::{print_summary, run_with_bar, write_outputs};
-use super::{load, override_loss, shape_kind, Failure};
-use crate::scenario::{Mode, RunOptions, Scenario, ShapeKind};
+use super::report::{check_writable, print_summary, run_with_bar, write_outputs};
+use super::seeds::{parse_seeds, spread_lines, SeedList};
+use super::{default_threads, load, loss_overrides, shape_kind, Failure, QUICK};
+use crate::metrics::RunResult;
+use crate::scenario::{Mode, Override, RunOptions, Scenario, ShapeKind};
+use std::io::Write;
 use std::path::PathBuf;
 
-/// Runs a swarm scenario (default: the built-in quick swap of 4 unicycles) and writes
-/// results.json, trajectories.csv, trajectories.svg/.png, summary.svg/.png and replay.html
-/// into --out.
+/// Runs a swarm scenario and writes its results, telemetry, pictures and replay.
+///
+/// The scenario defaults to the built-in quick swap of 4 unicycles. Writes results.json,
+/// trajectories.csv, timeseries.csv, residuals.csv, trajectories.svg/.png, summary.svg/.png
+/// and replay.html into --out (docs/outputs.md); with --seeds, one folder per seed
+/// (OUT/seed-<k>) and the mean and spread of the outcome over the seeds.
 #[derive(clap::Args)]
 pub struct RunArgs {
     /// Scenario file (TOML); omitted: the built-in quick default.
     pub scenario: Option<PathBuf>,
-    /// Shape function (default: the scenario's).
+    /// Shape function (default: the scenario's; sets `search.optimizer`).
     #[arg(long, value_parser = shape_kind())]
     pub optimizer: Option<ShapeKind>,
     /// Distributed (ADMM between neighbours) or centralized (one search over all agents).
     #[arg(long, value_enum, default_value_t = Mode::Distributed)]
     pub mode: Mode,
-    /// Radio frame loss probability (overrides the scenario's radio loss).
+    /// Radio frame loss probability (sets `radio.loss` and removes `radio.burst`).
     #[arg(long)]
     pub loss: Option<f64>,
     /// Authenticated frames: every message carries an HMAC-SHA256 tag under the swarm key
     /// (the scenario's `radio.key`, else a public demonstration key), and receivers refuse
-    /// frames without a valid one (as `radio.auth = true` in the scenario).
+    /// frames without a valid one (sets `radio.auth = true`).
     #[arg(long)]
     pub auth: bool,
+    /// Control ticks to run (sets `ticks`).
+    #[arg(long)]
+    pub ticks: Option<u32>,
+    /// Sets a scenario key, checked as if written in the file: `key=value` with a dotted key
+    /// (`radio.loss=0.1`, `search.admm_rounds=20`, `agents.0.goal=[1.0, 0.0, 0.0]`) and a TOML
+    /// value (text without quotes is a string). Repeatable; applied in order, before the
+    /// options that set keys (--ticks, --loss, --auth, --optimizer).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+    pub set: Vec<Override>,
     /// Seed of the noise and of the radio.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, conflicts_with = "seeds")]
     pub seed: u64,
+    /// Runs every seed of a list: `1..8` (1 to 8, both included) or `1,3,5`; each into
+    /// OUT/seed-<k>, then prints the mean and spread of completion and collisions.
+    #[arg(long, value_parser = parse_seeds)]
+    pub seeds: Option<SeedList>,
     /// Run the method as published: planning at the control period, no interaction terms,
     /// no check against announced globals, every contact counted (the scenario's
     /// `plan_dt`, `[interaction]`, `approach_radius`, `avoid_globals` and `escape_contacts` are
@@ -39,44 +58,109 @@ pub struct RunArgs {
     /// trajectory picture, e.g. `0,50,100` (ticks past the run's end are ignored).
     #[arg(long, value_delimiter = ',')]
     pub plan_ticks: Vec<u32>,
-    /// Worker threads (results do not depend on it).
-    #[arg(long, default_value_t = 2)]
+    /// Streams the rows of timeseries.csv to stdout as JSON lines (one object per agent and
+    /// tick, with `seed`); the summary goes to stderr.
+    #[arg(long)]
+    pub jsonl: bool,
+    /// Worker threads (default: the machine's parallelism; results do not depend on it).
+    #[arg(long, default_value_t = default_threads())]
     pub threads: usize,
-    /// Output directory.
+    /// Output directory (checked writable before the run).
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
 }
 
 impl RunArgs {
-    /// Loads the scenario, applies the overrides, runs it under a progress bar, prints the
-    /// summary and writes the outputs.
+    /// The scenario keys the options set: --set in order, then --ticks, --loss, --auth and
+    /// --optimizer.
+    fn overrides(&self) -> Result<Vec<Override>, Failure> {
+        let mut o = self.set.clone();
+        o.extend(self.ticks.map(|t| Override::set("ticks", t as i64)));
+        o.extend(loss_overrides(self.loss)?);
+        if self.auth {
+            o.push(Override::set("radio.auth", true));
+        }
+        o.extend(
+            self.optimizer
+                .map(|k| Override::set("search.optimizer", k.name())),
+        );
+        Ok(o)
+    }
+
+    /// Loads the scenario with the overrides, checks --out, then runs it for each seed under a
+    /// progress bar, printing the summary and writing the outputs of each.
     pub fn execute(self) -> Result<(), Failure> {
-        let mut scn = load(self.scenario.as_deref())?;
+        let mut scn = load(self.scenario.as_deref(), QUICK, &self.overrides()?)?;
         if self.paper {
             scn.as_published();
         }
-        override_loss(&mut scn, self.loss)?;
-        scn.radio.auth |= self.auth;
-        let options = RunOptions {
-            mode: self.mode,
-            optimizer: self.optimizer.unwrap_or(scn.optimizer),
-            seed: self.seed,
-            threads: self.threads.max(1),
-        };
         check_mode(&scn, self.mode)?;
-        println!(
-            "{}: {} {} agents, {} {}, {} ticks, seed {}",
+        check_writable(&self.out)?;
+        let seeds = self.seeds.clone().map_or_else(|| vec![self.seed], |s| s.0);
+        let (mut stdout, mut stderr) = (std::io::stdout(), std::io::stderr());
+        let say: &mut dyn Write = if self.jsonl { &mut stderr } else { &mut stdout };
+        let mut results = Vec::new();
+        for &seed in &seeds {
+            let _ = writeln!(say, "{}", self.headline(&scn, seed));
+            let dir = match self.seeds {
+                Some(_) => self.out.join(format!("seed-{seed}")),
+                None => self.out.clone(),
+            };
+            let mut result = self.run_one(&scn, seed, &dir, say)?;
+            // Only the outcome is kept for the spread.
+            result.series = Default::default();
+            result.trajectories = Vec::new();
+            results.push(result);
+        }
+        if self.seeds.is_some() {
+            for line in spread_lines(&results) {
+                let _ = writeln!(say, "{line}");
+            }
+        }
+        Ok(())
+    }
+
+    /// What runs: scenario, agents, mode, optimizer, ticks and seed.
+    fn headline(&self, scn: &Scenario, seed: u64) -> String {
+        format!(
+            "{}: {} {} agents, {} {}, {} ticks, seed {seed}",
             scn.name,
             scn.agents.len(),
             scn.system.name(),
             self.mode.name(),
-            options.optimizer.name(),
+            scn.optimizer.name(),
             scn.ticks,
-            self.seed
-        );
-        let result = run_with_bar(&scn, &options, &self.plan_ticks);
-        print_summary(&result);
-        write_outputs(&result, &scn, &self.out)
+        )
+    }
+
+    /// One run of `scn` with `seed`: its summary on `say`, its rows on stdout with --jsonl,
+    /// its outputs in `dir`.
+    fn run_one(
+        &self,
+        scn: &Scenario,
+        seed: u64,
+        dir: &std::path::Path,
+        say: &mut dyn Write,
+    ) -> Result<RunResult, Failure> {
+        let options = RunOptions {
+            mode: self.mode,
+            optimizer: scn.optimizer,
+            seed,
+            threads: self.threads.max(1),
+        };
+        let result = run_with_bar(scn, &options, &self.plan_ticks);
+        print_summary(&result, say);
+        if self.jsonl {
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            crate::telemetry::write_jsonl(&result, scn.system, &mut out)
+                .and_then(|()| out.flush())
+                .map_err(|e| Failure::Input(format!("writing to stdout: {e}")))?;
+        }
+        if self.seeds.is_some() {
+            check_writable(dir)?;
+        }
+        write_outputs(&result, scn, dir, say)?;
+        Ok(result)
     }
 }
 
@@ -104,7 +188,9 @@ mod tests {
         assert_eq!(a.optimizer, None);
         assert_eq!(a.mode, Mode::Distributed);
         assert_eq!((a.loss, a.auth, a.paper), (None, false, false));
-        assert_eq!((a.seed, a.threads), (1, 2));
+        assert_eq!((a.seed, a.threads), (1, default_threads()));
+        assert_eq!((a.ticks, a.seeds, a.jsonl), (None, None, false));
+        assert!(a.set.is_empty());
         assert!(a.plan_ticks.is_empty());
         assert_eq!(a.out, PathBuf::from("out/run"));
     }
@@ -122,6 +208,19 @@ mod tests {
         assert_eq!((a.seed, a.threads), (7, 1));
         assert_eq!(a.out, PathBuf::from("o"));
         assert_eq!(a.plan_ticks, vec![0, 50, 100]);
+        let a: RunArgs =
+            parse("dss run --ticks 5 --set radio.loss=0.1 --set ticks=3 --seeds 2..4 --jsonl");
+        assert_eq!(
+            (a.ticks, a.seeds.clone(), a.jsonl),
+            (Some(5), Some(SeedList(vec![2, 3, 4])), true)
+        );
+        let keys: Vec<&str> = a.set.iter().map(|o| o.key.as_str()).collect();
+        assert_eq!(keys, ["radio.loss", "ticks"]);
+        let o = a.overrides().unwrap();
+        assert_eq!(o.last(), Some(&Override::set("ticks", 5i64)));
+        assert!(refused("dss run --seed 1 --seeds 1..2"));
+        assert!(refused("dss run --set ticks"));
+        assert!(refused("dss run --seeds 3..1"));
         assert!(refused("dss run --optimizer adam"));
         assert!(refused("dss run --plan-ticks 1,x"));
     }

@@ -7,6 +7,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// Runs the single-agent MPC tasks (unicycle, Dubins car, quadcopter).
+///
 /// The single-agent tasks: a unicycle, a Dubins car and a quadcopter each drive to a goal
 /// past an obstacle that blocks the straight line (MPC with stochastic search).
 #[derive(clap::Args)]

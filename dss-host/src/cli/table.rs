@@ -1,11 +1,14 @@
 //! `dss table`: the Table I runs ([`crate::table::run_plan`]), a line per run on stdout.
 
+use super::report::check_writable;
 use super::report::run_with_bar;
-use super::{load, shape_kind, Failure};
+use super::{default_threads, load, shape_kind, Failure};
 use crate::scenario::{Mode, ShapeKind};
-use crate::table::{run_plan, Done, Preset, TablePlan, TableRun};
+use crate::table::{run_plan, write_summary_as, Done, Preset, SummaryFormat, TablePlan, TableRun};
 use std::path::PathBuf;
 
+/// Runs the paper's Table I (scenarios x presets x modes x optimizers x seeds).
+///
 /// Table I: runs scenarios x presets x modes x optimizers x seeds and writes one JSON per
 /// run (its results.json) as OUT/<task>/<preset>-<mode>-<optimizer>-seed<k>.json, and
 /// OUT/summary.csv with a line per JSON under OUT. A run whose JSON exists is not run
@@ -33,9 +36,14 @@ pub struct TableArgs {
     /// Run again even if the run's JSON exists.
     #[arg(long)]
     pub force: bool,
-    /// Worker threads per run (results do not depend on it).
-    #[arg(long, default_value_t = 2)]
+    /// Worker threads per run (default: the machine's parallelism; results do not depend
+    /// on it).
+    #[arg(long, default_value_t = default_threads())]
     pub threads: usize,
+    /// The summary's format: OUT/summary.csv is always written (from every JSON under OUT);
+    /// md or json also writes OUT/summary.md or OUT/summary.json.
+    #[arg(long, value_enum, default_value_t = SummaryFormat::Csv)]
+    pub format: SummaryFormat,
     /// Output directory.
     #[arg(long, default_value = "results/table-i")]
     pub out: PathBuf,
@@ -48,8 +56,9 @@ impl TableArgs {
         let scenarios = self
             .scenarios
             .iter()
-            .map(|path| load(Some(path)))
+            .map(|path| load(Some(path), super::QUICK, &[]))
             .collect::<Result<Vec<_>, _>>()?;
+        check_writable(&self.out)?;
         let plan = TablePlan {
             scenarios,
             presets: self.presets,
@@ -69,9 +78,11 @@ impl TableArgs {
             k += 1;
             println!("[{k}/{total}] {}", run_line(run, done));
         };
-        run_plan(&plan, &self.out, &|s, o| run_with_bar(s, o, &[]), &mut each)
-            .map_err(|e| Failure::Input(format!("writing to {}: {e}", self.out.display())))?;
-        println!("summary: {}", self.out.join("summary.csv").display());
+        let written =
+            |e: std::io::Error| Failure::Input(format!("writing to {}: {e}", self.out.display()));
+        run_plan(&plan, &self.out, &|s, o| run_with_bar(s, o, &[]), &mut each).map_err(written)?;
+        let summary = write_summary_as(&self.out, self.format).map_err(written)?;
+        println!("summary: {}", summary.display());
         Ok(())
     }
 }
@@ -120,7 +131,8 @@ mod tests {
         assert_eq!(a.modes, [Mode::Distributed, Mode::Centralized]);
         assert_eq!(a.seeds, [1, 2, 3]);
         assert_eq!(a.presets, [Preset::Paper, Preset::Method]);
-        assert_eq!((a.force, a.threads), (false, 2));
+        assert_eq!((a.force, a.threads), (false, default_threads()));
+        assert_eq!(a.format, SummaryFormat::Csv);
         assert_eq!(a.out, PathBuf::from("results/table-i"));
     }
 
@@ -132,6 +144,9 @@ mod tests {
         assert_eq!(a.seeds, [4]);
         assert_eq!(a.modes, [Mode::Centralized]);
         assert_eq!(a.presets, [Preset::Method]);
+        let a: TableArgs = parse("dss table a.toml --format md");
+        assert_eq!(a.format, SummaryFormat::Md);
+        assert!(refused("dss table a.toml --format xml"));
         assert!(refused("dss table"));
     }
 }
