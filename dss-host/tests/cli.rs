@@ -66,8 +66,7 @@ fn a_bad_set_is_refused_with_the_message_the_file_would_give() {
         assert_eq!(after_file(&set_err), after_file(&file_err), "{set}");
         assert!(
             set_err.starts_with(&format!(
-                "error: scenarios/quick-swap-4.toml (built in) with {}",
-                set.replace('"', "\"")
+                "error: scenarios/quick-swap-4.toml (built in) with {set}"
             )),
             "{set_err}"
         );

@@ -1,6 +1,6 @@
 //! `dss faults`: the radio fault campaign on one scenario, as a markdown table.
 
-use super::{default_threads, load, Failure};
+use super::{default_threads, load, Failure, FORMATION};
 use crate::scenario::{Mode, RunOptions};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -31,11 +31,7 @@ impl FaultsArgs {
     /// Runs the campaign ([`crate::faults::campaign`]), a progress line per run on stderr,
     /// and prints the table; [`Failure::Check`] when a run fails a check.
     pub fn execute(self) -> Result<(), Failure> {
-        let formation = (
-            "scenarios/quick-formation-8.toml (built in)",
-            crate::scenario::QUICK_FORMATION,
-        );
-        let scn = load(self.scenario.as_deref(), formation, &[])?;
+        let scn = load(self.scenario.as_deref(), FORMATION, &[])?;
         let options = RunOptions {
             mode: Mode::Distributed,
             optimizer: scn.optimizer,

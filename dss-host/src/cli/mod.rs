@@ -106,6 +106,12 @@ const QUICK: BuiltIn = (
     crate::scenario::QUICK_DEFAULT,
 );
 
+/// The built-in default of `dss faults`.
+const FORMATION: BuiltIn = (
+    "scenarios/quick-formation-8.toml (built in)",
+    crate::scenario::QUICK_FORMATION,
+);
+
 /// The scenario at `path` (or the built-in `default` when there is none) with `overrides`.
 fn load(
     path: Option<&Path>,
@@ -181,6 +187,17 @@ mod tests {
             Scenario::parse_with("b.toml", &burst, &loss_overrides(Some(0.25)).unwrap()).unwrap();
         assert_eq!((scn.radio.loss, scn.radio.burst), (0.25, None));
         assert!(loss_overrides(None).unwrap().is_empty());
+    }
+
+    #[test]
+    fn the_default_scenarios_are_built_in() {
+        let quick = load(None, QUICK, &[]).unwrap();
+        assert_eq!(quick, Scenario::quick_default());
+        let formation = load(None, FORMATION, &[]).unwrap();
+        assert_eq!(
+            (formation.name.as_str(), formation.agents.len()),
+            ("quick-formation-8", 8)
+        );
     }
 
     #[test]
