@@ -85,7 +85,7 @@ fn read(path: &Path) -> Value {
 
 /// The per-agent fields agree with the run's totals and with their definitions.
 fn check_run(r: &Value) {
-    assert_eq!(r["schema_version"], 2);
+    assert_eq!(r["schema_version"], 3);
     assert_eq!(r["ticks"], TICKS);
     let agents = r["per_agent"].as_array().unwrap();
     let (mut agent_events, mut obstacle_events) = (0, 0);
