@@ -166,6 +166,13 @@ pub enum InboxError {
         /// The frame's sequence number.
         seq: u32,
     },
+    /// A trajectory that lies farther from its sender's (or, for a copy, this agent's) state
+    /// than [`AgentConfig::max_deviation`](crate::AgentConfig::max_deviation) allows: a faulty
+    /// or hostile sender.
+    Implausible {
+        /// The sender.
+        sender: u16,
+    },
     /// The [`ReplayGuard`](crate::ReplayGuard)'s table is full of senders heard in this tick;
     /// this sender's frames are refused until a later tick frees an entry.
     GuardFull {
@@ -193,6 +200,10 @@ impl fmt::Display for InboxError {
             InboxError::Duplicate { sender, seq } => {
                 write!(f, "duplicate frame of agent {sender} (seq {seq})")
             }
+            InboxError::Implausible { sender } => write!(
+                f,
+                "trajectory of agent {sender} lies beyond max_deviation of its state"
+            ),
             InboxError::GuardFull { sender } => write!(
                 f,
                 "replay guard full of senders heard this tick; agent {sender} refused"

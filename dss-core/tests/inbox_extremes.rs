@@ -1,7 +1,9 @@
 //! Received numbers at the edge of `f32`: finite, so valid on the wire, but large enough to
 //! overflow the agent's arithmetic. Found with the `agent_receive` fuzz target (`fuzz/`, seed
 //! `seed-huge-copies`): two copies near `f32::MAX` made the global's mean infinite, and the
-//! agent's next global message could not be encoded.
+//! agent's next global message could not be encoded. By default such copies are refused as
+//! implausible (`AgentConfig::max_deviation`, `tests/poisoned_consensus.rs`); these tests switch
+//! that check off to reach the overflow fallback behind it.
 
 use dss_core::msg::{decode, encode, max_encoded_len};
 use dss_core::{Agent, AgentConfig, Encoding, SsConfig, TrackingCost, Unicycle};
@@ -21,6 +23,7 @@ fn agent(id: u16) -> Small {
     cost.agent_radius = 0.1;
     let config = AgentConfig {
         seed: 1,
+        max_deviation: f32::MAX,
         ..AgentConfig::new(id, ss, 0.02)
     };
     Small::new(Unicycle, cost, config).unwrap()

@@ -61,6 +61,17 @@ pub struct AgentConfig<S, const NU: usize> {
     /// while it closes in ([`crate::interaction::closing_contact_lanes`]; default `false`: the
     /// paper's test, every step in contact counts).
     pub escape_contacts: bool,
+    /// How far a trajectory heard from another agent may lie from the state it starts from, in
+    /// each state component and in the state's units (metres, radians, metres per second;
+    /// default 100): a copy of this agent whose states lie farther than this from this agent's
+    /// own state, or whose controls lie farther outside the control bounds, is refused as
+    /// [`InboxError::Implausible`](crate::InboxError::Implausible), and so is a neighbour's
+    /// global measured against the neighbour's heard state. An honest trajectory moves a robot
+    /// a few metres over a horizon; the bound keeps one faulty or hostile neighbour from
+    /// overflowing the consensus terms (which would freeze the plan) and limits how far it can
+    /// move this agent's global: by at most `2 max_deviation / n` per component, `n` the
+    /// number of trajectories averaged.
+    pub max_deviation: S,
 }
 
 impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
@@ -85,6 +96,7 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             interaction: Interaction::OFF,
             avoid_globals: false,
             escape_contacts: false,
+            max_deviation: S::from_f64(100.0),
         }
     }
 
@@ -109,6 +121,7 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
             interaction: Interaction::OFF,
             avoid_globals: false,
             escape_contacts: false,
+            max_deviation: S::ZERO,
         }
     }
 
@@ -131,6 +144,11 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
         if !non_negative(self.safety_margin) {
             return Err(ConfigError::Negative {
                 field: "safety_margin",
+            });
+        }
+        if !self.max_deviation.is_finite() || self.max_deviation <= S::ZERO {
+            return Err(ConfigError::NotPositive {
+                field: "max_deviation",
             });
         }
         if !self.dt.is_finite() || self.dt <= S::ZERO {

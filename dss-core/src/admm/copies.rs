@@ -67,6 +67,9 @@ where
         if !traj.is_finite(horizon) {
             return Err(InboxError::NonFinite);
         }
+        if !self.plausible(&traj, &self.x0) {
+            return Err(InboxError::Implausible { sender });
+        }
         let received = Received {
             value: traj,
             tick: self.tick,
@@ -137,6 +140,18 @@ where
         (&self.global, count - 1)
     }
 
+    /// Whether `traj`, heard from another agent, starts near `x0` and stays near it
+    /// ([`AgentConfig::max_deviation`](crate::AgentConfig::max_deviation)).
+    fn plausible(&self, traj: &Trajectory<S, NX, NU, H>, x0: &[S; NX]) -> bool {
+        let bounds = self.config.ss.bounds.as_ref();
+        traj.plausible(
+            self.config.ss.horizon,
+            x0,
+            bounds,
+            self.config.max_deviation,
+        )
+    }
+
     /// The mean of `own` and the held copies as a sum of terms each scaled by `scale` first
     /// (no overflow of the sum of terms below the largest number; the fallback of
     /// [`Agent::global_update`]).
@@ -183,9 +198,17 @@ where
             round,
         };
         let Some(k) = self.neighbours.iter().position(|n| n.id == sender) else {
+            if let Some(h) = self.heard.iter().find(|h| h.id == sender) {
+                if !self.plausible(global, &h.x0) {
+                    return Err(InboxError::Implausible { sender });
+                }
+            }
             self.watch(sender, received);
             return Ok(());
         };
+        if !self.plausible(global, &self.neighbours[k].x0) {
+            return Err(InboxError::Implausible { sender });
+        }
         let n = &mut self.neighbours[k];
         n.global = Some(received);
         if !n.seeded {

@@ -1,5 +1,6 @@
 //! A trajectory over the horizon: the unit that copies, globals and duals are made of.
 
+use crate::cost::ControlBounds;
 use crate::dynamics::Dynamics;
 use crate::scalar::Scalar;
 
@@ -45,6 +46,30 @@ impl<S: Scalar, const NX: usize, const NU: usize, const H: usize> Trajectory<S, 
             self.x.copy_within(1..horizon, 0);
             self.u.copy_within(1..horizon, 0);
         }
+    }
+
+    /// Whether, over the first `horizon` steps, every state lies within `tol` of `x0` and every
+    /// control within `tol` of `bounds` (when given), component by component: the plausibility
+    /// test of a trajectory heard from another agent ([`AgentConfig::max_deviation`]).
+    ///
+    /// [`AgentConfig::max_deviation`]: crate::AgentConfig::max_deviation
+    pub(super) fn plausible(
+        &self,
+        horizon: usize,
+        x0: &[S; NX],
+        bounds: Option<&ControlBounds<S, NU>>,
+        tol: S,
+    ) -> bool {
+        let horizon = horizon.min(H);
+        let states = self.x[..horizon]
+            .iter()
+            .all(|x| x.iter().zip(x0).all(|(v, c)| (*v - *c).abs() <= tol));
+        let controls = bounds.is_none_or(|b| {
+            self.u[..horizon]
+                .iter()
+                .all(|u| (0..NU).all(|k| u[k] >= b.lower[k] - tol && u[k] <= b.upper[k] + tol))
+        });
+        states && controls
     }
 
     pub(super) fn is_finite(&self, horizon: usize) -> bool {
