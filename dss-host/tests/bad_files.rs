@@ -274,6 +274,12 @@ fn a_value_out_of_range() {
             "agents[0].start",
         ),
         (
+            "far-goal.toml",
+            edit("goal = [1.6, 0.6, 0]", "goal = [1e30, 0.6, 0]"),
+            "goal = ",
+            "agents[0].goal",
+        ),
+        (
             "weight.toml",
             edit("r = [0.1, 0.05]", "r = [0.1, -0.05]"),
             "r = ",

@@ -16,6 +16,10 @@ use std::ops::Range;
 use toml::Spanned;
 
 /// Parses and validates scenario text; `file` names it in errors.
+/// The largest magnitude of a start or goal component (metres, radians, metres per second):
+/// the stage cost of a distance of twice this, summed over a horizon, stays far inside f32.
+const MAX_STATE: f64 = 1e4;
+
 pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError> {
     let c = Checker { file, src };
     let raw: File = toml::from_str(src).map_err(|e| toml_error(file, src, &e))?;
@@ -274,11 +278,33 @@ impl Checker<'_> {
         let mut out = Vec::new();
         for (i, a) in agents.iter().enumerate() {
             out.push(AgentSpec {
-                start: self.vector(&format!("agents[{i}].start"), &a.start, nx, false)?,
-                goal: self.vector(&format!("agents[{i}].goal"), &a.goal, nx, false)?,
+                start: self.state(&format!("agents[{i}].start"), &a.start, nx)?,
+                goal: self.state(&format!("agents[{i}].goal"), &a.goal, nx)?,
             });
         }
         Ok(out)
+    }
+
+    /// A start or goal state: `nx` finite numbers within [`MAX_STATE`] (a goal 1e30 m away
+    /// would overflow the agents' f32 costs and freeze them).
+    fn state(
+        &self,
+        key: &str,
+        v: &Spanned<Vec<f64>>,
+        nx: usize,
+    ) -> Result<Vec<f64>, ScenarioError> {
+        let x = self.vector(key, v, nx, false)?;
+        match x.iter().find(|e| e.abs() > MAX_STATE) {
+            Some(e) => Err(self.err(
+                key,
+                v.span(),
+                format!(
+                    "{e:e} is beyond +-{MAX_STATE:e} (the agents' f32 costs of a distance that \
+                     large overflow)"
+                ),
+            )),
+            None => Ok(x),
+        }
     }
 
     fn obstacles(&self, obstacles: &[ObstacleFile]) -> Result<Vec<ObstacleSpec>, ScenarioError> {
