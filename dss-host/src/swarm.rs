@@ -751,7 +751,8 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
         let c = &mut *self.counters;
         for f in self.delivered.iter() {
             // The front first: a copy meant for another agent (most of what an agent hears)
-            // passes the header checks and the guard, and is dropped undecoded.
+            // passes the header checks and is dropped undecoded, without taking room in the
+            // replay guard (`Agent::receive_guarded`).
             let checked = match self.air.key {
                 None => CheckedFrame::check(f),
                 Some(k) => check_auth(f, k),
@@ -760,7 +761,7 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
                 let front = frame.front()?;
                 match front.subject {
                     Some(subject) if subject != agent.id() => Ok(agent
-                        .admit(&front.header, self.guard)
+                        .check_header(&front.header)
                         .and(Err(InboxError::NotForMe { subject }))),
                     _ => Ok(agent.receive_guarded(&frame.decode::<MSG_CAPACITY>()?, self.guard)),
                 }
