@@ -1,7 +1,8 @@
 //! The options of the `dss` binary for experiments, run outside the repository on the quick
 //! swap cut to a few ticks: `--set` (bad keys and values refused like the file's, exit 2),
 //! `--out` checked before the run, `--seeds` (a folder per seed, the printed mean of the
-//! per-seed results), `dss bench --threads`, `dss table --format`, and the top-level help.
+//! per-seed results), `dss bench --threads`, `dss table --format`, the top-level help, and the
+//! limits of `--threads` and `faults --ticks`.
 
 use dss_host::scenario::QUICK_DEFAULT;
 use serde_json::Value;
@@ -208,4 +209,28 @@ fn the_help_has_one_line_per_subcommand_and_the_exit_codes() {
     }
     assert!(help.contains("Exit codes: 0 success; 1 "), "{help}");
     assert!(help.contains("2 bad input"), "{help}");
+}
+
+#[test]
+fn implausible_thread_counts_and_an_empty_fault_campaign_are_refused() {
+    // `--threads 5000` ran for minutes and `faults --ticks 0` passed with nothing checked.
+    let d = dir("limits");
+    let out = d.join("out");
+    let out = out.to_str().unwrap();
+    for args in [
+        &["run", "--threads", "5000", "--out", out][..],
+        &["run", "--threads", "0", "--out", out],
+        &["faults", "--threads", "5000"],
+        &["bench", "--threads", "1,5000"],
+        &["faults", "--ticks", "0"],
+    ] {
+        let o = dss(args);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("--threads") || err.contains("--ticks"),
+            "{err}"
+        );
+    }
+    assert!(!d.join("out").exists(), "nothing ran");
 }

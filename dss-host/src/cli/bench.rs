@@ -17,17 +17,14 @@ pub struct BenchArgs {
     /// Ticks per measurement.
     #[arg(long, default_value_t = 3)]
     pub ticks: u32,
-    /// Thread counts to time, e.g. `1,2,4`; the speed-up is over the first.
-    #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
+    /// Thread counts to time, each 1 to 256, e.g. `1,2,4`; the speed-up is over the first.
+    #[arg(long, value_delimiter = ',', default_values_t = [1, 2], value_parser = super::threads_arg)]
     pub threads: Vec<usize>,
 }
 
 impl BenchArgs {
     /// Times the ring of each agent count on each thread count and prints a markdown table.
     pub fn execute(self) -> Result<(), Failure> {
-        if self.threads.contains(&0) {
-            return Err(Failure::Input("--threads: thread counts start at 1".into()));
-        }
         let first = self.threads.first().copied().unwrap_or(1);
         println!(
             "| agents | threads | wall time per tick (ms) | sample-steps/s | speed-up vs {first} thread(s) |"
@@ -94,7 +91,8 @@ fn ring_scenario(n: usize, ticks: u32) -> Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cli::parse;
+    use crate::cli::{parse, Cli};
+    use clap::CommandFactory;
 
     #[test]
     fn thread_counts() {
@@ -105,8 +103,15 @@ mod tests {
         );
         let a: BenchArgs = parse("dss bench --threads 1,2,4 --agents 8");
         assert_eq!((a.agents, a.threads), (vec![8], vec![1, 2, 4]));
-        let zero: BenchArgs = parse("dss bench --threads 0");
-        assert_eq!(zero.execute().unwrap_err().code(), 2);
+        for bad in ["0", "257", "x"] {
+            let line = format!("dss bench --threads 1,{bad}");
+            assert!(
+                Cli::command()
+                    .try_get_matches_from(line.split(' '))
+                    .is_err(),
+                "{bad}"
+            );
+        }
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! `dss faults`: the radio fault campaign on one scenario, as a markdown table.
 
-use super::{default_threads, load, Failure, FORMATION};
+use super::{default_threads, load, threads_arg, Failure, FORMATION};
 use crate::scenario::{Mode, RunOptions};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -16,14 +16,14 @@ use std::time::Instant;
 pub struct FaultsArgs {
     /// Scenario file (TOML); omitted: the built-in scenarios/quick-formation-8.toml.
     pub scenario: Option<PathBuf>,
-    /// Ticks per run (default: the scenario's).
-    #[arg(long)]
+    /// Ticks per run, at least 1 (default: the scenario's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub ticks: Option<u32>,
     /// Seed of the noise and of the radio.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Worker threads (default: the machine's parallelism; results do not depend on it).
-    #[arg(long, default_value_t = default_threads())]
+    /// Worker threads, 1 to 256 (default: the machine's parallelism; results do not depend on it).
+    #[arg(long, default_value_t = default_threads(), value_parser = threads_arg)]
     pub threads: usize,
 }
 

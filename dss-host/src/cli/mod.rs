@@ -147,6 +147,18 @@ fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+/// The most worker threads `--threads` takes: each reserves a 16 MiB stack, and past the
+/// machine's cores more threads only add overhead (results do not depend on the count).
+const MAX_THREADS: usize = 256;
+
+/// A `--threads` value: a whole number from 1 to [`MAX_THREADS`].
+fn threads_arg(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
+        _ => Err(format!("a whole number from 1 to {MAX_THREADS}, got {s:?}")),
+    }
+}
+
 /// The arguments of the subcommand of `line` (words split at spaces, program name first), as
 /// the binary parses them; for the subcommands' tests.
 #[cfg(test)]

@@ -2,7 +2,7 @@
 
 use super::report::{check_writable, print_summary, run_with_bar, write_outputs};
 use super::seeds::{parse_seeds, spread_lines, SeedList};
-use super::{default_threads, load, loss_overrides, shape_kind, Failure, QUICK};
+use super::{default_threads, load, loss_overrides, shape_kind, threads_arg, Failure, QUICK};
 use crate::metrics::RunResult;
 use crate::scenario::{Mode, Override, RunOptions, Scenario, ShapeKind};
 use std::io::Write;
@@ -62,8 +62,8 @@ pub struct RunArgs {
     /// tick, with `seed`); the summary goes to stderr.
     #[arg(long)]
     pub jsonl: bool,
-    /// Worker threads (default: the machine's parallelism; results do not depend on it).
-    #[arg(long, default_value_t = default_threads())]
+    /// Worker threads, 1 to 256 (default: the machine's parallelism; results do not depend on it).
+    #[arg(long, default_value_t = default_threads(), value_parser = threads_arg)]
     pub threads: usize,
     /// Output directory (checked writable before the run).
     #[arg(long, default_value = "out/run")]

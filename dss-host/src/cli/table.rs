@@ -2,7 +2,7 @@
 
 use super::report::check_writable;
 use super::report::run_with_bar;
-use super::{default_threads, load, shape_kind, Failure};
+use super::{default_threads, load, shape_kind, threads_arg, Failure};
 use crate::scenario::{Mode, ShapeKind};
 use crate::table::{run_plan, write_summary_as, Done, Preset, SummaryFormat, TablePlan, TableRun};
 use std::path::PathBuf;
@@ -36,9 +36,9 @@ pub struct TableArgs {
     /// Run again even if the run's JSON exists.
     #[arg(long)]
     pub force: bool,
-    /// Worker threads per run (default: the machine's parallelism; results do not depend
+    /// Worker threads per run, 1 to 256 (default: the machine's parallelism; results do not depend
     /// on it).
-    #[arg(long, default_value_t = default_threads())]
+    #[arg(long, default_value_t = default_threads(), value_parser = threads_arg)]
     pub threads: usize,
     /// The summary's format: OUT/summary.csv is always written (from every JSON under OUT);
     /// md or json also writes OUT/summary.md or OUT/summary.json.

@@ -15,11 +15,11 @@ use crate::config::{Attack, GilbertElliott, RadioConfig};
 use std::ops::Range;
 use toml::Spanned;
 
-/// Parses and validates scenario text; `file` names it in errors.
 /// The largest magnitude of a start or goal component (metres, radians, metres per second):
 /// the stage cost of a distance of twice this, summed over a horizon, stays far inside f32.
 const MAX_STATE: f64 = 1e4;
 
+/// Parses and validates scenario text; `file` names it in errors.
 pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError> {
     let c = Checker { file, src };
     let raw: File = toml::from_str(src).map_err(|e| toml_error(file, src, &e))?;
