@@ -418,3 +418,49 @@ fn a_bad_per_optimizer_setting() {
     );
     assert!(e.contains("expected an integer"), "{e}");
 }
+
+#[test]
+fn an_mtu_too_small_for_the_largest_message() {
+    // A quadcopter's global (30 steps of 12 states and 4 controls) needs over 255 fragments of
+    // 16 bytes: it was accepted and the globals were silently never sent.
+    let d = dir("mtu-fragments");
+    let quad = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../scenarios/quick-crossing-quadcopter-8.toml"),
+    )
+    .unwrap();
+    let text = format!("{quad}\n[radio]\nmtu = 16\n");
+    let err = check(&d, "quad-mtu.toml", &text, "mtu = ", "radio.mtu");
+    assert!(err.contains("more than 255 fragments"), "{err}");
+    // The least MTU it names is enough.
+    let least: usize = err
+        .rsplit("at least mtu = ")
+        .next()
+        .and_then(|s| s.trim_end().trim_end_matches(')').parse().ok())
+        .unwrap_or_else(|| panic!("{err}"));
+    let ok = d.join("quad-least.toml");
+    std::fs::write(&ok, format!("{quad}\n[radio]\nmtu = {least}\n")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
+        .args(["run", ok.to_str().unwrap(), "--ticks", "1", "--out"])
+        .arg(d.join("least-out"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The unicycle quick default fits 16-byte frames.
+    let uni = d.join("uni-mtu.toml");
+    std::fs::write(&uni, format!("{QUICK_DEFAULT}\n[radio]\nmtu = 16\n")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
+        .args(["run", uni.to_str().unwrap(), "--ticks", "1", "--out"])
+        .arg(d.join("uni-out"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

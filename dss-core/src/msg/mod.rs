@@ -92,6 +92,7 @@ pub use codec::{
 pub use error::{CapacityError, DecodeError, EncodeError, FragmentError, QuantiseError};
 pub use fragment::{
     fragment, fragment_count, Fragmenter, FrameStore, Reassembler, FRAGMENT_HEADER_LEN,
+    MAX_FRAGMENTS,
 };
 
 use heapless::Vec;

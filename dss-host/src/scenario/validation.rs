@@ -11,7 +11,11 @@ use super::{
     AgentSpec, Fault, FaultKind, InteractionSpec, ObstacleSpec, PerOptimizer, Scenario,
     MAX_HORIZON, MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_SAMPLES,
 };
-use crate::config::{Attack, GilbertElliott, RadioConfig};
+use crate::config::{Attack, GilbertElliott, RadioConfig, MSG_CAPACITY};
+use dss_core::msg::{
+    encode, fragment_count, max_encoded_len, Body, Header, Message, Values, FRAGMENT_HEADER_LEN,
+    MAX_FRAGMENTS, TAG_LEN,
+};
 use std::ops::Range;
 use toml::Spanned;
 
@@ -44,6 +48,7 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
     let agents = c.agents(&raw.agents, nx)?;
     let obstacles = c.obstacles(&raw.obstacles)?;
     let radio = c.radio(&raw.radio)?;
+    c.fragments(&raw.radio, &radio, nx, nu, horizon)?;
     let silent_hold = match &raw.silent_hold {
         Some(v) => c.count("silent_hold", v, 0, u32::MAX as i64)? as u32,
         None => 500,
@@ -343,6 +348,34 @@ impl Checker<'_> {
         Ok(out)
     }
 
+    /// Every message fits the fragment header's 255 fragments at the MTU: the largest, a
+    /// global of `horizon x (nx + nu)` plain values (authenticated if the radio is), would
+    /// otherwise never be sent (a quadcopter at `mtu = 16` needs over 300).
+    fn fragments(
+        &self,
+        rf: &RadioFile,
+        radio: &RadioConfig,
+        nx: usize,
+        nu: usize,
+        horizon: usize,
+    ) -> Result<(), ScenarioError> {
+        let len = largest_frame(nx, nu, horizon, radio.auth);
+        if fragment_count(len, radio.mtu).is_ok() {
+            return Ok(());
+        }
+        let least = FRAGMENT_HEADER_LEN + len.div_ceil(MAX_FRAGMENTS);
+        let span = rf.mtu.as_ref().map_or(0..0, |v| v.span());
+        Err(self.err(
+            "radio.mtu",
+            span,
+            format!(
+                "{} is too small: a global message of {len} bytes needs more than \
+                 {MAX_FRAGMENTS} fragments (at least mtu = {least})",
+                radio.mtu
+            ),
+        ))
+    }
+
     fn radio(&self, rf: &RadioFile) -> Result<RadioConfig, ScenarioError> {
         let c = self;
         let mut radio = RadioConfig::default();
@@ -516,4 +549,22 @@ fn parse_key(hex: &str) -> Option<[u8; 32]> {
         key[k] = u8::from_str_radix(text, 16).ok()?;
     }
     Some(key)
+}
+
+/// The length of the largest frame an agent sends: a global message of `horizon` steps of `nx`
+/// states and `nu` controls, plain values, a header of the longest varints, and the MAC tag when
+/// frames are authenticated.
+fn largest_frame(nx: usize, nu: usize, horizon: usize, auth: bool) -> usize {
+    let block =
+        |n: usize| Values::Plain(heapless::Vec::from_slice(&vec![f32::MAX; n]).unwrap_or_default());
+    let msg = Message::<MSG_CAPACITY> {
+        header: Header::new(u16::MAX, u32::MAX, u16::MAX, u32::MAX),
+        body: Body::Global {
+            states: block(horizon * nx),
+            controls: block(horizon * nu),
+        },
+    };
+    let mut buf = vec![0u8; max_encoded_len(MSG_CAPACITY)];
+    let plain = encode(&msg, &mut buf).unwrap_or(buf.len());
+    plain + if auth { TAG_LEN } else { 0 }
 }
