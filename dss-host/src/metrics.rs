@@ -23,7 +23,7 @@ use crate::clearance;
 use crate::config::RadioConfig;
 use crate::radio::RadioCounters;
 use crate::scenario::RunOptions;
-use crate::scenario::{goal_position, Fault, InteractionSpec, Scenario};
+use crate::scenario::{goal_position, Fault, InteractionSpec, ObstacleSpec, Scenario};
 use crate::series::{AgentTick, Series};
 use dss_core::cost::agents_meet;
 use dss_core::{Obstacle, SolveError, SsStatus};
@@ -388,18 +388,7 @@ impl Metrics {
         let obstacles = scenario
             .obstacles
             .iter()
-            .map(|o| match o.z {
-                None => Obstacle::Circle {
-                    center: o.center,
-                    radius: o.radius,
-                },
-                Some([z_min, z_max]) => Obstacle::Cylinder {
-                    center: o.center,
-                    radius: o.radius,
-                    z_min,
-                    z_max,
-                },
-            })
+            .map(ObstacleSpec::obstacle)
             .collect::<Vec<_>>();
         Self {
             trajectories: start.iter().map(|p| vec![*p]).collect(),

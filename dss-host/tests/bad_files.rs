@@ -274,6 +274,12 @@ fn a_value_out_of_range() {
             "agents[0].start",
         ),
         (
+            "in-obstacle.toml",
+            edit("start = [-1.6, 0.6, 0]", "start = [0.1, 0.0, 0]"),
+            "start = ",
+            "agents[0].start",
+        ),
+        (
             "far-goal.toml",
             edit("goal = [1.6, 0.6, 0]", "goal = [1e30, 0.6, 0]"),
             "goal = ",
@@ -462,5 +468,24 @@ fn an_mtu_too_small_for_the_largest_message() {
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn too_many_agents() {
+    let d = dir("too-many");
+    let mut text = QUICK_DEFAULT.to_string();
+    for i in 0..10_001 {
+        let (x, y) = (10.0 + (i % 100) as f64, 10.0 + (i / 100) as f64);
+        text.push_str(&format!(
+            "\n[[agents]]\nstart = [{x}, {y}, 0]\ngoal = [{x}, {y}, 0]\n"
+        ));
+    }
+    let path = d.join("many.toml");
+    std::fs::write(&path, text).unwrap();
+    let err = run(&path);
+    assert!(
+        err.contains("`agents`: ") && err.contains("at most 10000"),
+        "{err}"
     );
 }

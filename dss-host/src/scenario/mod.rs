@@ -100,6 +100,24 @@ pub struct ObstacleSpec {
     pub z: Option<[f64; 2]>,
 }
 
+impl ObstacleSpec {
+    /// As the core's obstacle, in f64 (the metrics' and the checks' precision).
+    pub fn obstacle(&self) -> dss_core::Obstacle<f64> {
+        match self.z {
+            None => dss_core::Obstacle::Circle {
+                center: self.center,
+                radius: self.radius,
+            },
+            Some([z_min, z_max]) => dss_core::Obstacle::Cylinder {
+                center: self.center,
+                radius: self.radius,
+                z_min,
+                z_max,
+            },
+        }
+    }
+}
+
 /// A validated scenario.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Scenario {

@@ -8,8 +8,8 @@ use super::schema::{
     RadioFile, SearchFile,
 };
 use super::{
-    AgentSpec, Fault, FaultKind, InteractionSpec, ObstacleSpec, PerOptimizer, Scenario,
-    MAX_HORIZON, MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_SAMPLES,
+    goal_position, AgentSpec, Fault, FaultKind, InteractionSpec, ObstacleSpec, PerOptimizer,
+    Scenario, MAX_HORIZON, MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_SAMPLES,
 };
 use crate::config::{Attack, GilbertElliott, RadioConfig, MSG_CAPACITY};
 use dss_core::msg::{
@@ -22,6 +22,11 @@ use toml::Spanned;
 /// The largest magnitude of a start or goal component (metres, radians, metres per second):
 /// the stage cost of a distance of twice this, summed over a horizon, stays far inside f32.
 const MAX_STATE: f64 = 1e4;
+
+/// The most agents a scenario may hold: `scripts/memory.sh` measured 0.33 MB of resident
+/// memory per agent at 2,000 agents, growing with the swarm (each receiver keeps state per
+/// fragment in flight), so 10,000 agents take several GB.
+const MAX_AGENTS: usize = 10_000;
 
 /// Parses and validates scenario text; `file` names it in errors.
 pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError> {
@@ -60,7 +65,7 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         None => None,
     };
     let interaction = c.interaction(&raw.interaction)?;
-    Ok(Scenario {
+    let scenario = Scenario {
         name: raw.name,
         description: raw.description,
         system: raw.system,
@@ -103,7 +108,9 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         paper: false,
         paper_reset_method: false,
         document: toml::from_str(src).unwrap_or_default(),
-    })
+    };
+    c.starts_clear(&raw.agents, &scenario)?;
+    Ok(scenario)
 }
 
 /// The checked `[cost]` table.
@@ -277,8 +284,16 @@ impl Checker<'_> {
         if agents.is_empty() {
             return Err(self.err("agents", 0..0, "at least one agent is needed"));
         }
-        if agents.len() > u16::MAX as usize {
-            return Err(self.err("agents", 0..0, "too many agents"));
+        if agents.len() > MAX_AGENTS {
+            return Err(self.err(
+                "agents",
+                0..0,
+                format!(
+                    "{} agents, at most {MAX_AGENTS} (0.17-0.33 MB of memory each at 500-2,000 \
+                     agents, more in larger swarms: scripts/memory.sh)",
+                    agents.len()
+                ),
+            ));
         }
         let mut out = Vec::new();
         for (i, a) in agents.iter().enumerate() {
@@ -288,6 +303,28 @@ impl Checker<'_> {
             });
         }
         Ok(out)
+    }
+
+    /// No agent starts inside an obstacle (radius included): it would be in collision before
+    /// the first tick and could not plan its way out cleanly.
+    fn starts_clear(&self, files: &[AgentFile], scn: &Scenario) -> Result<(), ScenarioError> {
+        for (i, (file, a)) in files.iter().zip(&scn.agents).enumerate() {
+            let p = goal_position(scn, &a.start);
+            for (j, o) in scn.obstacles.iter().enumerate() {
+                let gap = crate::clearance::obstacle(&o.obstacle(), &p, &p, scn.agent_radius);
+                if gap < 0.0 {
+                    return Err(self.err(
+                        &format!("agents[{i}].start"),
+                        file.start.span(),
+                        format!(
+                            "inside obstacles[{j}] (the agent's body overlaps it by {:.3} m)",
+                            -gap
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// A start or goal state: `nx` finite numbers within [`MAX_STATE`] (a goal 1e30 m away
