@@ -143,10 +143,6 @@ pub trait Inbox {
     /// The receiving agent's id.
     fn id(&self) -> u16;
 
-    /// The header checks without the replay guard: not this agent's id, this tick (see
-    /// [`Agent::check_header`]).
-    fn check_header(&self, header: &Header) -> Result<(), InboxError>;
-
     /// The header checks before the body is read: not this agent's id, this tick, then the
     /// replay guard (see [`Agent::admit`]).
     fn admit<const SENDERS: usize>(
@@ -158,8 +154,7 @@ pub trait Inbox {
     /// Feeds a message into the inbox of its phase (see [`Agent::receive`]).
     fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError>;
 
-    /// [`Inbox::admit`], then [`Inbox::receive`]; [`Agent`] asks its guard only about the
-    /// messages that concern it (see [`Agent::receive_guarded`]).
+    /// [`Inbox::admit`], then [`Inbox::receive`] (see [`Agent::receive_guarded`]).
     fn receive_guarded<const N: usize, const SENDERS: usize>(
         &mut self,
         msg: &Message<N>,
@@ -188,10 +183,6 @@ where
         Agent::id(self)
     }
 
-    fn check_header(&self, header: &Header) -> Result<(), InboxError> {
-        Agent::check_header(self, header)
-    }
-
     fn admit<const SENDERS: usize>(
         &self,
         header: &Header,
@@ -202,14 +193,6 @@ where
 
     fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
         Agent::receive(self, msg)
-    }
-
-    fn receive_guarded<const N: usize, const SENDERS: usize>(
-        &mut self,
-        msg: &Message<N>,
-        guard: &mut ReplayGuard<SENDERS>,
-    ) -> Result<(), InboxError> {
-        Agent::receive_guarded(self, msg, guard)
     }
 }
 

@@ -198,39 +198,19 @@ where
     }
 
     /// [`Agent::receive`] behind a [`ReplayGuard`]: refuses a message with this agent's id
-    /// ([`InboxError::OwnId`]) or of another tick ([`InboxError::Stale`]); asks the guard
-    /// ([`InboxError::Replayed`], [`InboxError::Duplicate`], [`InboxError::GuardFull`]) about
-    /// the messages that concern this agent ([`Agent::concerns`]); then feeds the inbox. The
-    /// others (a state from beyond the neighbour radius, a copy of another agent, a global of a
-    /// sender that is neither a neighbour nor a candidate) change nothing a replay could undo
-    /// in this tick, so they take no room in the guard: a crowd of distant or unrelated senders
-    /// cannot fill it and make this agent deaf to the agents near it. Call it with messages
-    /// that passed their CRC (and MAC, when the swarm authenticates frames).
+    /// ([`InboxError::OwnId`]) or of another tick ([`InboxError::Stale`]), then asks the guard
+    /// ([`InboxError::Replayed`], [`InboxError::Duplicate`], [`InboxError::GuardFull`]), then
+    /// feeds the inbox. A message the guard admits is recorded there even if the inbox then
+    /// refuses it (a copy meant for another agent, say): the guard tracks frames heard, not
+    /// their use, so a replay of it is still a replay. Call it with messages that passed their
+    /// CRC (and MAC, when the swarm authenticates frames).
     pub fn receive_guarded<const N: usize, const SENDERS: usize>(
         &mut self,
         msg: &Message<N>,
         guard: &mut ReplayGuard<SENDERS>,
     ) -> Result<(), InboxError> {
-        self.check_header(&msg.header)?;
-        if self.concerns(msg) {
-            guard.admit(&msg.header)?;
-        }
+        self.admit(&msg.header, guard)?;
         self.receive(msg)
-    }
-
-    /// Whether `msg` can change this agent's plan in a way a replay within the tick could
-    /// exploit, so that it must pass the replay guard: a state from within the neighbour radius
-    /// (or one that does not decode: the inbox refuses it), a copy of this agent, a global of a
-    /// neighbour or of an agent heard within the radius this tick.
-    pub fn concerns<const N: usize>(&self, msg: &Message<N>) -> bool {
-        match &msg.body {
-            Body::State { state } => {
-                let mut x = [S::ZERO; NX];
-                read_block(state, &mut x).is_err() || self.within_radius(&x)
-            }
-            Body::Copy { subject, .. } => *subject == self.id(),
-            Body::Global { .. } => self.knows(msg.header.sender),
-        }
     }
 
     /// The header checks of [`Agent::receive_guarded`], before it reads the body: not our own
@@ -243,19 +223,13 @@ where
         header: &Header,
         guard: &mut ReplayGuard<SENDERS>,
     ) -> Result<(), InboxError> {
-        self.check_header(header)?;
-        guard.admit(header)
-    }
-
-    /// Not this agent's own id ([`InboxError::OwnId`]), this tick ([`InboxError::Stale`]).
-    pub fn check_header(&self, header: &Header) -> Result<(), InboxError> {
         if header.sender == self.id() {
             return Err(InboxError::OwnId);
         }
         if header.tick != self.tick() {
             return Err(InboxError::Stale { tick: header.tick });
         }
-        Ok(())
+        guard.admit(header)
     }
 
     /// Feeds a received message into the inbox of its phase.

@@ -751,8 +751,7 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
         let c = &mut *self.counters;
         for f in self.delivered.iter() {
             // The front first: a copy meant for another agent (most of what an agent hears)
-            // passes the header checks and is dropped undecoded, without taking room in the
-            // replay guard (`Agent::receive_guarded`).
+            // passes the header checks and the guard, and is dropped undecoded.
             let checked = match self.air.key {
                 None => CheckedFrame::check(f),
                 Some(k) => check_auth(f, k),
@@ -761,7 +760,7 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
                 let front = frame.front()?;
                 match front.subject {
                     Some(subject) if subject != agent.id() => Ok(agent
-                        .check_header(&front.header)
+                        .admit(&front.header, self.guard)
                         .and(Err(InboxError::NotForMe { subject }))),
                     _ => Ok(agent.receive_guarded(&frame.decode::<MSG_CAPACITY>()?, self.guard)),
                 }

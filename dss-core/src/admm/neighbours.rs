@@ -116,16 +116,6 @@ where
         Ok(())
     }
 
-    /// Whether a robot at `state` is within the neighbour radius of this agent.
-    pub(crate) fn within_radius(&self, state: &[S; NX]) -> bool {
-        self.candidate(0, state, self.tick).is_some()
-    }
-
-    /// Whether `id` is a neighbour of this tick or was heard within the radius in it.
-    pub(crate) fn knows(&self, id: u16) -> bool {
-        self.neighbours.iter().any(|n| n.id == id) || self.heard.iter().any(|h| h.id == id)
-    }
-
     /// A neighbour candidate at `state`, if within the neighbour radius.
     fn candidate(&self, id: u16, state: &[S; NX], tick: u32) -> Option<Heard<S, NX>> {
         let me = self.dynamics.position(&self.x0);
