@@ -17,7 +17,8 @@ impl RunResult {
         writeln!(csv, "agent,tick,x,y,z")?;
         for (a, traj) in self.trajectories.iter().enumerate() {
             for (t, p) in traj.iter().enumerate() {
-                writeln!(csv, "{a},{t},{},{},{}", p[0], p[1], p[2])?;
+                let [x, y, z] = p.map(crate::telemetry::number_text);
+                writeln!(csv, "{a},{t},{x},{y},{z}")?;
             }
         }
         csv.flush()?;

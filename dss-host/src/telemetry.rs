@@ -57,6 +57,17 @@ pub fn columns(system: System) -> Vec<&'static str> {
     c
 }
 
+/// `v` as the shortest text that reads back as it: an `f32`'s shortest form when `v` holds an
+/// `f32` exactly (the agents' numbers, widened for the metrics), else the `f64`'s.
+pub(crate) fn number_text(v: f64) -> String {
+    let narrow = v as f32;
+    if narrow as f64 == v {
+        narrow.to_string()
+    } else {
+        v.to_string()
+    }
+}
+
 /// One value of a row.
 #[derive(Clone, Copy)]
 enum Cell {
@@ -195,5 +206,20 @@ mod tests {
         assert_eq!(Cell::F64(f64::INFINITY).json(), "null");
         assert_eq!(Cell::Bool(false).json(), "false");
         assert_eq!(Cell::Int(7).json(), "7");
+    }
+
+    #[test]
+    fn numbers_print_as_the_f32_they_hold() {
+        assert_eq!(number_text(0.1f32 as f64), "0.1");
+        assert_eq!(number_text(-1.5), "-1.5");
+        assert_eq!(
+            number_text(0.1),
+            "0.1",
+            "0.1 f64 is not an f32: printed as itself"
+        );
+        assert_eq!(number_text(1.0 / 3.0), "0.3333333333333333");
+        for v in [0.1f32, 1.0607, -3.1416, 1e-7, 123456.79] {
+            assert_eq!(number_text(v as f64).parse::<f32>().unwrap(), v);
+        }
     }
 }

@@ -109,14 +109,15 @@ fn timeseries_rows_agree_with_the_trajectories_and_results_json() {
         assert_eq!(row["agent"], a.to_string());
         assert_eq!(row["tick"], t.to_string());
         assert_eq!(row["up"], "1");
-        // The state after the step is the position of trajectories.csv at tick t + 1 (f32
-        // there printed as f64).
+        // The state after the step is the position of trajectories.csv at tick t + 1, both
+        // printed as the f32 they are.
         let at = &traj[a * (TICKS + 1) + t + 1];
         for (col, cell) in [("px_m", &at[2]), ("py_m", &at[3])] {
             let f64_cell: f64 = cell.parse().unwrap();
             assert_eq!(row[col].parse::<f32>().unwrap(), f64_cell as f32, "{row:?}");
-            // Printed as the f32 it is, not as a long f64 expansion.
+            // Printed as the f32 it is, not as a long f64 expansion, in both files.
             assert_eq!(row[col], (f64_cell as f32).to_string());
+            assert_eq!(*cell, row[col], "{row:?}");
         }
         for col in ["stage_cost", "nearest_m", "ss_best_cost", "tick_wall_s"] {
             let v: f64 = row[col]
