@@ -218,7 +218,7 @@ mod tests {
             "0.1 f64 is not an f32: printed as itself"
         );
         assert_eq!(number_text(1.0 / 3.0), "0.3333333333333333");
-        for v in [0.1f32, 1.0607, -3.1416, 1e-7, 123456.79] {
+        for v in [0.1f32, 1.0607, -2.0417, 1e-7, 123456.79] {
             assert_eq!(number_text(v as f64).parse::<f32>().unwrap(), v);
         }
     }
