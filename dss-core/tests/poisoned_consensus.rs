@@ -4,7 +4,10 @@
 //! is refused instead of dragging the global to 5e19, overflowing every sample's consensus term
 //! and leaving the plan where it was for every SS iteration.
 
-use dss_core::{Agent, AgentConfig, ControlBounds, InboxError, SsConfig, TrackingCost, Unicycle};
+mod common;
+
+use common::{unicycle_cost, unicycle_ss};
+use dss_core::{Agent, AgentConfig, InboxError, SsConfig, TrackingCost, Unicycle};
 
 const H: usize = 8;
 type Small = Agent<f32, Unicycle, 3, 2, 0, 4, H, 64>;
@@ -16,16 +19,9 @@ const NEIGHBOUR: [f32; 3] = [0.6, 0.0, core::f32::consts::PI];
 /// changes the configuration. After the call agent 1 is a neighbour and the first local update
 /// has run.
 fn agent_with_neighbour(edit: impl FnOnce(&mut AgentConfig<f32, 2>)) -> Small {
-    let mut ss = SsConfig::new(64, H, 2, [0.8, 0.8]);
-    ss.bounds = Some(ControlBounds::symmetric([1.5, 3.0]));
-    let mut cost = TrackingCost::new(
-        [0.8, 0.8, 0.0],
-        [10.0, 10.0, 0.0],
-        [0.1, 0.05],
-        [1.0, 0.0, 0.0],
-    );
+    let mut cost = unicycle_cost([1.0, 0.0]);
     cost.agent_radius = 0.1;
-    let mut config = AgentConfig::new(0, ss, 0.02);
+    let mut config = AgentConfig::new(0, unicycle_ss(64, H, 2), 0.02);
     config.seed = 1;
     edit(&mut config);
     let mut a = Small::new(Unicycle, cost, config).unwrap();

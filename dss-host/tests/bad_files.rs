@@ -444,31 +444,30 @@ fn an_mtu_too_small_for_the_largest_message() {
         .next()
         .and_then(|s| s.trim_end().trim_end_matches(')').parse().ok())
         .unwrap_or_else(|| panic!("{err}"));
-    let ok = d.join("quad-least.toml");
-    std::fs::write(&ok, format!("{quad}\n[radio]\nmtu = {least}\n")).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
-        .args(["run", ok.to_str().unwrap(), "--ticks", "1", "--out"])
-        .arg(d.join("least-out"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    runs_one_tick(
+        &d,
+        "quad-least",
+        &format!("{quad}\n[radio]\nmtu = {least}\n"),
     );
     // The unicycle quick default fits 16-byte frames.
-    let uni = d.join("uni-mtu.toml");
-    std::fs::write(&uni, format!("{QUICK_DEFAULT}\n[radio]\nmtu = 16\n")).unwrap();
+    runs_one_tick(
+        &d,
+        "uni-mtu",
+        &format!("{QUICK_DEFAULT}\n[radio]\nmtu = 16\n"),
+    );
+}
+
+/// Writes `text` as `name.toml` in `d` and asserts that `dss run` accepts it (one tick).
+fn runs_one_tick(d: &std::path::Path, name: &str, text: &str) {
+    let path = d.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_dss"))
-        .args(["run", uni.to_str().unwrap(), "--ticks", "1", "--out"])
-        .arg(d.join("uni-out"))
+        .args(["run", path.to_str().unwrap(), "--ticks", "1", "--out"])
+        .arg(d.join(format!("{name}-out")))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{name}: {err}");
 }
 
 #[test]
