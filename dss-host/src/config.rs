@@ -43,6 +43,40 @@ impl GilbertElliott {
     }
 }
 
+/// What a corrupted reception has wrong (`radio.corruption_bits`, `radio.corruption_burst`).
+///
+/// The fragments' CRC-16 (X.25: generator with the factor x + 1, Hamming distance 4 at every
+/// fragment length) refuses every error of 1, 2 or 3 bits, of any odd number of bits, and every
+/// burst of at most 16 bits; other errors pass it with a probability of about 2^-15 and are
+/// then refused by the frame's CRC-32 (and the MAC) after reassembly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CorruptionMode {
+    /// `k` distinct bits flipped anywhere in the fragment (default: 1, a single-bit error).
+    Bits(u32),
+    /// A burst of `b` bits at a random place: its first and last bits flipped, each bit
+    /// between them flipped with probability 1/2 (at most the fragment's length).
+    Burst(u32),
+}
+
+impl CorruptionMode {
+    /// A single flipped bit (the default).
+    pub const SINGLE_BIT: CorruptionMode = CorruptionMode::Bits(1);
+
+    /// Whether this is the default single-bit error (results leave the key out then).
+    pub fn is_single_bit(&self) -> bool {
+        *self == Self::SINGLE_BIT
+    }
+
+    /// Whether the fragments' CRC-16 refuses every error of this kind (see the type).
+    pub fn always_detected(&self) -> bool {
+        match *self {
+            CorruptionMode::Bits(k) => k <= 3 || k % 2 == 1,
+            CorruptionMode::Burst(b) => b <= 16,
+        }
+    }
+}
+
 /// Radio model settings. `Default`: perfect delivery, MTU 251, no range limit.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct RadioConfig {
@@ -58,8 +92,11 @@ pub struct RadioConfig {
     pub duplication: f64,
     /// Whether frames due at a receiver in one phase arrive shuffled.
     pub reorder: bool,
-    /// Probability that a delivered frame has one bit flipped.
+    /// Probability that a delivered frame is corrupted (by `corruption_mode`).
     pub corruption: f64,
+    /// What a corrupted frame has wrong (default one flipped bit).
+    #[serde(skip_serializing_if = "CorruptionMode::is_single_bit")]
+    pub corruption_mode: CorruptionMode,
     /// Largest radio frame in bytes, fragment header included (32, 127 and 251 are common).
     pub mtu: usize,
     /// Bytes a sender may put on the air per exchange phase (`None`: unlimited).
@@ -84,6 +121,7 @@ impl Default for RadioConfig {
             duplication: 0.0,
             reorder: false,
             corruption: 0.0,
+            corruption_mode: CorruptionMode::SINGLE_BIT,
             mtu: 251,
             bandwidth: None,
             auth: false,

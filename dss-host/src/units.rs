@@ -38,6 +38,8 @@ pub const RESULT_UNITS: &[(&str, &str)] = &[
     ("settings.radio.latency", "exchange phases"),
     ("settings.radio.duplication", "1"),
     ("settings.radio.corruption", "1"),
+    ("settings.radio.corruption_mode.bits", "bits"),
+    ("settings.radio.corruption_mode.burst", "bits"),
     ("settings.radio.mtu", "bytes"),
     ("settings.radio.bandwidth", "bytes per exchange phase"),
     ("settings.radio.attack.forged", "count per exchange phase"),

@@ -3,7 +3,7 @@
 //! `dss faults` command. Full-length runs are the command's (docs/reliability.md, "Radio fault
 //! campaign").
 
-use dss_host::faults::{campaign, faults, FaultRow, ATTACK};
+use dss_host::faults::{campaign, faults, run_row, FaultRow, ATTACK};
 use dss_host::radio::{Attack, RadioConfig};
 use dss_host::scenario::{Mode, PerOptimizer, Scenario};
 use dss_host::swarm::{run, RunOptions};
@@ -38,7 +38,7 @@ fn row<'a>(rows: &'a [FaultRow], name: &str) -> &'a FaultRow {
 fn the_quick_formation_passes_every_check_of_the_campaign() {
     let scn = scenario("quick-formation-8.toml");
     let rows = campaign(&scn, &options(&scn, 1), Some(12), &|_| {});
-    assert_eq!(rows.len(), faults(&scn.radio).len());
+    assert_eq!(rows.len(), faults(&scn.radio, 12, scn.agents.len()).len());
     for r in &rows {
         assert!(
             r.problems().is_empty(),
@@ -63,13 +63,29 @@ fn the_quick_formation_passes_every_check_of_the_campaign() {
     let mac = row(&rows, "MAC on");
     assert!(mac.result.radio.bytes_sent > none.result.radio.bytes_sent);
     assert_eq!(mac.result.trajectories, none.result.trajectories);
-    // Corruption rows: every corrupted reception refused, none reached an agent.
-    for r in rows.iter().filter(|r| r.fault.radio.corruption > 0.0) {
+    // Corruption rows: every corrupted reception of an error the CRC-16 always detects is
+    // refused, none reached an agent; the others are refused or caught by the frame CRC.
+    let corrupting = rows.iter().filter(|r| r.fault.radio.corruption > 0.0);
+    assert_eq!(corrupting.clone().count(), 7);
+    for r in corrupting {
         let c = &r.result.radio;
         assert!(c.corrupted > 0, "{}", r.fault.name);
-        assert_eq!(c.corrupted, c.rejected_corrupt, "{}", r.fault.name);
-        assert_eq!(r.inbox().rejected_crc, 0, "{}", r.fault.name);
+        if r.fault.radio.corruption_mode.always_detected() {
+            assert_eq!(c.corrupted, c.rejected_corrupt, "{}", r.fault.name);
+            assert_eq!(r.inbox().rejected_crc, 0, "{}", r.fault.name);
+        } else {
+            assert!(
+                r.inbox().rejected_crc <= r.crc16_missed(),
+                "{}",
+                r.fault.name
+            );
+        }
     }
+    // Replays alone, without the MAC: every one refused by the guard, the run unchanged.
+    let replays = row(&rows, "MAC off, attacker: 4 replayed per phase");
+    assert!(replays.result.radio.injected_replayed > 0);
+    assert_eq!(replays.inbox().accepted, none.inbox().accepted);
+    assert_eq!(replays.result.trajectories, none.result.trajectories);
     // The attacker under the MAC: every forged reception refused for its MAC, every replay
     // refused (the original was heard first: no loss), and the run is the run without it.
     let attacked = row(
@@ -177,10 +193,58 @@ fn dss_faults_prints_the_table() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{text}");
     let rows = text.lines().filter(|l| l.starts_with("| ")).count();
-    assert_eq!(rows, 1 + faults(&RadioConfig::default()).len(), "{text}");
+    assert_eq!(
+        rows,
+        1 + faults(&RadioConfig::default(), 2, 4).len(),
+        "{text}"
+    );
     assert!(text.contains("| loss 20 % bursty |"), "{text}");
     assert!(text
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| radio fault"))
         .all(|l| l.ends_with("| ok |")));
+}
+
+#[test]
+fn crash_and_reboot_rows_pass_on_several_seeds_and_two_layouts() {
+    // The rows of `dss faults` with an agent fault (loss 10 %), 40 ticks: the crash a third
+    // in, the reboot a quarter in, down for 8 ticks.
+    let mut checked = 0;
+    for name in ["quick-swap-4.toml", "quick-formation-8.toml"] {
+        let mut scn = scenario(name);
+        scn.samples = 64;
+        scn.admm_rounds = PerOptimizer::all(3);
+        let rows = faults(&scn.radio, 40, scn.agents.len());
+        let agent_rows: Vec<_> = rows
+            .into_iter()
+            .filter(|f| !f.agent_faults.is_empty())
+            .collect();
+        assert_eq!(agent_rows.len(), 2);
+        for seed in 1..=3 {
+            for fault in agent_rows.clone() {
+                let kind = fault.agent_faults[0];
+                let r = run_row(&scn, &options(&scn, seed), Some(40), fault, &[]);
+                assert!(
+                    r.problems().is_empty(),
+                    "{name} {seed} {}: {:?}",
+                    r.fault.name,
+                    r.problems()
+                );
+                let moved = &r.result.trajectories[kind.agent];
+                let at = kind.tick as usize;
+                let down = if kind.down_ticks == 0 {
+                    40
+                } else {
+                    at + kind.down_ticks as usize
+                };
+                // Down from its fault's tick: it stands still (a crash for good).
+                assert!(
+                    moved[at..=down].iter().all(|p| *p == moved[at]),
+                    "{name} {seed}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 12);
 }

@@ -8,9 +8,10 @@ use std::time::Instant;
 /// Runs the radio fault campaign (loss, duplication, reordering, corruption, attacks).
 ///
 /// Runs a scenario (default: scenarios/quick-formation-8.toml, built in) under
-/// iid and bursty loss, duplication, reordering, corruption, and with the MAC on under
-/// injected forged and replayed frames; checks every run (no stall, every corrupted
-/// fragment refused, nothing corrupted or forged delivered) and prints a markdown table.
+/// iid and bursty loss, duplication, reordering, single-bit, multi-bit and burst corruption,
+/// with the MAC on under injected forged and replayed frames, and with an agent crashing or
+/// rebooting; checks every run (no stall, no collision, every corrupted fragment refused or
+/// caught by the frame CRC, nothing forged or replayed accepted) and prints a markdown table.
 /// Exit code 1 if a check fails.
 #[derive(clap::Args)]
 pub struct FaultsArgs {
@@ -40,7 +41,7 @@ impl FaultsArgs {
         };
         let shown = self.ticks.unwrap_or(scn.ticks);
         let started = Instant::now();
-        let all = crate::faults::faults(&scn.radio).len();
+        let all = crate::faults::faults(&scn.radio, shown, scn.agents.len()).len();
         let done = std::cell::Cell::new(0);
         let rows = crate::faults::campaign(&scn, &options, self.ticks, &|f| {
             done.set(done.get() + 1);

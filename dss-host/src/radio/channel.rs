@@ -1,11 +1,11 @@
 //! The channel: broadcast of fragments with range, per-sender byte budget, iid or bursty loss,
-//! duplication, corruption, latency and reordering, all drawn from one seeded stream in a fixed
+//! duplication, corruption (single-bit, multi-bit or burst errors), latency and reordering, all drawn from one seeded stream in a fixed
 //! order; each receiver reassembles what reaches it when it is read.
 
 use super::reassembly::{receive, Pooled, Receiver};
 use super::storage::{Delivered, InFlight, OnAir};
 use super::{Air, RadioCounters, Transport};
-use crate::config::RadioConfig;
+use crate::config::{CorruptionMode, RadioConfig};
 use dss_core::msg::{fragment, fragment_count};
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -151,8 +151,12 @@ impl Transport for Channel {
                 for _ in 0..copies {
                     let corrupt =
                         self.config.corruption > 0.0 && self.uniform() < self.config.corruption;
-                    let flipped_bit =
-                        corrupt.then(|| (self.rng.next_u64() % (n as u64 * 8)) as u32);
+                    let (fragment, flipped_bit) = if corrupt {
+                        let (copy, bit) = self.corrupt(fragment, n);
+                        (copy, Some(bit))
+                    } else {
+                        (fragment, None)
+                    };
                     self.queues[to].push(InFlight {
                         due,
                         order: self.sent_order,
@@ -215,6 +219,49 @@ impl Transport for Channel {
 }
 
 impl Channel {
+    /// Draws the error of one corrupted reception of `fragment` (`n` bytes) by the radio's
+    /// [`CorruptionMode`]: the fragment the reception carries and the bit its receiver flips
+    /// ([`InFlight::flipped_bit`]). A single-bit error is the bit alone (one draw); an error
+    /// of several bits is a copy of the fragment on the air with every erroneous bit but the
+    /// last flipped, and that last bit.
+    fn corrupt(&mut self, fragment: u32, n: usize) -> (u32, u32) {
+        let bits = n as u64 * 8;
+        let mut errors = Vec::new();
+        match self.config.corruption_mode {
+            CorruptionMode::Bits(k) => {
+                let k = (k as u64).clamp(1, bits) as usize;
+                while errors.len() < k {
+                    let bit = (self.rng.next_u64() % bits) as u32;
+                    if !errors.contains(&bit) {
+                        errors.push(bit);
+                    }
+                }
+            }
+            CorruptionMode::Burst(b) => {
+                let b = (b as u64).clamp(1, bits);
+                let start = self.rng.next_u64() % (bits - b + 1);
+                let mut draw = 0;
+                for i in 0..b {
+                    if i % 64 == 0 {
+                        draw = self.rng.next_u64();
+                    }
+                    if i == 0 || i == b - 1 || (draw >> (i % 64)) & 1 == 1 {
+                        errors.push((start + i) as u32);
+                    }
+                }
+            }
+        }
+        let last = errors.pop().expect("an error has at least one bit");
+        if errors.is_empty() {
+            return (fragment, last);
+        }
+        let mut copy = self.on_air.get(fragment).to_vec();
+        for bit in errors {
+            copy[bit as usize / 8] ^= 1 << (bit % 8);
+        }
+        (self.on_air.push(&copy), last)
+    }
+
     /// Shuffles the receptions due in the phase that ends (Fisher-Yates over all of them in
     /// sending order, with the radio's stream: deterministic for a seed) and puts them back in
     /// front of their receivers' queues in the shuffled order.

@@ -54,7 +54,8 @@ pub(super) struct InFlight {
     pub(super) to: u32,
     /// The fragment as sent, in [`OnAir`]: held once for every receiver of the broadcast.
     pub(super) fragment: u32,
-    /// The bit the channel flipped on the way to this receiver, if any.
+    /// The bit the channel flipped on the way to this receiver, if any (a corrupted reception;
+    /// the other bits of an error of several bits are flipped in its copy of `fragment`).
     pub(super) flipped_bit: Option<u32>,
 }
 

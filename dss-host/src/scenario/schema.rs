@@ -188,6 +188,10 @@ pub(super) struct RadioFile {
     #[serde(default)]
     pub(super) corruption: Option<Spanned<f64>>,
     #[serde(default)]
+    pub(super) corruption_bits: Option<Spanned<i64>>,
+    #[serde(default)]
+    pub(super) corruption_burst: Option<Spanned<i64>>,
+    #[serde(default)]
     pub(super) mtu: Option<Spanned<i64>>,
     #[serde(default)]
     pub(super) bandwidth: Option<Spanned<i64>>,

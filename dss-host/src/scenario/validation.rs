@@ -11,7 +11,7 @@ use super::{
     goal_position, AgentSpec, Fault, FaultKind, InteractionSpec, ObstacleSpec, PerOptimizer,
     Scenario, MAX_HORIZON, MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_SAMPLES,
 };
-use crate::config::{Attack, GilbertElliott, RadioConfig, MSG_CAPACITY};
+use crate::config::{Attack, CorruptionMode, GilbertElliott, RadioConfig, MSG_CAPACITY};
 use dss_core::msg::{
     encode, fragment_count, max_encoded_len, Body, Header, Message, Values, FRAGMENT_HEADER_LEN,
     MAX_FRAGMENTS, TAG_LEN,
@@ -440,6 +440,22 @@ impl Checker<'_> {
         if let Some(v) = &rf.corruption {
             radio.corruption = c.number("radio.corruption", v, 0.0, 1.0, false)?;
         }
+        radio.corruption_mode = match (&rf.corruption_bits, &rf.corruption_burst) {
+            (Some(_), Some(b)) => {
+                return Err(c.err(
+                    "radio.corruption_burst",
+                    b.span(),
+                    "give either `corruption_bits` or `corruption_burst`, not both",
+                ))
+            }
+            (Some(k), None) => {
+                CorruptionMode::Bits(c.count("radio.corruption_bits", k, 1, 64)? as u32)
+            }
+            (None, Some(b)) => {
+                CorruptionMode::Burst(c.count("radio.corruption_burst", b, 2, 2048)? as u32)
+            }
+            (None, None) => CorruptionMode::SINGLE_BIT,
+        };
         if let Some(v) = &rf.mtu {
             radio.mtu = c.count("radio.mtu", v, 16, 4096)?;
         }
