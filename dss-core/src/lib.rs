@@ -79,5 +79,5 @@ pub use replay::ReplayGuard;
 pub use scalar::Scalar;
 pub use shape::{Shape, ShapeKind, ShapeParams};
 pub use ss::{LaneScores, Rollout, Solver, SsConfig, SsStatus, Workspace, LANES};
-pub use tick::{Inbox, Link, Phase, TickDriver, TickError, TickReport};
+pub use tick::{Inbox, Link, Participant, Phase, TickDriver, TickError, TickReport};
 pub use wire::{Encoding, OutboxError};

@@ -1,5 +1,5 @@
 //! The distributed tick, in one place: the phase order every runner follows, and a driver that
-//! steps an [`Agent`] through it over a [`Link`].
+//! steps a [`Participant`] (an [`Agent`]) through it over a [`Link`].
 //!
 //! One tick, as [`Phase::next`] orders it:
 //!
@@ -27,8 +27,9 @@
 //! status of every local update is in the [`TickReport`] that the link's [`Link::after`] hook
 //! sees after each phase.
 
-use crate::admm::{Agent, Residual};
-use crate::dynamics::Dynamics;
+#[cfg(doc)]
+use crate::admm::Agent;
+use crate::admm::Residual;
 use crate::error::{InboxError, SolveError};
 use crate::msg::{Header, Message};
 use crate::replay::ReplayGuard;
@@ -165,35 +166,59 @@ pub trait Inbox {
     }
 }
 
-impl<
-        S,
-        D,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-    > Inbox for Agent<S, D, NX, NU, NO, B, H, M>
-where
-    S: Scalar,
-    D: Dynamics<S, NX, NU>,
-{
-    fn id(&self) -> u16 {
-        Agent::id(self)
-    }
+/// What a [`TickDriver`] steps through a tick: the phases of one agent, with exactly the calls
+/// the driver makes. [`Agent`] implements it (see its methods of the same names).
+pub trait Participant<S: Scalar>: Inbox {
+    /// The measured state a tick begins from (`[S; NX]` for an [`Agent`]).
+    type State;
+    /// The control a tick ends with (`[S; NU]` for an [`Agent`]).
+    type Control;
 
-    fn admit<const SENDERS: usize>(
-        &self,
-        header: &Header,
-        guard: &mut ReplayGuard<SENDERS>,
-    ) -> Result<(), InboxError> {
-        Agent::admit(self, header, guard)
-    }
+    /// [`Agent::begin_tick`]: starts tick `tick` from the measured `state`.
+    fn begin_tick(&mut self, tick: u32, state: &Self::State) -> Result<(), SolveError>;
 
-    fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
-        Agent::receive(self, msg)
-    }
+    /// The ADMM rounds of a tick ([`AgentConfig::rounds`](crate::AgentConfig)).
+    fn rounds(&self) -> usize;
+
+    /// The current tick ([`Agent::tick`]).
+    fn tick(&self) -> u32;
+
+    /// [`Agent::state_message`]: this tick's state, for discovery.
+    fn state_message<const N: usize>(
+        &mut self,
+        encoding: Encoding,
+    ) -> Result<Message<N>, OutboxError>;
+
+    /// [`Agent::select_neighbours`]; returns how many neighbours it selected.
+    fn select_neighbours(&mut self) -> usize;
+
+    /// The id of the `k`-th neighbour of this tick ([`Agent::neighbours`]).
+    fn neighbour(&self, k: usize) -> Option<u16>;
+
+    /// [`Agent::local_update`] of ADMM round `round`.
+    fn local_update(&mut self, round: u16) -> Result<SsStatus<S>, SolveError>;
+
+    /// [`Agent::copy_message`]: the copy this agent holds of `subject`, to send to it.
+    fn copy_message<const N: usize>(
+        &mut self,
+        subject: u16,
+        encoding: Encoding,
+    ) -> Result<Option<Message<N>>, OutboxError>;
+
+    /// [`Agent::global_update`]; returns how many copies of this agent it averaged.
+    fn global_update(&mut self) -> u32;
+
+    /// [`Agent::global_message`]: this agent's global.
+    fn global_message<const N: usize>(
+        &mut self,
+        encoding: Encoding,
+    ) -> Result<Message<N>, OutboxError>;
+
+    /// [`Agent::dual_update`]; returns the primal residual.
+    fn dual_update(&mut self) -> Residual<S>;
+
+    /// [`Agent::control`]: the control to apply.
+    fn control(&self) -> Self::Control;
 }
 
 /// How an agent's messages leave and arrive, for messages of capacity `N`: the runner's side of
@@ -351,33 +376,19 @@ impl<S: Scalar> TickDriver<S> {
     }
 
     /// Begins tick `tick` of `agent` from the measured `state`: runs [`Phase::Begin`].
-    pub fn begin<
-        D,
-        L,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-        const N: usize,
-    >(
+    pub fn begin<A: Participant<S>, L: Link<N>, const N: usize>(
         &mut self,
-        agent: &mut Agent<S, D, NX, NU, NO, B, H, M>,
+        agent: &mut A,
         link: &mut L,
         tick: u32,
-        state: &[S; NX],
-    ) -> Result<Phase, TickError<L::Error>>
-    where
-        D: Dynamics<S, NX, NU>,
-        L: Link<N>,
-    {
+        state: &A::State,
+    ) -> Result<Phase, TickError<L::Error>> {
         if let Some(next) = self.next {
             return Err(TickError::InProgress { next });
         }
         link.before(Phase::Begin).map_err(TickError::Link)?;
         agent.begin_tick(tick, state).map_err(TickError::Begin)?;
-        self.rounds = agent.config().rounds.min(u16::MAX as usize) as u16;
+        self.rounds = agent.rounds().min(u16::MAX as usize) as u16;
         self.id = agent.id();
         self.report = TickReport::new(tick);
         self.next = Phase::Begin.next(self.rounds);
@@ -388,25 +399,11 @@ impl<S: Scalar> TickDriver<S> {
 
     /// Runs the next phase of the tick and returns it. After [`Phase::Control`] the driver is
     /// between ticks. On an error the tick is over (the next call is [`TickDriver::begin`]).
-    pub fn step<
-        D,
-        L,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-        const N: usize,
-    >(
+    pub fn step<A: Participant<S>, L: Link<N>, const N: usize>(
         &mut self,
-        agent: &mut Agent<S, D, NX, NU, NO, B, H, M>,
+        agent: &mut A,
         link: &mut L,
-    ) -> Result<Phase, TickError<L::Error>>
-    where
-        D: Dynamics<S, NX, NU>,
-        L: Link<N>,
-    {
+    ) -> Result<Phase, TickError<L::Error>> {
         let phase = self.next.ok_or(TickError::Idle)?;
         if agent.id() != self.id || agent.tick() != self.report.tick {
             return Err(TickError::OtherAgent {
@@ -429,26 +426,12 @@ impl<S: Scalar> TickDriver<S> {
     // own frame, not the locals of the other phases (an outgoing message holds up to two blocks
     // of N values, the global and dual updates their trajectories).
     #[inline(never)]
-    fn run<
-        D,
-        L,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-        const N: usize,
-    >(
+    fn run<A: Participant<S>, L: Link<N>, const N: usize>(
         &mut self,
         phase: Phase,
-        agent: &mut Agent<S, D, NX, NU, NO, B, H, M>,
+        agent: &mut A,
         link: &mut L,
-    ) -> Result<(), TickError<L::Error>>
-    where
-        D: Dynamics<S, NX, NU>,
-        L: Link<N>,
-    {
+    ) -> Result<(), TickError<L::Error>> {
         link.before(phase).map_err(TickError::Link)?;
         let encoding = link.encoding();
         let report = &mut self.report;
@@ -468,10 +451,7 @@ impl<S: Scalar> TickDriver<S> {
                 apart(|| link.drain(agent)).map_err(TickError::Link)?;
             }
             Phase::SelectNeighbours => {
-                report.neighbours = apart(|| {
-                    agent.select_neighbours();
-                    agent.neighbours().count()
-                });
+                report.neighbours = apart(|| agent.select_neighbours());
             }
             Phase::Local { round } => {
                 report.local = Some(apart(|| agent.local_update(round)));
@@ -479,7 +459,7 @@ impl<S: Scalar> TickDriver<S> {
             Phase::CopiesOut { .. } => {
                 // By index: a copy message takes the agent mutably (its sequence number).
                 for k in 0..report.neighbours {
-                    let Some(j) = agent.neighbours().nth(k) else {
+                    let Some(j) = agent.neighbour(k) else {
                         break;
                     };
                     let sent = apart(|| match agent.copy_message::<N>(j, encoding) {
@@ -491,7 +471,7 @@ impl<S: Scalar> TickDriver<S> {
                 }
             }
             Phase::Global { .. } => {
-                report.copies = apart(|| agent.global_update().1);
+                report.copies = apart(|| agent.global_update());
             }
             Phase::GlobalOut { .. } => {
                 apart(|| {
@@ -513,25 +493,11 @@ impl<S: Scalar> TickDriver<S> {
     /// Steps until a phase that awaits an exchange ([`Phase::awaits_exchange`]) or
     /// [`Phase::Control`] has run, and returns it: one call per agent between two exchanges of
     /// a lock-step simulator.
-    pub fn advance<
-        D,
-        L,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-        const N: usize,
-    >(
+    pub fn advance<A: Participant<S>, L: Link<N>, const N: usize>(
         &mut self,
-        agent: &mut Agent<S, D, NX, NU, NO, B, H, M>,
+        agent: &mut A,
         link: &mut L,
-    ) -> Result<Phase, TickError<L::Error>>
-    where
-        D: Dynamics<S, NX, NU>,
-        L: Link<N>,
-    {
+    ) -> Result<Phase, TickError<L::Error>> {
         loop {
             let phase = self.step(agent, link)?;
             if phase.awaits_exchange() || phase == Phase::Control {
@@ -542,27 +508,13 @@ impl<S: Scalar> TickDriver<S> {
 
     /// One whole tick of `agent` from the measured `state`; returns the control to apply. For a
     /// single agent whose link's [`Link::drain`] gets (or waits for) what the others sent.
-    pub fn run_tick<
-        D,
-        L,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-        const N: usize,
-    >(
+    pub fn run_tick<A: Participant<S>, L: Link<N>, const N: usize>(
         &mut self,
-        agent: &mut Agent<S, D, NX, NU, NO, B, H, M>,
+        agent: &mut A,
         link: &mut L,
         tick: u32,
-        state: &[S; NX],
-    ) -> Result<[S; NU], TickError<L::Error>>
-    where
-        D: Dynamics<S, NX, NU>,
-        L: Link<N>,
-    {
+        state: &A::State,
+    ) -> Result<A::Control, TickError<L::Error>> {
         self.begin(agent, link, tick, state)?;
         while self.step(agent, link)? != Phase::Control {}
         Ok(agent.control())

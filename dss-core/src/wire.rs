@@ -14,13 +14,18 @@
 //! another tick, one that claims this agent's id, one whose lengths do not fit the agent's
 //! dimensions and horizon, and a copy meant for another agent.
 //! [`Agent::receive_guarded`] adds replay and duplicate protection with a [`ReplayGuard`].
+//!
+//! Here too the agent's side of a [`TickDriver`](crate::TickDriver): [`Inbox`] (what a link
+//! hands received messages to) and [`Participant`] (the phases the driver steps through).
 
-use crate::admm::{Agent, Trajectory};
+use crate::admm::{Agent, Residual, Trajectory};
 use crate::dynamics::Dynamics;
-use crate::error::InboxError;
+use crate::error::{InboxError, SolveError};
 use crate::msg::{Body, CapacityError, Header, Message, QuantiseError, Values};
 use crate::replay::ReplayGuard;
 use crate::scalar::Scalar;
+use crate::ss::SsStatus;
+use crate::tick::{Inbox, Participant};
 use core::fmt;
 use heapless::Vec;
 
@@ -291,6 +296,114 @@ where
                 self.hear_global(sender, &traj)
             }
         }
+    }
+}
+
+impl<
+        S,
+        D,
+        const NX: usize,
+        const NU: usize,
+        const NO: usize,
+        const B: usize,
+        const H: usize,
+        const M: usize,
+    > Inbox for Agent<S, D, NX, NU, NO, B, H, M>
+where
+    S: Scalar,
+    D: Dynamics<S, NX, NU>,
+{
+    fn id(&self) -> u16 {
+        Agent::id(self)
+    }
+
+    fn admit<const SENDERS: usize>(
+        &self,
+        header: &Header,
+        guard: &mut ReplayGuard<SENDERS>,
+    ) -> Result<(), InboxError> {
+        Agent::admit(self, header, guard)
+    }
+
+    fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
+        Agent::receive(self, msg)
+    }
+}
+
+impl<
+        S,
+        D,
+        const NX: usize,
+        const NU: usize,
+        const NO: usize,
+        const B: usize,
+        const H: usize,
+        const M: usize,
+    > Participant<S> for Agent<S, D, NX, NU, NO, B, H, M>
+where
+    S: Scalar,
+    D: Dynamics<S, NX, NU>,
+{
+    type State = [S; NX];
+    type Control = [S; NU];
+
+    fn begin_tick(&mut self, tick: u32, state: &[S; NX]) -> Result<(), SolveError> {
+        Agent::begin_tick(self, tick, state).map(|_| ())
+    }
+
+    fn rounds(&self) -> usize {
+        self.config().rounds
+    }
+
+    fn tick(&self) -> u32 {
+        Agent::tick(self)
+    }
+
+    fn state_message<const N: usize>(
+        &mut self,
+        encoding: Encoding,
+    ) -> Result<Message<N>, OutboxError> {
+        Agent::state_message(self, encoding)
+    }
+
+    fn select_neighbours(&mut self) -> usize {
+        Agent::select_neighbours(self);
+        self.neighbours().count()
+    }
+
+    fn neighbour(&self, k: usize) -> Option<u16> {
+        self.neighbours().nth(k)
+    }
+
+    fn local_update(&mut self, round: u16) -> Result<SsStatus<S>, SolveError> {
+        Agent::local_update(self, round)
+    }
+
+    fn copy_message<const N: usize>(
+        &mut self,
+        subject: u16,
+        encoding: Encoding,
+    ) -> Result<Option<Message<N>>, OutboxError> {
+        Agent::copy_message(self, subject, encoding)
+    }
+
+    fn global_update(&mut self) -> u32 {
+        Agent::global_update(self).1
+    }
+
+    fn global_message<const N: usize>(
+        &mut self,
+        encoding: Encoding,
+    ) -> Result<Message<N>, OutboxError> {
+        Agent::global_message(self, encoding)
+    }
+
+    fn dual_update(&mut self) -> Residual<S> {
+        Agent::dual_update(self)
+    }
+
+    fn control(&self) -> [S; NU] {
+        Agent::control(self)
     }
 }
 
