@@ -145,6 +145,14 @@ def crossing(rows, cols, spacing, gap, system):
     return [(at_rest(system, sx, sy), at_rest(system, -sx, -sy)) for sx, sy in starts]
 
 
+def write_crossing(name, grid, desc, sysd, samples, rounds, rho, central, obstacles, **kw):
+    """scenarios/<name>.toml: a crossing(*grid) of 280 ticks whose longest straight path takes at
+    most 0.6 of the run."""
+    agents = crossing(*grid, sysd["system"])
+    check_feasible(name, sysd["system"], 280, agents, 0.6)
+    write(f"scenarios/{name}.toml", name, desc, sysd, 280, samples, rounds, rho, central, agents, obstacles, **kw)
+
+
 def circle(n, radius):
     """Antipodal swap on a circle, exactly symmetric (no jitter), facing the centre."""
     return swap(n, radius, 0.0)
@@ -174,23 +182,17 @@ write("scenarios/circle-30-discs.toml", "circle-30-discs",
       "30 unicycles on a 3 m circle swap to the antipodes around 3 discs near the centre (paper's swap 30)",
       UNI, 400, 1024, 50, 0.2, (50, 50, 80), circle(30, 3.0), disc_ring, method=UNI_METHOD)
 # Crossing formations (paper's formation tasks): discs where the straight paths cross.
-uni48 = crossing(8, 6, 0.35, 0.9, "unicycle")
-check_feasible("unicycle-formation-48", "unicycle", 280, uni48, 0.6)
-write("scenarios/unicycle-formation-48.toml", "unicycle-formation-48",
-      "48 unicycles in an 8 x 6 grid (0.35 m) cross through the centre, past a disc there, to the grid turned by 180 degrees (paper task)",
-      UNI, 280, 1024, 50, 0.2, (50, 50, 50), uni48, [([0.0, 0.0], 0.25)], method=UNI_METHOD)
-dub64 = crossing(8, 8, 0.4, 2.0, "dubins")
-check_feasible("dubins-formation-64", "dubins", 280, dub64, 0.6)
-write("scenarios/dubins-formation-64.toml", "dubins-formation-64",
-      "64 Dubins cars in an 8 x 8 grid (0.4 m) cross through the centre, past 3 discs there, to the grid turned by 180 degrees (paper task)",
-      dict(DUB, eta=5.0), 280, 1024, 20, 0.2, (70, 70, 60), dub64,
-      [([-0.6, 0.0], 0.2), ([0.0, 0.0], 0.2), ([0.6, 0.0], 0.2)])
-quad24 = crossing(6, 4, 0.6, 2.0, "quadcopter")
-check_feasible("quadcopter-formation-24", "quadcopter", 280, quad24, 0.6)
-write("scenarios/quadcopter-formation-24.toml", "quadcopter-formation-24",
-      "24 quadcopters in a 6 x 4 grid (0.6 m) at 1.5 m cross through the centre, past 3 cylinders 3 m tall there, to the grid turned by 180 degrees (paper task)",
-      QUAD, 280, 1024, QUAD_ROUNDS, QUAD_RHO, (60, 50, 60), quad24,
-      [([-0.6, 0.0], 0.25, [0.0, 3.0]), ([0.0, 0.0], 0.25, [0.0, 3.0]), ([0.6, 0.0], 0.25, [0.0, 3.0])])
+write_crossing("unicycle-formation-48", (8, 6, 0.35, 0.9),
+               "48 unicycles in an 8 x 6 grid (0.35 m) cross through the centre, past a disc there, to the grid turned by 180 degrees (paper task)",
+               UNI, 1024, 50, 0.2, (50, 50, 50), [([0.0, 0.0], 0.25)], method=UNI_METHOD)
+write_crossing("dubins-formation-64", (8, 8, 0.4, 2.0),
+               "64 Dubins cars in an 8 x 8 grid (0.4 m) cross through the centre, past 3 discs there, to the grid turned by 180 degrees (paper task)",
+               dict(DUB, eta=5.0), 1024, 20, 0.2, (70, 70, 60),
+               [([-0.6, 0.0], 0.2), ([0.0, 0.0], 0.2), ([0.6, 0.0], 0.2)])
+write_crossing("quadcopter-formation-24", (6, 4, 0.6, 2.0),
+               "24 quadcopters in a 6 x 4 grid (0.6 m) at 1.5 m cross through the centre, past 3 cylinders 3 m tall there, to the grid turned by 180 degrees (paper task)",
+               QUAD, 1024, QUAD_ROUNDS, QUAD_RHO, (60, 50, 60),
+               [([-0.6, 0.0], 0.25, [0.0, 3.0]), ([0.0, 0.0], 0.25, [0.0, 3.0]), ([0.6, 0.0], 0.25, [0.0, 3.0])])
 # Quick canonical variants for tests: quick-circle-4 is the paper's unicycle settings with
 # M = 256; quick-circle-8 and quick-crossing-8 also cut the rounds to [10, 2].
 write("scenarios/quick-circle-4.toml", "quick-circle-4",
@@ -199,24 +201,18 @@ write("scenarios/quick-circle-4.toml", "quick-circle-4",
 write("scenarios/quick-circle-8.toml", "quick-circle-8",
       "8 unicycles on a 1.5 m circle swap to the antipodes, no obstacles (quick circle-8)",
       UNI, 220, 256, 10, 0.2, (50, 50, 80), circle(8, 1.5), [], method=UNI_METHOD)
-quick_cross = crossing(2, 4, 0.4, 0.9, "unicycle")
-check_feasible("quick-crossing-8", "unicycle", 280, quick_cross, 0.6)
-write("scenarios/quick-crossing-8.toml", "quick-crossing-8",
-      "8 unicycles in a 2 x 4 grid (0.4 m) cross through the centre, past a disc there, to the grid turned by 180 degrees (quick test)",
-      UNI, 280, 256, 10, 0.2, (50, 50, 50), quick_cross, [([0.0, 0.0], 0.25)], method=UNI_METHOD)
+write_crossing("quick-crossing-8", (2, 4, 0.4, 0.9),
+               "8 unicycles in a 2 x 4 grid (0.4 m) cross through the centre, past a disc there, to the grid turned by 180 degrees (quick test)",
+               UNI, 256, 10, 0.2, (50, 50, 50), [([0.0, 0.0], 0.25)], method=UNI_METHOD)
 # Quick crossings of the other systems, for tests and for choosing each system's settings: 8
 # robots in a 2 x 4 grid cross through the centre past one disc (cylinder), M = 256, the paper's
 # rounds and rho for the system.
-quick_dub = crossing(2, 4, 0.4, 2.0, "dubins")
-check_feasible("quick-crossing-dubins-8", "dubins", 280, quick_dub, 0.6)
-write("scenarios/quick-crossing-dubins-8.toml", "quick-crossing-dubins-8",
-      "8 Dubins cars in a 2 x 4 grid (0.4 m) cross through the centre, past a disc there, to the grid turned by 180 degrees (quick test)",
-      dict(DUB, eta=5.0), 280, 256, 20, 0.2, (70, 70, 60), quick_dub, [([0.0, 0.0], 0.2)])
-quick_quad = crossing(2, 4, 0.6, 2.0, "quadcopter")
-check_feasible("quick-crossing-quadcopter-8", "quadcopter", 280, quick_quad, 0.6)
-write("scenarios/quick-crossing-quadcopter-8.toml", "quick-crossing-quadcopter-8",
-      "8 quadcopters in a 2 x 4 grid (0.6 m) at 1.5 m cross through the centre, past a cylinder 3 m tall there, to the grid turned by 180 degrees (quick test)",
-      QUAD, 280, 256, 40, 0.85, (60, 50, 60), quick_quad, [([0.0, 0.0], 0.25, [0.0, 3.0])])
+write_crossing("quick-crossing-dubins-8", (2, 4, 0.4, 2.0),
+               "8 Dubins cars in a 2 x 4 grid (0.4 m) cross through the centre, past a disc there, to the grid turned by 180 degrees (quick test)",
+               dict(DUB, eta=5.0), 256, 20, 0.2, (70, 70, 60), [([0.0, 0.0], 0.2)])
+write_crossing("quick-crossing-quadcopter-8", (2, 4, 0.6, 2.0),
+               "8 quadcopters in a 2 x 4 grid (0.6 m) at 1.5 m cross through the centre, past a cylinder 3 m tall there, to the grid turned by 180 degrees (quick test)",
+               QUAD, 256, 40, 0.85, (60, 50, 60), [([0.0, 0.0], 0.25, [0.0, 3.0])])
 
 # Variants: the swap in lanes and the translation formations (no path crosses another).
 # The lanes: 15 head-on pairs in lanes 0.6 m apart, 2.4 m to cross (1.6 s at the bounded 1.5 m/s
