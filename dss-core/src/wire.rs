@@ -14,18 +14,16 @@
 //! another tick, one that claims this agent's id, one whose lengths do not fit the agent's
 //! dimensions and horizon, and a copy meant for another agent.
 //! [`Agent::receive_guarded`] adds replay and duplicate protection with a [`ReplayGuard`].
-//!
-//! Here too the agent's side of a [`TickDriver`](crate::TickDriver): [`Inbox`] (what a link
-//! hands received messages to) and [`Participant`] (the phases the driver steps through).
 
-use crate::admm::{Agent, Residual, Trajectory};
+#[cfg(doc)]
+use crate::admm::Agent;
+use crate::admm::{Consensus, Trajectory};
 use crate::dynamics::Dynamics;
-use crate::error::{InboxError, SolveError};
+use crate::error::InboxError;
 use crate::msg::{Body, CapacityError, Header, Message, QuantiseError, Values};
 use crate::replay::ReplayGuard;
 use crate::scalar::Scalar;
-use crate::ss::SsStatus;
-use crate::tick::{Inbox, Participant};
+use crate::ss::Solver;
 use core::fmt;
 use heapless::Vec;
 
@@ -135,44 +133,33 @@ fn read_block<S: Scalar, const N: usize>(
     Ok(())
 }
 
-impl<
-        S,
-        D,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-    > Agent<S, D, NX, NU, NO, B, H, M>
-where
-    S: Scalar,
-    D: Dynamics<S, NX, NU>,
+impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize>
+    Consensus<S, NX, NU, B, H>
 {
     fn header(&mut self) -> Header {
-        Header::new(self.id(), self.tick(), self.round(), self.next_seq())
+        Header::new(self.config.id, self.tick, self.round, self.next_seq())
     }
 
-    /// Discovery: this tick's state (call after [`Agent::begin_tick`]).
-    pub fn state_message<const N: usize>(
+    /// [`Agent::state_message`].
+    pub(crate) fn state_message<const N: usize>(
         &mut self,
         encoding: Encoding,
     ) -> Result<Message<N>, OutboxError> {
-        let state = block(self.state().iter().copied(), encoding)?;
+        let state = block(self.x0.iter().copied(), encoding)?;
         Ok(Message {
             header: self.header(),
             body: Body::State { state },
         })
     }
 
-    /// Phase 1 output: the copy this agent holds of `subject`, to send to `subject`; `None` if
-    /// `subject` is not a neighbour this tick.
-    pub fn copy_message<const N: usize>(
+    /// [`Agent::copy_message`]: the copy's plan is solver block `k + 1` of `solver`.
+    pub(crate) fn copy_message<const N: usize, const M: usize>(
         &mut self,
+        solver: &Solver<S, NU, B, H, M>,
         subject: u16,
         encoding: Encoding,
     ) -> Result<Option<Message<N>>, OutboxError> {
-        let Some((x0, controls)) = self.copy(subject) else {
+        let Some((x0, controls)) = self.copy(solver, subject) else {
             return Ok(None);
         };
         let x0 = block(x0.iter().copied(), encoding)?;
@@ -187,13 +174,13 @@ where
         }))
     }
 
-    /// Phase 2 output: this agent's global (call after [`Agent::global_update`]).
-    pub fn global_message<const N: usize>(
+    /// [`Agent::global_message`].
+    pub(crate) fn global_message<const N: usize>(
         &mut self,
         encoding: Encoding,
     ) -> Result<Message<N>, OutboxError> {
-        let horizon = self.config().ss.horizon;
-        let global = self.global();
+        let horizon = self.config.ss.horizon;
+        let global = &self.global;
         let states = block(global.x[..horizon].iter().flatten().copied(), encoding)?;
         let controls = block(global.u[..horizon].iter().flatten().copied(), encoding)?;
         Ok(Message {
@@ -202,65 +189,50 @@ where
         })
     }
 
-    /// [`Agent::receive`] behind a [`ReplayGuard`]: refuses a message with this agent's id
-    /// ([`InboxError::OwnId`]) or of another tick ([`InboxError::Stale`]), then asks the guard
-    /// ([`InboxError::Replayed`], [`InboxError::Duplicate`], [`InboxError::GuardFull`]), then
-    /// feeds the inbox. A message the guard admits is recorded there even if the inbox then
-    /// refuses it (a copy meant for another agent, say): the guard tracks frames heard, not
-    /// their use, so a replay of it is still a replay. Call it with messages that passed their
-    /// CRC (and MAC, when the swarm authenticates frames).
-    pub fn receive_guarded<const N: usize, const SENDERS: usize>(
-        &mut self,
-        msg: &Message<N>,
-        guard: &mut ReplayGuard<SENDERS>,
-    ) -> Result<(), InboxError> {
-        self.admit(&msg.header, guard)?;
-        self.receive(msg)
-    }
-
-    /// The header checks of [`Agent::receive_guarded`], before it reads the body: not our own
-    /// id, this tick, then the replay guard (which records the frame). A receiver that has read
-    /// only the [`Front`](crate::msg::Front) of a frame uses it to drop a copy meant for another
-    /// agent without decoding it, with the guard and the refusals as `receive_guarded` leaves
-    /// them (that copy then counts as [`InboxError::NotForMe`] whatever its numbers hold).
-    pub fn admit<const SENDERS: usize>(
+    /// [`Agent::admit`].
+    pub(crate) fn admit<const SENDERS: usize>(
         &self,
         header: &Header,
         guard: &mut ReplayGuard<SENDERS>,
     ) -> Result<(), InboxError> {
-        if header.sender == self.id() {
+        if header.sender == self.config.id {
             return Err(InboxError::OwnId);
         }
-        if header.tick != self.tick() {
+        if header.tick != self.tick {
             return Err(InboxError::Stale { tick: header.tick });
         }
         guard.admit(header)
     }
 
-    /// Feeds a received message into the inbox of its phase.
-    pub fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
+    /// [`Agent::receive`], with the robot model and the solver the inboxes need.
+    pub(crate) fn receive<D: Dynamics<S, NX, NU>, const N: usize, const M: usize>(
+        &mut self,
+        dynamics: &D,
+        solver: &mut Solver<S, NU, B, H, M>,
+        msg: &Message<N>,
+    ) -> Result<(), InboxError> {
         let sender = msg.header.sender;
-        if sender == self.id() {
+        if sender == self.config.id {
             return Err(InboxError::OwnId);
         }
-        if msg.header.tick != self.tick() {
+        if msg.header.tick != self.tick {
             return Err(InboxError::Stale {
                 tick: msg.header.tick,
             });
         }
-        let horizon = self.config().ss.horizon;
+        let horizon = self.config.ss.horizon;
         match &msg.body {
             Body::State { state } => {
                 let mut x = [S::ZERO; NX];
                 read_block(state, &mut x)?;
-                self.hear_state(sender, &x)
+                self.hear_state(dynamics, sender, &x)
             }
             Body::Copy {
                 subject,
                 x0,
                 controls,
             } => {
-                if *subject != self.id() {
+                if *subject != self.config.id {
                     return Err(InboxError::NotForMe { subject: *subject });
                 }
                 let mut x = [S::ZERO; NX];
@@ -273,7 +245,7 @@ where
                     });
                 }
                 read_block(controls, u[..horizon].as_flattened_mut())?;
-                self.hear_copy(sender, &x, &u[..horizon])
+                self.hear_copy(dynamics, sender, &x, &u[..horizon])
             }
             Body::Global { states, controls } => {
                 let mut traj = Trajectory::<S, NX, NU, H>::zero();
@@ -293,117 +265,9 @@ where
                         traj.u[t] = traj.u[last];
                     }
                 }
-                self.hear_global(sender, &traj)
+                self.hear_global(solver, sender, &traj)
             }
         }
-    }
-}
-
-impl<
-        S,
-        D,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-    > Inbox for Agent<S, D, NX, NU, NO, B, H, M>
-where
-    S: Scalar,
-    D: Dynamics<S, NX, NU>,
-{
-    fn id(&self) -> u16 {
-        Agent::id(self)
-    }
-
-    fn admit<const SENDERS: usize>(
-        &self,
-        header: &Header,
-        guard: &mut ReplayGuard<SENDERS>,
-    ) -> Result<(), InboxError> {
-        Agent::admit(self, header, guard)
-    }
-
-    fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
-        Agent::receive(self, msg)
-    }
-}
-
-impl<
-        S,
-        D,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-    > Participant<S> for Agent<S, D, NX, NU, NO, B, H, M>
-where
-    S: Scalar,
-    D: Dynamics<S, NX, NU>,
-{
-    type State = [S; NX];
-    type Control = [S; NU];
-
-    fn begin_tick(&mut self, tick: u32, state: &[S; NX]) -> Result<(), SolveError> {
-        Agent::begin_tick(self, tick, state).map(|_| ())
-    }
-
-    fn rounds(&self) -> usize {
-        self.config().rounds
-    }
-
-    fn tick(&self) -> u32 {
-        Agent::tick(self)
-    }
-
-    fn state_message<const N: usize>(
-        &mut self,
-        encoding: Encoding,
-    ) -> Result<Message<N>, OutboxError> {
-        Agent::state_message(self, encoding)
-    }
-
-    fn select_neighbours(&mut self) -> usize {
-        Agent::select_neighbours(self);
-        self.neighbours().count()
-    }
-
-    fn neighbour(&self, k: usize) -> Option<u16> {
-        self.neighbours().nth(k)
-    }
-
-    fn local_update(&mut self, round: u16) -> Result<SsStatus<S>, SolveError> {
-        Agent::local_update(self, round)
-    }
-
-    fn copy_message<const N: usize>(
-        &mut self,
-        subject: u16,
-        encoding: Encoding,
-    ) -> Result<Option<Message<N>>, OutboxError> {
-        Agent::copy_message(self, subject, encoding)
-    }
-
-    fn global_update(&mut self) -> u32 {
-        Agent::global_update(self).1
-    }
-
-    fn global_message<const N: usize>(
-        &mut self,
-        encoding: Encoding,
-    ) -> Result<Message<N>, OutboxError> {
-        Agent::global_message(self, encoding)
-    }
-
-    fn dual_update(&mut self) -> Residual<S> {
-        Agent::dual_update(self)
-    }
-
-    fn control(&self) -> [S; NU] {
-        Agent::control(self)
     }
 }
 

@@ -1,17 +1,26 @@
-//! The ADMM agent: its state, construction and reset, the start of a tick and the plan it
-//! gives. The phases of a round live with the state they work on: [`neighbours`](super::neighbours),
-//! [`copies`](super::copies) and [`lagrangian`](super::lagrangian).
+//! The ADMM agent: the robot (its model and cost), its solver and its consensus state; its
+//! construction and reset, the start of a tick, the plan it gives and the phases of a round.
+//! Each phase, and each message in or out, hands the consensus state the robot parts it needs;
+//! the logic lives with what it works on: [`neighbours`](super::neighbours),
+//! [`copies`](super::copies), [`lagrangian`](super::lagrangian) and the messages in
+//! [`wire`](crate::wire). Here too the agent's side of a [`TickDriver`](crate::TickDriver):
+//! [`Inbox`] and [`Participant`].
 
 use super::approach::Watched;
 use super::config::AgentConfig;
 use super::copies::Received;
+use super::lagrangian::Residual;
 use super::neighbours::{Heard, Neighbour, Silent};
 use super::trajectory::{zero_trajectory, Trajectory};
 use crate::cost::TrackingCost;
 use crate::dynamics::Dynamics;
-use crate::error::{ConfigError, SolveError};
+use crate::error::{ConfigError, InboxError, SolveError};
+use crate::msg::{Header, Message};
+use crate::replay::ReplayGuard;
 use crate::scalar::Scalar;
-use crate::ss::Solver;
+use crate::ss::{Solver, SsStatus};
+use crate::tick::{Inbox, Participant};
+use crate::wire::{Encoding, OutboxError};
 use heapless::Vec;
 
 /// The ADMM agent core: one robot with dynamics `D`, `NO` obstacles, `B - 1` neighbours at most,
@@ -27,12 +36,22 @@ pub struct Agent<
     const H: usize,
     const M: usize,
 > {
-    pub(super) config: AgentConfig<S, NU>,
     pub(super) dynamics: D,
     pub(super) cost: TrackingCost<S, NX, NU, NO>,
     pub(super) solver: Solver<S, NU, B, H, M>,
-    pub(super) tick: u32,
-    pub(super) x0: [S; NX],
+    pub(super) consensus: Consensus<S, NX, NU, B, H>,
+}
+
+/// What an agent knows of the swarm and of its own consensus, apart from the robot (its model
+/// and cost) and its solver: the configuration, this tick, the neighbour table, the copies and
+/// the globals and duals. The phases work on it, each given the robot model, cost or solver it
+/// needs ([`neighbours`](super::neighbours), [`copies`](super::copies),
+/// [`lagrangian`](super::lagrangian)); its type does not depend on the obstacles or the samples.
+#[derive(Clone, Debug)]
+pub(crate) struct Consensus<S, const NX: usize, const NU: usize, const B: usize, const H: usize> {
+    pub(crate) config: AgentConfig<S, NU>,
+    pub(crate) tick: u32,
+    pub(crate) x0: [S; NX],
     /// Agents heard this tick: the nearest within the radius, at most B - 1.
     pub(super) heard: Vec<Heard<S, NX>, B>,
     /// The neighbourhood of this tick; neighbour `k` is solver block `k + 1`.
@@ -42,16 +61,71 @@ pub struct Agent<
     /// The last globals of agents heard this tick that are not neighbours (approach selection).
     pub(super) watched: Watched<S, NX, NU, H, B>,
     /// This agent's own global `y_i, z_i` and duals.
-    pub(super) global: Trajectory<S, NX, NU, H>,
+    pub(crate) global: Trajectory<S, NX, NU, H>,
     pub(super) has_global: bool,
     pub(super) dual: Trajectory<S, NX, NU, H>,
     /// Copies of this agent's trajectory received from holders, by holder.
     pub(super) held: Vec<(u16, Received<Trajectory<S, NX, NU, H>>), B>,
     /// Holders whose copies were dropped because `held` was full.
     pub(super) dropped_copies: u32,
-    pub(super) round: u16,
+    pub(crate) round: u16,
     /// Sequence number of the next outgoing message.
     pub(super) seq: u32,
+}
+
+impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize>
+    Consensus<S, NX, NU, B, H>
+{
+    /// All zero: an unconfigured agent's.
+    const fn unconfigured() -> Self {
+        Consensus {
+            config: AgentConfig::unset(),
+            tick: 0,
+            x0: [S::ZERO; NX],
+            heard: Vec::new(),
+            neighbours: Vec::new(),
+            silent: Vec::new(),
+            watched: Watched::new(),
+            global: Trajectory::zero(),
+            has_global: false,
+            dual: Trajectory::zero(),
+            held: Vec::new(),
+            dropped_copies: 0,
+            round: 0,
+            seq: 0,
+        }
+    }
+
+    /// Whether a value received in tick `tick` is at most `max_age` ticks old.
+    pub(super) fn fresh(&self, tick: u32) -> bool {
+        self.tick.wrapping_sub(tick) <= self.config.max_age
+    }
+
+    /// [`Agent::next_seq`].
+    pub(crate) fn next_seq(&mut self) -> u32 {
+        let seq = self.seq;
+        self.seq = self.seq.wrapping_add(1);
+        seq
+    }
+
+    /// [`Agent::copy`]: the copy's plan is solver block `k + 1` of `solver`.
+    pub(crate) fn copy<'a, const M: usize>(
+        &self,
+        solver: &'a Solver<S, NU, B, H, M>,
+        subject: u16,
+    ) -> Option<([S; NX], &'a [[S; NU]])> {
+        let k = self.neighbours.iter().position(|n| n.id == subject)?;
+        Some((self.neighbours[k].x0, solver.plan(k + 1)))
+    }
+
+    /// The own trajectory: the own plan (solver block 0) rolled out from this tick's state.
+    pub(super) fn own_trajectory<D: Dynamics<S, NX, NU>, const M: usize>(
+        &self,
+        dynamics: &D,
+        solver: &Solver<S, NU, B, H, M>,
+    ) -> Trajectory<S, NX, NU, H> {
+        Trajectory::rollout(dynamics, self.config.dt, &self.x0, solver.plan(0))
+    }
 }
 
 impl<
@@ -110,23 +184,10 @@ where
     pub const fn unconfigured(dynamics: D) -> Self {
         const { assert!(B >= 1, "B = 1 + the number of neighbours, at least 1") };
         Self {
-            config: AgentConfig::unset(),
             dynamics,
             cost: TrackingCost::new([S::ZERO; NX], [S::ZERO; NX], [S::ZERO; NU], [S::ZERO; NX]),
             solver: Solver::unconfigured(),
-            tick: 0,
-            x0: [S::ZERO; NX],
-            heard: Vec::new(),
-            neighbours: Vec::new(),
-            silent: Vec::new(),
-            watched: Watched::new(),
-            global: Trajectory::zero(),
-            has_global: false,
-            dual: Trajectory::zero(),
-            held: Vec::new(),
-            dropped_copies: 0,
-            round: 0,
-            seq: 0,
+            consensus: Consensus::unconfigured(),
         }
     }
 
@@ -149,54 +210,52 @@ where
         cost.validate()?;
         self.solver.configure(config.ss)?;
         self.solver.reset(self.dynamics.rest_control());
-        self.config = config;
+        self.consensus.config = config;
         self.cost = cost;
-        self.tick = 0;
-        self.x0 = [S::ZERO; NX];
-        self.heard.clear();
-        self.neighbours.clear();
-        self.silent.clear();
-        self.watched.clear();
-        zero_trajectory(&mut self.global);
-        self.has_global = false;
-        zero_trajectory(&mut self.dual);
-        self.held.clear();
-        self.dropped_copies = 0;
-        self.round = 0;
-        self.seq = 0;
+        self.consensus.tick = 0;
+        self.consensus.x0 = [S::ZERO; NX];
+        self.consensus.heard.clear();
+        self.consensus.neighbours.clear();
+        self.consensus.silent.clear();
+        self.consensus.watched.clear();
+        zero_trajectory(&mut self.consensus.global);
+        self.consensus.has_global = false;
+        zero_trajectory(&mut self.consensus.dual);
+        self.consensus.held.clear();
+        self.consensus.dropped_copies = 0;
+        self.consensus.round = 0;
+        self.consensus.seq = 0;
         Ok(())
     }
 
     /// This agent's id.
     pub fn id(&self) -> u16 {
-        self.config.id
+        self.consensus.config.id
     }
 
     /// The configuration.
     pub fn config(&self) -> &AgentConfig<S, NU> {
-        &self.config
+        &self.consensus.config
     }
 
     /// The current tick (set by [`Agent::begin_tick`]).
     pub fn tick(&self) -> u32 {
-        self.tick
+        self.consensus.tick
     }
 
     /// The current ADMM round (set by [`Agent::local_update`]).
     pub fn round(&self) -> u16 {
-        self.round
+        self.consensus.round
     }
 
     /// The state of this tick (set by [`Agent::begin_tick`]).
     pub fn state(&self) -> &[S; NX] {
-        &self.x0
+        &self.consensus.x0
     }
 
     /// Takes the next outgoing sequence number (per sender, wrapping).
     pub fn next_seq(&mut self) -> u32 {
-        let seq = self.seq;
-        self.seq = self.seq.wrapping_add(1);
-        seq
+        self.consensus.next_seq()
     }
 
     /// The robot's tracking cost (goal, weights, obstacles).
@@ -211,10 +270,10 @@ where
 
     /// The control period: the planning step over the control ticks it spans.
     fn control_dt(&self) -> S {
-        match self.config.ticks_per_step {
-            _ if !cfg!(feature = "interaction") => self.config.dt,
-            0 | 1 => self.config.dt,
-            k => self.config.dt / S::from_u32(k),
+        match self.consensus.config.ticks_per_step {
+            _ if !cfg!(feature = "interaction") => self.consensus.config.dt,
+            0 | 1 => self.consensus.config.dt,
+            k => self.consensus.config.dt / S::from_u32(k),
         }
     }
 
@@ -225,22 +284,22 @@ where
         if !state.iter().all(|v| v.is_finite()) {
             return Err(SolveError::NonFiniteInput);
         }
-        let horizon = self.config.ss.horizon;
+        let horizon = self.consensus.config.ss.horizon;
         // At least 1: the all-zero unconfigured agent (a `static` in `.bss`) holds 0.
         let per_step = match cfg!(feature = "interaction") {
-            true => self.config.ticks_per_step.max(1),
+            true => self.consensus.config.ticks_per_step.max(1),
             false => 1,
         };
-        if tick != self.tick {
+        if tick != self.consensus.tick {
             // Each neighbour's predicted state for this tick, in case its state message is lost:
             // the first step of its global if fresh, else its copy's first step (one control
             // tick of it when a planning step spans several).
-            for k in 0..self.neighbours.len() {
-                let n = self.neighbours[k];
-                let fresh = n
-                    .global
-                    .filter(|g| self.tick.wrapping_sub(g.tick) <= self.config.max_age);
-                self.neighbours[k].x0 = match fresh {
+            for k in 0..self.consensus.neighbours.len() {
+                let n = self.consensus.neighbours[k];
+                let fresh = n.global.filter(|g| {
+                    self.consensus.tick.wrapping_sub(g.tick) <= self.consensus.config.max_age
+                });
+                self.consensus.neighbours[k].x0 = match fresh {
                     Some(g) if per_step == 1 => g.value.x[0],
                     Some(g) => self.dynamics.step(&n.x0, &g.value.u[0], self.control_dt()),
                     None => self.dynamics.step(
@@ -252,44 +311,40 @@ where
             }
         }
         // The plans advance one planning step every `ticks_per_step` ticks.
-        let shift = tick / per_step != self.tick / per_step;
-        let max_age = self.config.max_age;
-        self.watched
+        let shift = tick / per_step != self.consensus.tick / per_step;
+        let max_age = self.consensus.config.max_age;
+        self.consensus
+            .watched
             .advance(tick, max_age, shift.then_some(horizon));
         if shift {
             self.solver.shift();
-            self.global.shift(horizon);
-            for n in self.neighbours.iter_mut() {
+            self.consensus.global.shift(horizon);
+            for n in self.consensus.neighbours.iter_mut() {
                 if let Some(g) = n.global.as_mut() {
                     g.value.shift(horizon);
                 }
             }
-            for (_, c) in self.held.iter_mut() {
+            for (_, c) in self.consensus.held.iter_mut() {
                 c.value.shift(horizon);
             }
         }
         // Duals restart every tick. The sampled search never drives the residual to zero, so
         // duals carried across ticks would random-walk and, once neighbours leave, keep pushing
         // the plan off its optimum by -lam / rho.
-        self.dual = Trajectory::zero();
-        for n in self.neighbours.iter_mut() {
+        self.consensus.dual = Trajectory::zero();
+        for n in self.consensus.neighbours.iter_mut() {
             n.dual = Trajectory::zero();
         }
-        self.tick = tick;
-        self.x0 = *state;
-        self.heard.clear();
-        self.round = 0;
+        self.consensus.tick = tick;
+        self.consensus.x0 = *state;
+        self.consensus.heard.clear();
+        self.consensus.round = 0;
         Ok(*state)
     }
 
     /// This agent's current own trajectory (its plan rolled out from its state).
     pub fn own_trajectory(&self) -> Trajectory<S, NX, NU, H> {
-        Trajectory::rollout(
-            &self.dynamics,
-            self.config.dt,
-            &self.x0,
-            self.solver.plan(0),
-        )
+        self.consensus.own_trajectory(&self.dynamics, &self.solver)
     }
 
     /// The control to apply now: the first step of the own plan.
@@ -305,11 +360,260 @@ where
     /// This agent's latest global (after the first [`Agent::global_update`]; with no copies of
     /// this agent held anywhere it is simply its own trajectory).
     pub fn global(&self) -> &Trajectory<S, NX, NU, H> {
-        &self.global
+        &self.consensus.global
     }
 
     /// Copies dropped because the holder table was full.
     pub fn dropped_copies(&self) -> u32 {
-        self.dropped_copies
+        self.consensus.dropped_copies
+    }
+
+    /// Discovery inbox: another agent's state at the start of this tick. Agents beyond the
+    /// neighbour radius are ignored; when `B - 1` nearer ones are already known the farthest
+    /// is replaced or the newcomer ignored, so that the nearest are kept.
+    pub fn hear_state(&mut self, sender: u16, state: &[S; NX]) -> Result<(), InboxError> {
+        self.consensus.hear_state(&self.dynamics, sender, state)
+    }
+
+    /// Fixes this tick's neighbourhood from the states heard (call after discovery, before the
+    /// first round). Neighbours are ordered by id, so the result does not depend on the order in
+    /// which states arrived.
+    pub fn select_neighbours(&mut self) {
+        self.consensus
+            .select_neighbours(&self.dynamics, &mut self.solver)
+    }
+
+    /// The neighbourhood of this tick, by id.
+    pub fn neighbours(&self) -> impl Iterator<Item = u16> + '_ {
+        self.consensus.neighbours.iter().map(|n| n.id)
+    }
+
+    /// Former neighbours gone silent and held as obstacles: `(id, last heard position)`.
+    pub fn silent(&self) -> impl Iterator<Item = (u16, [S; 3])> + '_ {
+        self.consensus.silent.iter().map(|s| (s.id, s.position))
+    }
+
+    /// Phase 1 of a round: stochastic search on the augmented Lagrangian, its noise keyed by
+    /// the configured seed, this agent's id, the tick and `round`.
+    pub fn local_update(&mut self, round: u16) -> Result<SsStatus<S>, SolveError> {
+        let (dynamics, cost) = (&self.dynamics, &self.cost);
+        self.consensus
+            .local_update(dynamics, cost, &mut self.solver, round)
+    }
+
+    /// The copy this agent holds of neighbour `subject`: the state it was rolled out from and its
+    /// controls over the horizon; `None` if `subject` is not a neighbour this tick.
+    pub fn copy(&self, subject: u16) -> Option<([S; NX], &[[S; NU]])> {
+        self.consensus.copy(&self.solver, subject)
+    }
+
+    /// Phase 2 inbox: the copy `sender` holds of this agent, as sent by [`Agent::copy`]. The
+    /// states are re-rolled here from `x0` with the same dynamics (bit-identical to the
+    /// sender's), so only the controls travel.
+    pub fn hear_copy(
+        &mut self,
+        sender: u16,
+        x0: &[S; NX],
+        controls: &[[S; NU]],
+    ) -> Result<(), InboxError> {
+        self.consensus
+            .hear_copy(&self.dynamics, sender, x0, controls)
+    }
+
+    /// Phase 2: the global `y_i, z_i` = the mean of this agent's own trajectory and the copies of
+    /// it that are fresh (received within `max_age` ticks). Returns it, to be broadcast.
+    ///
+    /// Every copy is finite, but copies near the largest number (a faulty or hostile neighbour)
+    /// can overflow the sum: then the mean is taken as a sum of scaled terms, and if even that
+    /// is not finite the copies are left out (the global is the own trajectory, as with no
+    /// copies). Inputs whose sum does not overflow take the plain sum, bit for bit.
+    pub fn global_update(&mut self) -> (&Trajectory<S, NX, NU, H>, u32) {
+        self.consensus.global_update(&self.dynamics, &self.solver)
+    }
+
+    /// Phase 3 inbox: neighbour `sender`'s global. From an agent that is not a neighbour this
+    /// tick it is kept only for [`Selection::Approach`](crate::Selection) (when `sender` was heard
+    /// within the neighbour radius), else ignored (Ok).
+    pub fn hear_global(
+        &mut self,
+        sender: u16,
+        global: &Trajectory<S, NX, NU, H>,
+    ) -> Result<(), InboxError> {
+        self.consensus.hear_global(&mut self.solver, sender, global)
+    }
+
+    /// Phase 3: the dual update for every block with a (fresh) global; returns the primal
+    /// residual.
+    pub fn dual_update(&mut self) -> Residual<S> {
+        self.consensus.dual_update(&self.dynamics, &self.solver)
+    }
+
+    /// Discovery: this tick's state (call after [`Agent::begin_tick`]).
+    pub fn state_message<const N: usize>(
+        &mut self,
+        encoding: Encoding,
+    ) -> Result<Message<N>, OutboxError> {
+        self.consensus.state_message(encoding)
+    }
+
+    /// Phase 1 output: the copy this agent holds of `subject`, to send to `subject`; `None` if
+    /// `subject` is not a neighbour this tick.
+    pub fn copy_message<const N: usize>(
+        &mut self,
+        subject: u16,
+        encoding: Encoding,
+    ) -> Result<Option<Message<N>>, OutboxError> {
+        self.consensus.copy_message(&self.solver, subject, encoding)
+    }
+
+    /// Phase 2 output: this agent's global (call after [`Agent::global_update`]).
+    pub fn global_message<const N: usize>(
+        &mut self,
+        encoding: Encoding,
+    ) -> Result<Message<N>, OutboxError> {
+        self.consensus.global_message(encoding)
+    }
+
+    /// [`Agent::receive`] behind a [`ReplayGuard`]: refuses a message with this agent's id
+    /// ([`InboxError::OwnId`]) or of another tick ([`InboxError::Stale`]), then asks the guard
+    /// ([`InboxError::Replayed`], [`InboxError::Duplicate`], [`InboxError::GuardFull`]), then
+    /// feeds the inbox. A message the guard admits is recorded there even if the inbox then
+    /// refuses it (a copy meant for another agent, say): the guard tracks frames heard, not
+    /// their use, so a replay of it is still a replay. Call it with messages that passed their
+    /// CRC (and MAC, when the swarm authenticates frames).
+    pub fn receive_guarded<const N: usize, const SENDERS: usize>(
+        &mut self,
+        msg: &Message<N>,
+        guard: &mut ReplayGuard<SENDERS>,
+    ) -> Result<(), InboxError> {
+        self.admit(&msg.header, guard)?;
+        self.receive(msg)
+    }
+
+    /// The header checks of [`Agent::receive_guarded`], before it reads the body: not our own
+    /// id, this tick, then the replay guard (which records the frame). A receiver that has read
+    /// only the [`Front`](crate::msg::Front) of a frame uses it to drop a copy meant for another
+    /// agent without decoding it, with the guard and the refusals as `receive_guarded` leaves
+    /// them (that copy then counts as [`InboxError::NotForMe`] whatever its numbers hold).
+    pub fn admit<const SENDERS: usize>(
+        &self,
+        header: &Header,
+        guard: &mut ReplayGuard<SENDERS>,
+    ) -> Result<(), InboxError> {
+        self.consensus.admit(header, guard)
+    }
+
+    /// Feeds a received message into the inbox of its phase.
+    pub fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
+        self.consensus
+            .receive(&self.dynamics, &mut self.solver, msg)
+    }
+}
+
+impl<
+        S,
+        D,
+        const NX: usize,
+        const NU: usize,
+        const NO: usize,
+        const B: usize,
+        const H: usize,
+        const M: usize,
+    > Inbox for Agent<S, D, NX, NU, NO, B, H, M>
+where
+    S: Scalar,
+    D: Dynamics<S, NX, NU>,
+{
+    fn id(&self) -> u16 {
+        Agent::id(self)
+    }
+
+    fn admit<const SENDERS: usize>(
+        &self,
+        header: &Header,
+        guard: &mut ReplayGuard<SENDERS>,
+    ) -> Result<(), InboxError> {
+        Agent::admit(self, header, guard)
+    }
+
+    fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
+        Agent::receive(self, msg)
+    }
+}
+
+impl<
+        S,
+        D,
+        const NX: usize,
+        const NU: usize,
+        const NO: usize,
+        const B: usize,
+        const H: usize,
+        const M: usize,
+    > Participant<S> for Agent<S, D, NX, NU, NO, B, H, M>
+where
+    S: Scalar,
+    D: Dynamics<S, NX, NU>,
+{
+    type State = [S; NX];
+    type Control = [S; NU];
+
+    fn begin_tick(&mut self, tick: u32, state: &[S; NX]) -> Result<(), SolveError> {
+        Agent::begin_tick(self, tick, state).map(|_| ())
+    }
+
+    fn rounds(&self) -> usize {
+        self.config().rounds
+    }
+
+    fn tick(&self) -> u32 {
+        Agent::tick(self)
+    }
+
+    fn state_message<const N: usize>(
+        &mut self,
+        encoding: Encoding,
+    ) -> Result<Message<N>, OutboxError> {
+        Agent::state_message(self, encoding)
+    }
+
+    fn select_neighbours(&mut self) -> usize {
+        Agent::select_neighbours(self);
+        self.neighbours().count()
+    }
+
+    fn neighbour(&self, k: usize) -> Option<u16> {
+        self.neighbours().nth(k)
+    }
+
+    fn local_update(&mut self, round: u16) -> Result<SsStatus<S>, SolveError> {
+        Agent::local_update(self, round)
+    }
+
+    fn copy_message<const N: usize>(
+        &mut self,
+        subject: u16,
+        encoding: Encoding,
+    ) -> Result<Option<Message<N>>, OutboxError> {
+        Agent::copy_message(self, subject, encoding)
+    }
+
+    fn global_update(&mut self) -> u32 {
+        Agent::global_update(self).1
+    }
+
+    fn global_message<const N: usize>(
+        &mut self,
+        encoding: Encoding,
+    ) -> Result<Message<N>, OutboxError> {
+        Agent::global_message(self, encoding)
+    }
+
+    fn dual_update(&mut self) -> Residual<S> {
+        Agent::dual_update(self)
+    }
+
+    fn control(&self) -> [S; NU] {
+        Agent::control(self)
     }
 }

@@ -1,11 +1,12 @@
 //! The copy table: the copies this agent holds of its neighbours (sent out), the copies
 //! others hold of it (heard back and averaged into its global), and the neighbours' globals.
 
-use super::agent::Agent;
+use super::agent::Consensus;
 use super::trajectory::Trajectory;
 use crate::dynamics::Dynamics;
 use crate::error::InboxError;
 use crate::scalar::Scalar;
+use crate::ss::Solver;
 
 /// A value received from another agent, with the tick it was received in.
 #[derive(Clone, Copy, Debug)]
@@ -16,36 +17,13 @@ pub(super) struct Received<T> {
     pub(super) round: u16,
 }
 
-impl<
-        S,
-        D,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-    > Agent<S, D, NX, NU, NO, B, H, M>
-where
-    S: Scalar,
-    D: Dynamics<S, NX, NU>,
+impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize>
+    Consensus<S, NX, NU, B, H>
 {
-    pub(super) fn fresh(&self, tick: u32) -> bool {
-        self.tick.wrapping_sub(tick) <= self.config.max_age
-    }
-
-    /// The copy this agent holds of neighbour `subject`: the state it was rolled out from and its
-    /// controls over the horizon; `None` if `subject` is not a neighbour this tick.
-    pub fn copy(&self, subject: u16) -> Option<([S; NX], &[[S; NU]])> {
-        let k = self.neighbours.iter().position(|n| n.id == subject)?;
-        Some((self.neighbours[k].x0, self.solver.plan(k + 1)))
-    }
-
-    /// Phase 2 inbox: the copy `sender` holds of this agent, as sent by [`Agent::copy`]. The
-    /// states are re-rolled here from `x0` with the same dynamics (bit-identical to the
-    /// sender's), so only the controls travel.
-    pub fn hear_copy(
+    /// [`Agent::hear_copy`](super::Agent::hear_copy), with the robot model that re-rolls the copy.
+    pub(crate) fn hear_copy<D: Dynamics<S, NX, NU>>(
         &mut self,
+        dynamics: &D,
         sender: u16,
         x0: &[S; NX],
         controls: &[[S; NU]],
@@ -63,7 +41,7 @@ where
         if !x0.iter().all(|v| v.is_finite()) || !controls.iter().flatten().all(|v| v.is_finite()) {
             return Err(InboxError::NonFinite);
         }
-        let traj = Trajectory::rollout(&self.dynamics, self.config.dt, x0, controls);
+        let traj = Trajectory::rollout(dynamics, self.config.dt, x0, controls);
         if !traj.is_finite(horizon) {
             return Err(InboxError::NonFinite);
         }
@@ -91,16 +69,15 @@ where
         Ok(())
     }
 
-    /// Phase 2: the global `y_i, z_i` = the mean of this agent's own trajectory and the copies of
-    /// it that are fresh (received within `max_age` ticks). Returns it, to be broadcast.
-    ///
-    /// Every copy is finite, but copies near the largest number (a faulty or hostile neighbour)
-    /// can overflow the sum: then the mean is taken as a sum of scaled terms, and if even that
-    /// is not finite the copies are left out (the global is the own trajectory, as with no
-    /// copies). Inputs whose sum does not overflow take the plain sum, bit for bit.
-    pub fn global_update(&mut self) -> (&Trajectory<S, NX, NU, H>, u32) {
+    /// [`Agent::global_update`](super::Agent::global_update)(super::Agent::global_update), the own trajectory rolled out with
+    /// `dynamics` from the own plan in `solver`.
+    pub(super) fn global_update<D: Dynamics<S, NX, NU>, const M: usize>(
+        &mut self,
+        dynamics: &D,
+        solver: &Solver<S, NU, B, H, M>,
+    ) -> (&Trajectory<S, NX, NU, H>, u32) {
         let horizon = self.config.ss.horizon;
-        let own = self.own_trajectory();
+        let own = self.own_trajectory(dynamics, solver);
         let mut sum = own;
         let mut count = 1u32;
         let tick = self.tick;
@@ -154,7 +131,7 @@ where
 
     /// The mean of `own` and the held copies as a sum of terms each scaled by `scale` first
     /// (no overflow of the sum of terms below the largest number; the fallback of
-    /// [`Agent::global_update`]).
+    /// [`Agent::global_update`](super::Agent::global_update)).
     fn scaled_mean(&self, own: &Trajectory<S, NX, NU, H>, scale: S) -> Trajectory<S, NX, NU, H> {
         let mut mean = Trajectory::zero();
         for t in 0..self.config.ss.horizon.min(H) {
@@ -176,11 +153,11 @@ where
         mean
     }
 
-    /// Phase 3 inbox: neighbour `sender`'s global. From an agent that is not a neighbour this
-    /// tick it is kept only for [`Selection::Approach`](crate::Selection) (when `sender` was heard
-    /// within the neighbour radius), else ignored (Ok).
-    pub fn hear_global(
+    /// [`Agent::hear_global`](super::Agent::hear_global); a new neighbour's copy plan (in `solver`)
+    /// adopts the global.
+    pub(crate) fn hear_global<const M: usize>(
         &mut self,
+        solver: &mut Solver<S, NU, B, H, M>,
         sender: u16,
         global: &Trajectory<S, NX, NU, H>,
     ) -> Result<(), InboxError> {
@@ -214,7 +191,7 @@ where
         if !n.seeded {
             // A new neighbour's copy adopts its announced plan instead of "at rest".
             n.seeded = true;
-            let plan = self.solver.plan_mut(k + 1);
+            let plan = solver.plan_mut(k + 1);
             plan.copy_from_slice(&global.u[..horizon]);
             if let Some(bounds) = &self.config.ss.bounds {
                 plan.iter_mut().for_each(|u| bounds.clamp(u));

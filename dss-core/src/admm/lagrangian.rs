@@ -1,7 +1,7 @@
 //! The augmented Lagrangian of one ADMM round: the local update (stochastic search over the
 //! own block and the copies, with collision and consensus terms) and the dual update.
 
-use super::agent::Agent;
+use super::agent::Consensus;
 #[cfg(feature = "interaction")]
 use super::approach::announced;
 use super::config::AgentConfig;
@@ -12,7 +12,7 @@ use crate::error::SolveError;
 use crate::interaction::closing_contact_lanes;
 use crate::noise::NoiseKey;
 use crate::scalar::Scalar;
-use crate::ss::{LaneScores, Rollout, SsStatus, LANES};
+use crate::ss::{LaneScores, Rollout, Solver, SsStatus, LANES};
 #[cfg(feature = "interaction")]
 use heapless::Vec;
 
@@ -25,23 +25,18 @@ pub struct Residual<S> {
     pub controls: S,
 }
 
-impl<
-        S,
-        D,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-    > Agent<S, D, NX, NU, NO, B, H, M>
-where
-    S: Scalar,
-    D: Dynamics<S, NX, NU>,
+impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize>
+    Consensus<S, NX, NU, B, H>
 {
-    /// Phase 1 of a round: stochastic search on the augmented Lagrangian, its noise keyed by
-    /// the configured seed, this agent's id, the tick and `round`.
-    pub fn local_update(&mut self, round: u16) -> Result<SsStatus<S>, SolveError> {
+    /// [`Agent::local_update`](super::Agent::local_update) of the robot `dynamics` and `cost` with
+    /// its `solver`.
+    pub(super) fn local_update<D: Dynamics<S, NX, NU>, const NO: usize, const M: usize>(
+        &mut self,
+        dynamics: &D,
+        cost: &TrackingCost<S, NX, NU, NO>,
+        solver: &mut Solver<S, NU, B, H, M>,
+        round: u16,
+    ) -> Result<SsStatus<S>, SolveError> {
         self.round = round;
         let key = NoiseKey {
             seed: self.config.seed,
@@ -85,8 +80,8 @@ where
         #[cfg(not(feature = "interaction"))]
         let passing: [Passing<S, NX, NU, H>; 0] = [];
         let problem = Augmented {
-            dynamics: &self.dynamics,
-            cost: &self.cost,
+            dynamics,
+            cost,
             config: &self.config,
             blocks: 1 + self.neighbours.len(),
             x0,
@@ -95,16 +90,20 @@ where
             silent: &silent[..self.silent.len()],
             passing: &passing,
         };
-        self.solver.solve(&problem, key)
+        solver.solve(&problem, key)
     }
 
-    /// Phase 3: the dual update for every block with a (fresh) global; returns the primal
-    /// residual.
-    pub fn dual_update(&mut self) -> Residual<S> {
+    /// [`Agent::dual_update`](super::Agent::dual_update); the copies are rolled out with `dynamics`
+    /// from their plans in `solver`.
+    pub(super) fn dual_update<D: Dynamics<S, NX, NU>, const M: usize>(
+        &mut self,
+        dynamics: &D,
+        solver: &Solver<S, NU, B, H, M>,
+    ) -> Residual<S> {
         let horizon = self.config.ss.horizon;
         let (rho, mu) = (self.config.rho, self.config.mu);
         let mut residual_sq = (S::ZERO, S::ZERO);
-        let own = self.own_trajectory();
+        let own = self.own_trajectory(dynamics, solver);
         let mut add = |(a, b): (S, S)| {
             residual_sq.0 += a;
             residual_sq.1 += b;
@@ -124,12 +123,7 @@ where
             let Some(global) = n.global.filter(|g| self.fresh(g.tick)) else {
                 continue;
             };
-            let copy = Trajectory::rollout(
-                &self.dynamics,
-                self.config.dt,
-                &n.x0,
-                self.solver.plan(k + 1),
-            );
+            let copy = Trajectory::rollout(dynamics, self.config.dt, &n.x0, solver.plan(k + 1));
             add(dual_step(
                 &mut self.neighbours[k].dual,
                 &copy,

@@ -48,6 +48,7 @@ mod neighbours;
 mod trajectory;
 
 pub use agent::Agent;
+pub(crate) use agent::Consensus;
 pub use approach::Selection;
 pub use config::AgentConfig;
 pub use lagrangian::Residual;

@@ -2,7 +2,7 @@
 //! neighbourhood (the nearest, or by closest approach: [`approach`](super::approach)), and the
 //! neighbours that fell silent and are held as obstacles.
 
-use super::agent::Agent;
+use super::agent::Consensus;
 use super::approach::{announced, Selection};
 use super::copies::Received;
 use super::trajectory::Trajectory;
@@ -10,6 +10,7 @@ use crate::cost::closest_approach_sq;
 use crate::dynamics::Dynamics;
 use crate::error::InboxError;
 use crate::scalar::Scalar;
+use crate::ss::Solver;
 use core::cmp::Ordering;
 use heapless::Vec;
 
@@ -84,24 +85,16 @@ fn offer<S: Scalar, const NX: usize, const B: usize>(
     }
 }
 
-impl<
-        S,
-        D,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-    > Agent<S, D, NX, NU, NO, B, H, M>
-where
-    S: Scalar,
-    D: Dynamics<S, NX, NU>,
+impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize>
+    Consensus<S, NX, NU, B, H>
 {
-    /// Discovery inbox: another agent's state at the start of this tick. Agents beyond the
-    /// neighbour radius are ignored; when `B - 1` nearer ones are already known the farthest
-    /// is replaced or the newcomer ignored, so that the nearest are kept.
-    pub fn hear_state(&mut self, sender: u16, state: &[S; NX]) -> Result<(), InboxError> {
+    /// [`Agent::hear_state`](super::Agent::hear_state), with the robot model that places `state`.
+    pub(crate) fn hear_state<D: Dynamics<S, NX, NU>>(
+        &mut self,
+        dynamics: &D,
+        sender: u16,
+        state: &[S; NX],
+    ) -> Result<(), InboxError> {
         if sender == self.config.id {
             return Err(InboxError::OwnId);
         }
@@ -109,7 +102,7 @@ where
             return Err(InboxError::NonFinite);
         }
         self.silent.retain(|s| s.id != sender);
-        if let Some(entry) = self.candidate(sender, state, self.tick) {
+        if let Some(entry) = self.candidate(dynamics, sender, state, self.tick) {
             let cap = self.candidate_cap();
             offer(&mut self.heard, entry, cap);
         }
@@ -117,9 +110,15 @@ where
     }
 
     /// A neighbour candidate at `state`, if within the neighbour radius.
-    fn candidate(&self, id: u16, state: &[S; NX], tick: u32) -> Option<Heard<S, NX>> {
-        let me = self.dynamics.position(&self.x0);
-        let other = self.dynamics.position(state);
+    fn candidate<D: Dynamics<S, NX, NU>>(
+        &self,
+        dynamics: &D,
+        id: u16,
+        state: &[S; NX],
+        tick: u32,
+    ) -> Option<Heard<S, NX>> {
+        let me = dynamics.position(&self.x0);
+        let other = dynamics.position(state);
         let mut distance_sq = S::ZERO;
         for k in 0..3 {
             let d = other[k] - me[k];
@@ -134,10 +133,13 @@ where
         })
     }
 
-    /// Fixes this tick's neighbourhood from the states heard (call after discovery, before the
-    /// first round). Neighbours are ordered by id, so the result does not depend on the order in
-    /// which states arrived.
-    pub fn select_neighbours(&mut self) {
+    /// [`Agent::select_neighbours`](super::Agent::select_neighbours): each neighbour keeps its copy's
+    /// plan, solver block `k + 1`, when it moves in the list.
+    pub(super) fn select_neighbours<D: Dynamics<S, NX, NU>, const M: usize>(
+        &mut self,
+        dynamics: &D,
+        solver: &mut Solver<S, NU, B, H, M>,
+    ) {
         let mut heard = self.heard.clone();
         // Neighbours whose state message was lost this tick stay, at their predicted state,
         // while their last state is at most `max_age` ticks old.
@@ -151,16 +153,16 @@ where
                 continue;
             }
             if tick.wrapping_sub(heard_tick) > self.config.max_age {
-                self.fall_silent(k);
+                self.fall_silent(dynamics, k);
                 continue;
             }
-            if let Some(entry) = self.candidate(id, &x0, heard_tick) {
+            if let Some(entry) = self.candidate(dynamics, id, &x0, heard_tick) {
                 offer(&mut heard, entry, self.candidate_cap());
             }
         }
-        self.keep_approaching(&mut heard);
+        self.keep_approaching(dynamics, solver, &mut heard);
         heard.sort_unstable_by_key(|h| h.id);
-        let rest = self.dynamics.rest_control();
+        let rest = dynamics.rest_control();
         // The list is rearranged in place, each neighbour with its copy's plan (solver block
         // k + 1): a neighbour is over 1 KiB at H = 30, and a second list on the stack would be
         // the largest frame of a microcontroller's tick. First the neighbours that leave go
@@ -176,7 +178,7 @@ where
                 }
                 let last = self.neighbours.len() - 1;
                 self.neighbours.swap(k, last);
-                self.solver.swap_blocks(k + 1, last + 1);
+                solver.swap_blocks(k + 1, last + 1);
                 self.neighbours.truncate(last);
             }
         }
@@ -188,7 +190,7 @@ where
             match previous {
                 Some(p) => {
                     self.neighbours.swap(k, p);
-                    self.solver.swap_blocks(k + 1, p + 1);
+                    solver.swap_blocks(k + 1, p + 1);
                     let n = &mut self.neighbours[k];
                     if h.tick == tick {
                         n.heard_x0 = h.x0;
@@ -210,14 +212,14 @@ where
                     if self.neighbours.push(neighbour).is_ok() {
                         let last = self.neighbours.len() - 1;
                         self.neighbours.swap(k, last);
-                        self.solver.swap_blocks(k + 1, last + 1);
+                        solver.swap_blocks(k + 1, last + 1);
                     }
-                    self.solver.plan_mut(k + 1).fill(rest);
+                    solver.plan_mut(k + 1).fill(rest);
                 }
             }
         }
         for k in self.neighbours.len() + 1..B {
-            self.solver.reset_block(k, rest);
+            solver.reset_block(k, rest);
         }
         // Copies from agents that no longer hold one are aged out in `global_update`.
     }
@@ -256,15 +258,20 @@ where
     /// Approach selection: keeps of `heard` the agents predicted to come within the radius, the
     /// nearest now first (ties: the lower id), at most `max_neighbours`. Does nothing under
     /// [`Selection::Nearest`].
-    pub(super) fn keep_approaching(&mut self, heard: &mut Vec<Heard<S, NX>, B>) {
+    pub(super) fn keep_approaching<D: Dynamics<S, NX, NU>, const M: usize>(
+        &mut self,
+        dynamics: &D,
+        solver: &Solver<S, NU, B, H, M>,
+        heard: &mut Vec<Heard<S, NX>, B>,
+    ) {
         let Some(radius) = self.approach_radius() else {
             return;
         };
-        let own = self.own_trajectory();
+        let own = self.own_trajectory(dynamics, solver);
         let mut ranked: Vec<(S, u16), B> = Vec::new();
         for h in heard.iter() {
             let approach = match self.announced(h.id) {
-                Some(other) => self.closest_approach(&own, &h.x0, other),
+                Some(other) => self.closest_approach(dynamics, &own, &h.x0, other),
                 None => S::ZERO,
             };
             if approach < radius * radius {
@@ -282,13 +289,14 @@ where
 
     /// Squared closest approach over the horizon between this agent on `own` (from its state)
     /// and another from `x0` along `other`, both piecewise linear per step.
-    pub(super) fn closest_approach(
+    pub(super) fn closest_approach<D: Dynamics<S, NX, NU>>(
         &self,
+        dynamics: &D,
         own: &Trajectory<S, NX, NU, H>,
         x0: &[S; NX],
         other: &Trajectory<S, NX, NU, H>,
     ) -> S {
-        let position = |x: &[S; NX]| self.dynamics.position(x);
+        let position = |x: &[S; NX]| dynamics.position(x);
         let relative = |a: [S; 3], b: [S; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
         let mut r0 = relative(position(&self.x0), position(x0));
         let mut best = closest_approach_sq(&r0, &r0, &[S::ZERO; 3]);
@@ -303,27 +311,17 @@ where
         best
     }
 
-    /// The neighbourhood of this tick, by id.
-    pub fn neighbours(&self) -> impl Iterator<Item = u16> + '_ {
-        self.neighbours.iter().map(|n| n.id)
-    }
-
-    /// Former neighbours gone silent and held as obstacles: `(id, last heard position)`.
-    pub fn silent(&self) -> impl Iterator<Item = (u16, [S; 3])> + '_ {
-        self.silent.iter().map(|s| (s.id, s.position))
-    }
-
     /// Holds neighbour `k`, not heard for more than `max_age` ticks, as an obstacle at its last
     /// heard position; when the list is full the farthest entry makes room if it is nearer.
-    pub(super) fn fall_silent(&mut self, k: usize) {
+    pub(super) fn fall_silent<D: Dynamics<S, NX, NU>>(&mut self, dynamics: &D, k: usize) {
         let n = &self.neighbours[k];
         let entry = Silent {
             id: n.id,
-            position: self.dynamics.position(&n.heard_x0),
+            position: dynamics.position(&n.heard_x0),
             heard_tick: n.heard_tick,
         };
         self.silent.retain(|s| s.id != n.id);
-        let me = self.dynamics.position(&self.x0);
+        let me = dynamics.position(&self.x0);
         let distance_sq = |p: &[S; 3]| {
             let mut d2 = S::ZERO;
             for k in 0..3 {
