@@ -217,12 +217,7 @@ fn unconfigured_agent_is_idle_and_never_panics() {
 
 #[test]
 fn solver_configure_is_new() {
-    let mut cost = TrackingCost::<f32, 3, 2, 0>::new(
-        [0.8, 0.8, 0.0],
-        [10.0, 10.0, 0.0],
-        [0.1, 0.05],
-        [1.0, 0.0, 0.0],
-    );
+    let mut cost = unicycle_cost::<f32, 0>([1.0, 0.0]);
     cost.agent_radius = 0.1;
     let problem = SingleAgent {
         dynamics: &Unicycle,

@@ -5,8 +5,11 @@
 //! implausible (`AgentConfig::max_deviation`, `tests/poisoned_consensus.rs`); these tests switch
 //! that check off to reach the overflow fallback behind it.
 
+mod common;
+
+use common::unicycle_cost;
 use dss_core::msg::{decode, encode, max_encoded_len};
-use dss_core::{Agent, AgentConfig, Encoding, SsConfig, TrackingCost, Unicycle};
+use dss_core::{Agent, AgentConfig, Encoding, SsConfig, Unicycle};
 
 const H: usize = 5;
 const N: usize = 16;
@@ -14,12 +17,7 @@ type Small = Agent<f32, Unicycle, 3, 2, 0, 4, H, 8>;
 
 fn agent(id: u16) -> Small {
     let ss = SsConfig::new(8, H, 1, [0.8, 0.8]);
-    let mut cost = TrackingCost::new(
-        [0.8, 0.8, 0.0],
-        [10.0, 10.0, 0.0],
-        [0.1, 0.05],
-        [1.0, 0.0, 0.0],
-    );
+    let mut cost = unicycle_cost([1.0, 0.0]);
     cost.agent_radius = 0.1;
     let config = AgentConfig {
         seed: 1,
