@@ -270,21 +270,15 @@ mod tests {
             shape: Shape::Tsallis { q: 0.5, elite: 0.1 },
             quantised: true,
             seed: u64::MAX,
-            dt: 0.02,
-            rho: 0.2,
-            mu: 0.2,
-            neighbour_radius: 2.0,
-            agent_radius: 0.1,
-            safety_margin: 0.05,
             q: [0.8; 3],
             qf: [10.0; 3],
             r: [0.1; 2],
-            u_ref: [0.0; 2],
             goal: [3.0; 3],
-            sigma: [0.8; 2],
             lower: [-1.5; 2],
             upper: [1.5; 2],
             obstacles,
+            // The rest (the step, the ADMM and neighbour settings, `u_ref`, `sigma`) as valid.
+            ..valid_init()
         };
         let message = [0u8; MAX_MESSAGE];
         let heard = Phase::HearGlobals { round: u16::MAX };
@@ -318,9 +312,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_init_configures_a_valid_agent() {
-        let init = Init {
+    /// A valid `Init`: a unicycle with one obstacle and the quick settings.
+    fn valid_init() -> Init {
+        Init {
             id: 2,
             samples: 64,
             horizon: 20,
@@ -346,7 +340,12 @@ mod tests {
             lower: [-1.5, -3.0],
             upper: [1.5, 3.0],
             obstacles: Vec::from_slice(&[[1.5, 0.0, 0.4]]).unwrap(),
-        };
+        }
+    }
+
+    #[test]
+    fn the_init_configures_a_valid_agent() {
+        let init = valid_init();
         let config = init.agent_config();
         assert_eq!((config.id, config.rounds, config.silent_hold), (2, 3, 5));
         assert_eq!(init.cost().obstacles().len(), 1);
