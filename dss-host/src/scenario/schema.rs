@@ -171,46 +171,31 @@ pub(super) struct ObstacleFile {
 }
 
 #[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
+// Every key may be left out: the radio model's default.
+#[serde(deny_unknown_fields, default)]
 pub(super) struct RadioFile {
-    #[serde(default)]
     pub(super) loss: Option<Spanned<f64>>,
-    #[serde(default)]
     pub(super) burst: Option<BurstFile>,
-    #[serde(default)]
     pub(super) range: Option<Spanned<f64>>,
-    #[serde(default)]
     pub(super) latency: Option<Spanned<i64>>,
-    #[serde(default)]
     pub(super) duplication: Option<Spanned<f64>>,
-    #[serde(default)]
     pub(super) reorder: Option<bool>,
-    #[serde(default)]
     pub(super) corruption: Option<Spanned<f64>>,
-    #[serde(default)]
     pub(super) corruption_bits: Option<Spanned<i64>>,
-    #[serde(default)]
     pub(super) corruption_burst: Option<Spanned<i64>>,
-    #[serde(default)]
     pub(super) mtu: Option<Spanned<i64>>,
-    #[serde(default)]
     pub(super) bandwidth: Option<Spanned<i64>>,
-    #[serde(default)]
     pub(super) quantised: Option<bool>,
-    #[serde(default)]
     pub(super) auth: Option<bool>,
-    #[serde(default)]
     pub(super) key: Option<Spanned<String>>,
-    #[serde(default)]
     pub(super) attack: Option<AttackFile>,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Deserialize, Default)]
+// Every key may be left out: none of those frames.
+#[serde(deny_unknown_fields, default)]
 pub(super) struct AttackFile {
-    #[serde(default)]
     pub(super) forged: Option<Spanned<i64>>,
-    #[serde(default)]
     pub(super) replayed: Option<Spanned<i64>>,
 }
 
