@@ -102,6 +102,18 @@ fn arr<S: Scalar, const N: usize>(v: [f64; N]) -> [S; N] {
     v.map(S::from_f64)
 }
 
+/// The quadcopter's paper weights and goal, `(q, qf, goal)`: `qf = 100 q`, the goal 3 m along
+/// `x` at 1 m height.
+pub fn quadcopter_paper_weights() -> ([f64; 12], [f64; 12], [f64; 12]) {
+    let q = [
+        1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0, 1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0,
+    ];
+    let mut goal = [0.0; 12];
+    goal[0] = 3.0;
+    goal[2] = 1.0;
+    (q, q.map(|w| 100.0 * w), goal)
+}
+
 /// Runs `system` with shape `kind` in number type `S`.
 pub fn run_single<S: Scalar>(
     system: System,
@@ -154,15 +166,8 @@ pub fn run_single<S: Scalar>(
         }
         System::Quadcopter => {
             let quad = Quadcopter::<S>::default();
-            let q = [
-                1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0, 1000.0, 1000.0, 1000.0, 100.0, 100.0,
-                100.0,
-            ];
-            let mut goal = [0.0; 12];
-            goal[0] = 3.0;
-            goal[2] = 1.0;
-            let mut cost =
-                TrackingCost::new(arr(q), arr(q.map(|w| 100.0 * w)), arr([1.0; 4]), arr(goal));
+            let (q, qf, goal) = quadcopter_paper_weights();
+            let mut cost = TrackingCost::new(arr(q), arr(qf), arr([1.0; 4]), arr(goal));
             cost.u_ref = quad.rest_control();
             let bounds = ControlBounds {
                 lower: arr([0.0, -10.0, -10.0, -10.0]),

@@ -23,7 +23,8 @@ use dss_core::{
     TrackingCost, Unicycle,
 };
 use dss_host::single::{
-    run_single, ShapeKind, SingleOutcome, SingleSettings, System, GOAL_TOLERANCE,
+    quadcopter_paper_weights, run_single, ShapeKind, SingleOutcome, SingleSettings, System,
+    GOAL_TOLERANCE,
 };
 
 /// Largest per-tick distance between two position traces.
@@ -167,16 +168,10 @@ fn quadcopter_in_fix32_saturates_without_panicking() {
 #[test]
 fn quadcopter_costs_overflow_fix32_and_fit_fix64() {
     fn terminal<S: Scalar>() -> (S, S) {
-        let q = [
-            1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0, 1000.0, 1000.0, 1000.0, 100.0, 100.0,
-            100.0,
-        ];
-        let mut goal = [0.0; 12];
-        goal[0] = 3.0;
-        goal[2] = 1.0;
+        let (q, qf, goal) = quadcopter_paper_weights();
         let cost = TrackingCost::<S, 12, 4, 0>::new(
             q.map(S::from_f64),
-            q.map(|w| S::from_f64(100.0 * w)),
+            qf.map(S::from_f64),
             [S::ONE; 4],
             goal.map(S::from_f64),
         );
