@@ -36,6 +36,15 @@ fn dss_run(args: &[&str]) -> Output {
     out
 }
 
+/// `dss run --ticks TICKS ARGS --out d` on the quick default ([`dss_run`]).
+fn run_ticks(d: &Path, args: &[&str]) -> Output {
+    let ticks = TICKS.to_string();
+    let mut all = vec!["--ticks", &ticks];
+    all.extend_from_slice(args);
+    all.extend(["--out", d.to_str().unwrap()]);
+    dss_run(&all)
+}
+
 /// A CSV file: its header and rows of cells.
 fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
@@ -89,15 +98,7 @@ goal_distance_m,nearest_m,ss_best_cost,ss_rejected_samples,ss_skipped_iterations
 #[test]
 fn timeseries_rows_agree_with_the_trajectories_and_results_json() {
     let d = out_dir("timeseries");
-    let ticks = TICKS.to_string();
-    dss_run(&[
-        "--ticks",
-        &ticks,
-        "--threads",
-        "2",
-        "--out",
-        d.to_str().unwrap(),
-    ]);
+    run_ticks(&d, &["--threads", "2"]);
     let (header, _) = csv(&d.join("timeseries.csv"));
     assert_eq!(header.join(","), COLUMNS);
     let rows = records(&d.join("timeseries.csv"));
@@ -166,14 +167,7 @@ fn timeseries_rows_agree_with_the_trajectories_and_results_json() {
 #[test]
 fn results_json_has_the_schema_3_keys_with_units_for_every_number() {
     let d = out_dir("schema");
-    dss_run(&[
-        "--ticks",
-        "2",
-        "--set",
-        "radio.loss=0.125",
-        "--out",
-        d.to_str().unwrap(),
-    ]);
+    run_ticks(&d, &["--set", "radio.loss=0.125"]);
     let r = json(&d.join("results.json"));
     assert_eq!(r["schema_version"], 3);
     assert!(r["program_version"].is_string());
@@ -254,15 +248,7 @@ fn the_resolved_scenario_runs_the_same_run() {
 #[test]
 fn jsonl_streams_the_rows_to_stdout_and_the_summary_to_stderr() {
     let d = out_dir("jsonl");
-    let out = dss_run(&[
-        "--ticks",
-        "2",
-        "--seed",
-        "3",
-        "--jsonl",
-        "--out",
-        d.to_str().unwrap(),
-    ]);
+    let out = run_ticks(&d, &["--seed", "3", "--jsonl"]);
     let stdout = String::from_utf8(out.stdout).unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("completion"), "{stderr}");
@@ -293,14 +279,7 @@ fn jsonl_streams_the_rows_to_stdout_and_the_summary_to_stderr() {
 #[test]
 fn the_centralized_mode_has_the_joint_search_per_agent_and_no_residuals() {
     let d = out_dir("centralized");
-    dss_run(&[
-        "--ticks",
-        "2",
-        "--mode",
-        "centralized",
-        "--out",
-        d.to_str().unwrap(),
-    ]);
+    run_ticks(&d, &["--mode", "centralized"]);
     let rows = records(&d.join("timeseries.csv"));
     assert_eq!(rows.len(), AGENTS * TICKS);
     for tick in rows.chunks(AGENTS) {
