@@ -237,21 +237,20 @@ fn the_replay_renders_the_run_in_headless_chromium() {
     let url = format!("file://{}", page.display());
 
     let started = Instant::now();
-    let late = status(&browse(
-        &browser,
-        &dir,
-        &["--dump-dom"],
-        &format!("{url}?tick=30"),
-    ));
+    // The page's status after loading it with `query` (`?...` or `#...`).
+    let load = |query: &str| {
+        status(&browse(
+            &browser,
+            &dir,
+            &["--dump-dom"],
+            &format!("{url}{query}"),
+        ))
+    };
+    let late = load("?tick=30");
     check(&late, 30, 20, &out, &results);
     assert_eq!(late["plan_agent"], 0, "agent 0's plan by default");
     // The fragment, every agent's plan, before the second plan tick.
-    let early = status(&browse(
-        &browser,
-        &dir,
-        &["--dump-dom"],
-        &format!("{url}#tick=10&agent=-2"),
-    ));
+    let early = load("#tick=10&agent=-2");
     check(&early, 10, 0, &out, &results);
     assert_eq!(early["plan_agent"], -2);
     assert!(
