@@ -1,9 +1,12 @@
 //! Fragments into a `Reassembler`, two ways, chosen by the first byte (even / odd):
 //!
-//! - **raw** (`[0] ([len] [len bytes])*`): arbitrary fragments pushed into a 4-slot reassembler
-//!   sized for any `Message<64>` and into a 1-slot one of 40 bytes (eviction and `TooLarge`);
-//!   every completed frame is decoded. Never a panic; a completed frame has the announced
-//!   length, at most the capacity.
+//! - **raw** (`[m] ([len] [len bytes])*`, `m` even): arbitrary fragments pushed into a 4-slot
+//!   reassembler sized for any `Message<64>` and into a 1-slot one of 40 bytes (eviction and
+//!   `TooLarge`); every completed frame is decoded. With bit 1 of `m` clear, the CRC-16 of
+//!   every fragment of at least a header is fixed up first (bytes 8..10, over bytes 0..8 and
+//!   the payload), so that the input reaches the header checks and the slots; with it set,
+//!   the fragments go in as they are (the CRC check itself). Never a panic; a completed frame
+//!   has the announced length, at most the capacity.
 //! - **round trip** (`[1] [mtu] [seed: 8 bytes] [flags] [frame...]`): the frame (any bytes;
 //!   the seeds are valid frames) is fragmented at MTU `9 + mtu % 247`, as sender 1 and, with
 //!   flag bit 0, also as sender 2; the fragments of both are shuffled together (seeded), each
@@ -14,19 +17,42 @@
 
 #![no_main]
 
-use dss_core::msg::{decode, fragment, fragment_count, max_encoded_len, Reassembler};
+use dss_core::msg::{
+    decode, fragment, fragment_count, max_encoded_len, Reassembler, FRAGMENT_HEADER_LEN,
+};
 use libfuzzer_sys::fuzz_target;
 
 const N: usize = 64;
 const MAX: usize = max_encoded_len(N);
 
-fn raw(mut data: &[u8]) {
+/// The fragments' CRC-16 (`dss-core/src/msg/fragment.rs`).
+const CRC16: crc::Crc<u16> = crc::Crc::<u16>::new(&crc::CRC_16_IBM_SDLC);
+
+/// `frag` with its check field set to the CRC-16 of its first 8 bytes and its payload.
+fn fix_crc(frag: &[u8]) -> Vec<u8> {
+    let mut out = frag.to_vec();
+    if out.len() >= FRAGMENT_HEADER_LEN {
+        let mut digest = CRC16.digest();
+        digest.update(&out[..8]);
+        digest.update(&out[FRAGMENT_HEADER_LEN..]);
+        out[8..10].copy_from_slice(&digest.finalize().to_le_bytes());
+    }
+    out
+}
+
+fn raw(mode: u8, mut data: &[u8]) {
     let mut big = Reassembler::<4, MAX>::new();
     let mut small = Reassembler::<1, 40>::new();
     while let Some((&len, rest)) = data.split_first() {
         let len = (len as usize).min(rest.len());
         let (frag, rest) = rest.split_at(len);
         data = rest;
+        let fixed = if mode & 2 == 0 {
+            fix_crc(frag)
+        } else {
+            frag.to_vec()
+        };
+        let frag = &fixed[..];
         // The announced frame length, bytes 6..8 of the header.
         let announced = frag
             .get(6..8)
@@ -107,7 +133,7 @@ fn round_trip(data: &[u8]) {
 
 fuzz_target!(|data: &[u8]| {
     match data.split_first() {
-        Some((mode, rest)) if mode % 2 == 0 => raw(rest),
+        Some((&mode, rest)) if mode % 2 == 0 => raw(mode, rest),
         Some((_, rest)) => round_trip(rest),
         None => {}
     }

@@ -3,7 +3,8 @@
 //!
 //! Checked besides "never panics": an error names the file, and its line (when it has one)
 //! lies within the text; a scenario that parses is one the simulator can run: one tick of it,
-//! cut down to at most 3 agents, 8 samples, 1 round and 1 iteration, runs in both modes without
+//! cut down to at most 3 agents (and the faults of those), 8 samples, 1 round and 1 iteration,
+//! runs in both modes without
 //! a panic (the simulator `expect`s a validated scenario to give valid agents and finite
 //! states).
 //!
@@ -35,6 +36,9 @@ fuzz_target!(|data: &[u8]| {
             s.ss_iterations = 1;
             s.centralized_iterations = PerOptimizer::all(1);
             s.agents.truncate(3);
+            // The scenario was validated with all its agents: faults of the agents cut off
+            // go with them (the simulator indexes its agents by a fault's agent).
+            s.faults.retain(|f| f.agent < s.agents.len());
             for mode in [Mode::Distributed, Mode::Centralized] {
                 let options = RunOptions {
                     mode,
