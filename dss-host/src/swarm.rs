@@ -17,17 +17,14 @@
 
 pub use crate::config::MSG_CAPACITY;
 use crate::metrics::{InboxCounters, Metrics, RunResult, SsCounters};
-use crate::radio::{Delivered, Radio, RadioCounters, Transport};
+use crate::radio::{check_frame, Delivered, Radio, RadioCounters, Transport};
 pub use crate::scenario::RunOptions;
 use crate::scenario::{
     FaultKind, Mode, Scenario, ShapeKind, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
     MAX_SAMPLES,
 };
 use crate::series::{AgentTick, Plan, RoundResidual, TickSs};
-use dss_core::msg::{
-    check_auth, encode, encode_auth, max_encoded_auth_len, CheckedFrame, DecodeError, Message,
-    SwarmKey,
-};
+use dss_core::msg::{encode, encode_auth, max_encoded_auth_len, DecodeError, Message, SwarmKey};
 use dss_core::{
     Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, Inbox, InboxError, Interaction,
     JointMpc, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Scalar, Selection, Shape,
@@ -752,10 +749,7 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
         for f in self.delivered.iter() {
             // The front first: a copy meant for another agent (most of what an agent hears)
             // passes the header checks and the guard, and is dropped undecoded.
-            let checked = match self.air.key {
-                None => CheckedFrame::check(f),
-                Some(k) => check_auth(f, k),
-            };
+            let checked = check_frame(f, self.air.key);
             let heard = checked.and_then(|frame| {
                 let front = frame.front()?;
                 match front.subject {

@@ -236,7 +236,10 @@ struct Slot {
     len: u16,
     received: u16,
     have: [u32; 8],
+    /// The reassembler's clock when the frame started.
     stamp: u32,
+    /// The reassembler's clock at the frame's latest accepted fragment.
+    last: u32,
 }
 
 impl Slot {
@@ -249,6 +252,7 @@ impl Slot {
         received: 0,
         have: [0; 8],
         stamp: 0,
+        last: 0,
     };
 
     fn has(&self, index: u8) -> bool {
@@ -288,19 +292,34 @@ impl<const SLOTS: usize, const MAX: usize> FrameStore for [[u8; MAX]; SLOTS] {
 ///
 /// Fragments of different senders and message ids interleave and arrive in any order. Every
 /// fragment's CRC-16 is checked first: a corrupted one is [`FragmentError::BadCrc`] and changes
-/// nothing. A duplicate fragment is ignored (and counted, [`Reassembler::duplicates`]), also
-/// after its frame is complete (a completed frame's slot remembers its sender and id until the
-/// slot is reused). A fragment that disagrees with the
-/// count or frame length of its slot is [`FragmentError::Conflict`]; one that is malformed is
+/// nothing. A fragment already held with the same bytes is a duplicate, ignored (and counted,
+/// [`Reassembler::duplicates`]), also after its frame is complete (a completed frame's slot
+/// remembers its sender and id until the slot is reused). One malformed is
 /// [`FragmentError::Malformed`]; one announcing more than `MAX` bytes is
 /// [`FragmentError::TooLarge`].
 ///
-/// **Eviction**: a fragment of a new frame takes a free slot, else the oldest completed one,
-/// else it evicts the oldest *incomplete* frame (the one started longest ago), which is lost;
-/// [`Reassembler::evictions`] counts these. On a lossy radio an incomplete frame may never
-/// complete, so eviction, not refusal, keeps the reassembler live.
+/// # Spoofed fragments
 ///
-/// Memory is about `SLOTS * 52` bytes plus the store's: `SLOTS * MAX` bytes for the fixed
+/// The fragment header is not authenticated (the frame's CRC-32 and MAC are, after
+/// reassembly), so anyone on the air can send a fragment under a genuine sender's id and its
+/// next message id. The reassembler keeps such a fragment from silencing the genuine frame:
+///
+/// - A fragment that disagrees with what its slot holds (its count or frame length, or other
+///   bytes at an index already held) is [`FragmentError::Conflict`], refused and counted
+///   ([`Reassembler::conflicts`]), never taken for a duplicate: the first arrival is kept.
+/// - A completed frame that fails a later check (its CRC-32, or its MAC) is given back with
+///   [`Reassembler::reject`]: its slot is freed, so the genuine frame with the same sender and
+///   id starts afresh instead of being dropped as a duplicate of the garbage.
+/// - **Eviction**: a fragment of a new frame takes a free slot, else the oldest completed one,
+///   else it evicts an incomplete frame (which is lost; [`Reassembler::evictions`] counts
+///   these): a *stale* one if there is one (no fragment for [`Reassembler::STALE`] accepted
+///   fragments; the one idle longest), else the one with the fewest fragments received, the
+///   most recently started among ties. A burst of spoofed first fragments then evicts its own
+///   kind and frames just begun, not frames that are arriving; on a lossy radio a frame whose
+///   last fragment was lost goes stale and is evicted, so eviction, not refusal, keeps the
+///   reassembler live.
+///
+/// Memory is about `SLOTS * 56` bytes plus the store's: `SLOTS * MAX` bytes for the fixed
 /// buffers.
 #[derive(Clone, Debug)]
 pub struct Reassembler<const SLOTS: usize, const MAX: usize, B: FrameStore = [[u8; MAX]; SLOTS]> {
@@ -312,9 +331,11 @@ pub struct Reassembler<const SLOTS: usize, const MAX: usize, B: FrameStore = [[u
     /// The slot whose completed frame the last push handed out: its buffer is released at the
     /// next push.
     handed_out: Option<usize>,
+    /// Fragments accepted so far (wraps): the time of [`Reassembler::STALE`].
     clock: u32,
     evictions: u32,
     duplicates: u32,
+    conflicts: u32,
 }
 
 impl<const SLOTS: usize, const MAX: usize> Default for Reassembler<SLOTS, MAX> {
@@ -331,6 +352,10 @@ impl<const SLOTS: usize, const MAX: usize> Reassembler<SLOTS, MAX> {
 }
 
 impl<const SLOTS: usize, const MAX: usize, B: FrameStore> Reassembler<SLOTS, MAX, B> {
+    /// An incomplete frame that has had no fragment while the reassembler accepted this many
+    /// (four for each slot) is stale: the first to be evicted.
+    pub const STALE: u32 = 4 * SLOTS as u32;
+
     /// An empty reassembler keeping its frames' bytes in `bufs`.
     pub const fn with_store(bufs: B) -> Self {
         Reassembler {
@@ -340,6 +365,7 @@ impl<const SLOTS: usize, const MAX: usize, B: FrameStore> Reassembler<SLOTS, MAX
             clock: 0,
             evictions: 0,
             duplicates: 0,
+            conflicts: 0,
         }
     }
 
@@ -357,6 +383,25 @@ impl<const SLOTS: usize, const MAX: usize, B: FrameStore> Reassembler<SLOTS, MAX
     /// whose slot was not yet reused); wraps.
     pub fn duplicates(&self) -> u32 {
         self.duplicates
+    }
+
+    /// Fragments refused as [`FragmentError::Conflict`] so far (spoofed, or of a sender that
+    /// reused a message id); wraps.
+    pub fn conflicts(&self) -> u32 {
+        self.conflicts
+    }
+
+    /// The frame handed out by the last [`Reassembler::push`] failed a later check (its
+    /// CRC-32, or its MAC): its slot is freed, so that a fragment of the same sender and id
+    /// starts a new frame rather than being ignored as a duplicate. Returns whether there was
+    /// such a frame (nothing else was pushed since).
+    pub fn reject(&mut self) -> bool {
+        let Some(i) = self.handed_out.take() else {
+            return false;
+        };
+        self.slots[i].state = SlotState::Free;
+        self.bufs.release(i);
+        true
     }
 
     /// Incomplete frames currently held.
@@ -393,34 +438,14 @@ impl<const SLOTS: usize, const MAX: usize, B: FrameStore> Reassembler<SLOTS, MAX
                 capacity: MAX,
             });
         }
-        let found = self.slots.iter().position(|s| {
-            s.state != SlotState::Free && s.sender == h.sender && s.msg_id == h.msg_id
-        });
-        let i = match found {
-            Some(i) => {
-                let s = &self.slots[i];
-                let same = s.count == h.count && s.len == h.len;
-                match (s.state, same) {
-                    (SlotState::Partial, false) => return Err(FragmentError::Conflict),
-                    (SlotState::Done, true) => {
-                        self.duplicates = self.duplicates.wrapping_add(1);
-                        return Ok(None);
-                    }
-                    (SlotState::Partial, true) => i,
-                    // A new frame reusing the id of a completed one.
-                    _ => self.start(i, &h),
-                }
-            }
-            None => {
-                let i = self.pick_slot();
-                self.start(i, &h)
+        let i = match self.slot_of(&h) {
+            Ok(Some(i)) => i,
+            Ok(None) => return Ok(None),
+            Err(e) => {
+                self.conflicts = self.conflicts.wrapping_add(1);
+                return Err(e);
             }
         };
-        let s = &mut self.slots[i];
-        if s.has(h.index) {
-            self.duplicates = self.duplicates.wrapping_add(1);
-            return Ok(None);
-        }
         let (start, end) = range(h.len as usize, h.count as usize, h.index as usize);
         let buf = self.bufs.buffer(i);
         let Some(place) = buf.get_mut(start..end) else {
@@ -429,7 +454,18 @@ impl<const SLOTS: usize, const MAX: usize, B: FrameStore> Reassembler<SLOTS, MAX
                 capacity: buf.len(),
             });
         };
+        let s = &mut self.slots[i];
+        if s.has(h.index) {
+            if place != payload {
+                self.conflicts = self.conflicts.wrapping_add(1);
+                return Err(FragmentError::Conflict);
+            }
+            self.duplicates = self.duplicates.wrapping_add(1);
+            return Ok(None);
+        }
         place.copy_from_slice(payload);
+        self.clock = self.clock.wrapping_add(1);
+        s.last = self.clock;
         s.have[(h.index / 32) as usize] |= 1 << (h.index % 32);
         s.received += 1;
         if s.received == s.count as u16 {
@@ -440,10 +476,34 @@ impl<const SLOTS: usize, const MAX: usize, B: FrameStore> Reassembler<SLOTS, MAX
         Ok(None)
     }
 
+    /// The slot of the fragment with header `h`: the one holding its frame, or a new one.
+    /// `Ok(None)` for a duplicate of a completed frame; [`FragmentError::Conflict`] if its count
+    /// or length disagrees with its incomplete frame.
+    fn slot_of(&mut self, h: &FragHeader) -> Result<Option<usize>, FragmentError> {
+        let found = self.slots.iter().position(|s| {
+            s.state != SlotState::Free && s.sender == h.sender && s.msg_id == h.msg_id
+        });
+        let Some(i) = found else {
+            let i = self.pick_slot();
+            return Ok(Some(self.start(i, h)));
+        };
+        let s = &self.slots[i];
+        let same = s.count == h.count && s.len == h.len;
+        match (s.state, same) {
+            (SlotState::Partial, false) => Err(FragmentError::Conflict),
+            (SlotState::Done, true) => {
+                self.duplicates = self.duplicates.wrapping_add(1);
+                Ok(None)
+            }
+            (SlotState::Partial, true) => Ok(Some(i)),
+            // A new frame reusing the id of a completed one.
+            _ => Ok(Some(self.start(i, h))),
+        }
+    }
+
     /// Resets slot `i` for the frame of `h`; returns `i`.
     fn start(&mut self, i: usize, h: &FragHeader) -> usize {
         let stamp = self.clock;
-        self.clock = self.clock.wrapping_add(1);
         let s = &mut self.slots[i];
         s.state = SlotState::Partial;
         s.sender = h.sender;
@@ -453,30 +513,42 @@ impl<const SLOTS: usize, const MAX: usize, B: FrameStore> Reassembler<SLOTS, MAX
         s.received = 0;
         s.have = [0; 8];
         s.stamp = stamp;
+        s.last = stamp;
         self.bufs.open(i, h.len as usize);
         i
     }
 
-    /// A free slot, else the oldest completed one, else the oldest incomplete one (counted as
-    /// an eviction). `SLOTS >= 1`.
+    /// A free slot, else the oldest completed one, else an incomplete one by the eviction rule
+    /// of [`Reassembler`] (counted as an eviction). `SLOTS >= 1`.
     fn pick_slot(&mut self) -> usize {
         if let Some(i) = self.slots.iter().position(|s| s.state == SlotState::Free) {
             return i;
         }
-        let oldest = |state: SlotState| {
-            let clock = self.clock;
-            self.slots
-                .iter()
-                .enumerate()
-                .filter(|(_, s)| s.state == state)
-                .max_by_key(|(_, s)| clock.wrapping_sub(s.stamp))
-                .map(|(i, _)| i)
-        };
-        if let Some(i) = oldest(SlotState::Done) {
+        let clock = self.clock;
+        let done = self
+            .slots
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.state == SlotState::Done);
+        if let Some((i, _)) = done.max_by_key(|(_, s)| clock.wrapping_sub(s.stamp)) {
             return i;
         }
         self.evictions = self.evictions.wrapping_add(1);
-        oldest(SlotState::Partial).unwrap_or(0)
+        let idle = |s: &Slot| clock.wrapping_sub(s.last);
+        let stale = self
+            .slots
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| idle(s) >= Self::STALE);
+        if let Some((i, _)) = stale.max_by_key(|(_, s)| idle(s)) {
+            return i;
+        }
+        // Fewest fragments first; among those, the youngest (the smallest age).
+        self.slots
+            .iter()
+            .enumerate()
+            .min_by_key(|(_, s)| (s.received, clock.wrapping_sub(s.stamp)))
+            .map_or(0, |(i, _)| i)
     }
 }
 
@@ -506,23 +578,24 @@ mod tests {
     }
 
     #[test]
-    fn eviction_takes_the_oldest_incomplete() {
+    fn eviction_takes_the_youngest_of_the_least_advanced() {
         let frame = [7u8; 40];
         let mut r = Reassembler::<2, 64>::new();
         let mut out = [0u8; 32];
-        // Three messages in flight, two slots: the first is evicted.
+        // Three messages in flight with one fragment each, two slots: the third evicts the
+        // second (none is stale; among the least advanced, the youngest goes).
         for id in 0..3u16 {
             let n = fragment(&frame, 1, id, 32, 0, &mut out).unwrap();
             assert_eq!(r.push(&out[..n]), Ok(None));
         }
         assert_eq!(r.evictions(), 1);
         assert_eq!(r.in_flight(), 2);
-        // Completing id 2 and id 1 works; id 0 restarts (and evicts nothing: a slot is done).
-        for id in [2u16, 1] {
+        // Completing id 2 and id 0 works; id 1 restarts (and evicts nothing: a slot is done).
+        for id in [2u16, 0] {
             let n = fragment(&frame, 1, id, 32, 1, &mut out).unwrap();
             assert_eq!(r.push(&out[..n]).unwrap(), Some(&frame[..]));
         }
-        let n = fragment(&frame, 1, 0, 32, 1, &mut out).unwrap();
+        let n = fragment(&frame, 1, 1, 32, 1, &mut out).unwrap();
         assert_eq!(r.push(&out[..n]), Ok(None));
         assert_eq!(r.evictions(), 1);
     }

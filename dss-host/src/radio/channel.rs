@@ -6,7 +6,7 @@ use super::reassembly::{receive, Pooled, Receiver};
 use super::storage::{Delivered, InFlight, OnAir};
 use super::{Air, RadioCounters, Transport};
 use crate::config::{CorruptionMode, RadioConfig};
-use dss_core::msg::{fragment, fragment_count};
+use dss_core::msg::{fragment, fragment_count, SwarmKey};
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rayon::prelude::*;
@@ -15,6 +15,8 @@ use std::ops::Range;
 /// The seeded radio model.
 pub struct Channel {
     config: RadioConfig,
+    /// The swarm key the receivers check frames under (with `auth`).
+    key: Option<SwarmKey>,
     rng: Pcg64,
     agents: usize,
     /// Gilbert-Elliott state per (sender, receiver) link: true = bad (empty without `burst`).
@@ -44,6 +46,7 @@ impl Channel {
     pub fn new(config: RadioConfig, agents: usize, seed: u64) -> Self {
         Self {
             config,
+            key: config.auth.then(|| SwarmKey::new(&config.key)),
             rng: Pcg64::seed_from_u64(seed ^ 0x7261_6469_6f00_0000),
             agents,
             link_bad: vec![
@@ -194,14 +197,14 @@ impl Transport for Channel {
             .filter(|&&(sent, _)| sent == ended)
             .map(|&(_, f)| f)
             .collect();
-        let on_air = &self.on_air;
+        let (on_air, key) = (&self.on_air, self.key.as_ref());
         let counters = self.receivers[receivers.clone()]
             .par_iter_mut()
             .zip(self.queues[receivers.clone()].par_iter_mut())
             .zip(self.delivered.par_iter_mut())
             .map(|((rx, queue), delivered)| {
                 let due = queue.partition_point(|f| f.due <= ended);
-                let c = receive(rx, &queue[..due], &foreign, on_air, delivered);
+                let c = receive(rx, &queue[..due], &foreign, on_air, key, delivered);
                 queue.drain(..due);
                 c
             })

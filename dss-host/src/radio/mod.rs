@@ -18,9 +18,11 @@
 //! phase, injects forged messages (a captured message with its plan changed and its `seq`
 //! advanced, sealed under the attacker's own key, or with no MAC) and verbatim replays of
 //! captured genuine messages. It draws from a stream of its own and transmits after the genuine
-//! frames of the phase, from its own radio id (it does not spoof fragment headers: that would be
-//! jamming, which no MAC prevents), so when every injected frame is refused the swarm's run is
-//! exactly the run without it.
+//! frames of the phase, from its own radio id, so when every injected frame is refused the
+//! swarm's run is exactly the run without it. A receiver checks every frame it reassembles (CRC-32,
+//! and the MAC with `auth`) and gives a bad one back to its reassembler
+//! ([`dss_core::msg::Reassembler::reject`]), so that a spoofed fragment under a genuine sender's
+//! id cannot make the genuine frame a duplicate of garbage.
 //!
 //! The channel model is `channel`, its buffers `storage`, a receiver's reassembly
 //! `reassembly`, and the foreign transmitter [`Attacker`], a [`Transport`] wrapper around the
@@ -36,8 +38,21 @@ pub use attacker::Attacker;
 pub use channel::Channel;
 pub use storage::Delivered;
 
+use dss_core::msg::{check_auth, CheckedFrame, DecodeError, SwarmKey};
 use serde::Serialize;
 use std::ops::Range;
+
+/// Checks a reassembled frame as its receiver does: the CRC-32, and the MAC under `key` when
+/// the swarm authenticates its frames.
+pub(crate) fn check_frame<'a>(
+    frame: &'a [u8],
+    key: Option<&SwarmKey>,
+) -> Result<CheckedFrame<'a>, DecodeError> {
+    match key {
+        None => CheckedFrame::check(frame),
+        Some(k) => check_auth(frame, k),
+    }
+}
 
 /// Largest encoded frame the receivers reassemble (a quadcopter global is under 2 KiB).
 pub const MAX_FRAME: usize = 4096;

@@ -4,8 +4,8 @@
 //! reused ([`Pooled`]), so it holds about as many as it has frames in flight, not one per slot.
 
 use super::storage::{Delivered, InFlight, OnAir};
-use super::{RadioCounters, MAX_FRAME, SLOTS};
-use dss_core::msg::{FragmentError, FrameStore, Reassembler};
+use super::{check_frame, RadioCounters, MAX_FRAME, SLOTS};
+use dss_core::msg::{FragmentError, FrameStore, Reassembler, SwarmKey};
 
 /// One receiver's reassembler.
 pub(super) type Receiver = Reassembler<SLOTS, MAX_FRAME, Pooled>;
@@ -67,12 +67,14 @@ impl FrameStore for Pooled {
 /// Feeds one receiver's arrivals of a phase to its reassembler `rx`: the channel's `genuine`
 /// receptions in order, then the foreign transmitter's fragments `foreign` (indices in
 /// `on_air`, heard by every agent). `delivered` is cleared first and gets the complete
-/// messages.
+/// messages, bad ones included (the agent refuses and counts those); a frame that fails
+/// [`check_frame`] under `key` is also given back to `rx`, which frees its slot.
 pub(super) fn receive(
     rx: &mut Receiver,
     genuine: &[InFlight],
     foreign: &[u32],
     on_air: &OnAir,
+    key: Option<&SwarmKey>,
     delivered: &mut Delivered,
 ) -> RadioCounters {
     let mut c = RadioCounters::default();
@@ -105,7 +107,11 @@ pub(super) fn receive(
                 } else {
                     c.messages_delivered += 1;
                 }
+                let intact = check_frame(frame, key).is_ok();
                 delivered.push(frame);
+                if !intact {
+                    rx.reject();
+                }
             }
             Ok(None) => {
                 c.duplicate_fragments += rx.duplicates().wrapping_sub(duplicates) as u64;
