@@ -173,6 +173,15 @@ pub enum InboxError {
         /// The sender.
         sender: u16,
     },
+    /// A sequence number further ahead of the sender's newest admitted one than
+    /// [`MAX_SEQ_JUMP`](crate::replay::MAX_SEQ_JUMP) per tick allows: a forged frame meant to
+    /// shut the sender out of the [`ReplayGuard`](crate::ReplayGuard).
+    SeqJump {
+        /// The claimed sender.
+        sender: u16,
+        /// The frame's sequence number.
+        seq: u32,
+    },
     /// The [`ReplayGuard`](crate::ReplayGuard)'s table is full of senders heard in this tick;
     /// this sender's frames are refused until a later tick frees an entry.
     GuardFull {
@@ -203,6 +212,10 @@ impl fmt::Display for InboxError {
             InboxError::Implausible { sender } => write!(
                 f,
                 "trajectory of agent {sender} lies beyond max_deviation of its state"
+            ),
+            InboxError::SeqJump { sender, seq } => write!(
+                f,
+                "frame of agent {sender} jumps to seq {seq}, beyond MAX_SEQ_JUMP"
             ),
             InboxError::GuardFull { sender } => write!(
                 f,

@@ -28,6 +28,14 @@
 //! frames from replays of its old ones there (there is no session id on the wire), and it errs
 //! on the side of refusing.
 //!
+//! **Jumps.** A frame whose `seq` is more than [`MAX_SEQ_JUMP`] ahead of `S` per tick elapsed
+//! (in tick `T` itself: more than `MAX_SEQ_JUMP` ahead) is [`InboxError::SeqJump`], refused and
+//! not recorded. A sender sends at most `1 + rounds * (neighbours + 1)` messages a tick, far
+//! fewer than the cap, so an honest sender never jumps that far; a frame that does would move
+//! the window past the sender's genuine frames of the tick, which would then be refused as
+//! replays: one forged frame at `seq + 2^20` (by a holder of the swarm key) would make the sender
+//! mute for the rest of the tick. Backwards across ticks stays admitted (a rebooted sender).
+//!
 //! A duplicate and an immediate replay of a frame look the same on the air: both are
 //! [`InboxError::Duplicate`]. A replay of anything older is [`InboxError::Replayed`] (or, for a
 //! frame of an earlier tick handed to [`Agent::receive_guarded`](crate::Agent::receive_guarded),
@@ -54,6 +62,25 @@
 //! tick ([`InboxError::GuardFull`], counted by the caller), which degrades the plan like a lost
 //! message but never admits a replay.
 //!
+//! # Strangers
+//!
+//! [`ReplayGuard::admit_as`] takes whether the sender concerns the receiver
+//! ([`Agent::concerns`](crate::Agent::concerns): a state from within the neighbour radius, or a
+//! neighbour or candidate of this tick). A *stranger* (a robot beyond the radius) is recorded
+//! while there is room, so its replays are refused and counted like any other. But its frames
+//! change nothing a replay could undo (its state is beyond the radius, its copies and globals
+//! are for others), so it never takes room from a sender that concerns the receiver:
+//!
+//! - in a table full of this tick's senders, a stranger's frame passes unrecorded instead of
+//!   being refused;
+//! - a sender that concerns the receiver then takes the entry of a stranger (without raising
+//!   the floor, which would refuse every newcomer for the rest of the tick); the stranger's
+//!   frames of this tick may then pass again, harmlessly.
+//!
+//! A crowd of distant senders therefore cannot make a robot deaf to the robots near it:
+//! `GuardFull` refuses a sender that concerns the receiver only when every entry is held by
+//! such senders of this tick.
+//!
 //! # Use
 //!
 //! Admit only frames that passed every check of their bytes (CRC, and the MAC when the swarm
@@ -71,6 +98,11 @@ use crate::msg::Header;
 /// is still admitted).
 pub const REPLAY_WINDOW: u32 = 64;
 
+/// How far a sender's `seq` may move ahead of the newest one admitted from it, per tick
+/// elapsed (see the [module documentation](self)): 4096, above the messages of 50 ADMM rounds
+/// with 80 neighbours.
+pub const MAX_SEQ_JUMP: u32 = 4096;
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Entry {
     sender: u16,
@@ -80,6 +112,8 @@ struct Entry {
     seq: u32,
     /// Bit `k`: `seq - k` was admitted in `tick`.
     window: u64,
+    /// Admitted only as a stranger so far: it gives way to a sender that concerns the receiver.
+    stranger: bool,
 }
 
 impl Entry {
@@ -88,7 +122,49 @@ impl Entry {
         tick: 0,
         seq: 0,
         window: 0,
+        stranger: false,
     };
+
+    /// Admits `(tick, seq)` of this entry's sender and records it, or refuses it (the rule
+    /// of the [module documentation](self)).
+    fn check(&mut self, tick: u32, seq: u32) -> Result<(), InboxError> {
+        let sender = self.sender;
+        let ahead = seq.wrapping_sub(self.seq);
+        let allowed = MAX_SEQ_JUMP.saturating_mul(tick.saturating_sub(self.tick).max(1));
+        if ahead < 1 << 31 && ahead > allowed {
+            return Err(InboxError::SeqJump { sender, seq });
+        }
+        if tick > self.tick {
+            // A later tick (also a rebooted sender whose seq restarted): the window restarts.
+            (self.tick, self.seq, self.window) = (tick, seq, 1);
+            return Ok(());
+        }
+        if tick < self.tick {
+            return Err(InboxError::Replayed { sender, tick, seq });
+        }
+        if ahead == 0 {
+            return Err(InboxError::Duplicate { sender, seq });
+        }
+        if ahead < 1 << 31 {
+            self.window = if ahead >= REPLAY_WINDOW {
+                1
+            } else {
+                (self.window << ahead) | 1
+            };
+            self.seq = seq;
+            return Ok(());
+        }
+        let behind = self.seq.wrapping_sub(seq);
+        if behind >= REPLAY_WINDOW {
+            return Err(InboxError::Replayed { sender, tick, seq });
+        }
+        let bit = 1u64 << behind;
+        if self.window & bit != 0 {
+            return Err(InboxError::Duplicate { sender, seq });
+        }
+        self.window |= bit;
+        Ok(())
+    }
 }
 
 /// Per-sender replay and duplicate protection with a fixed table of `SENDERS` senders (about
@@ -122,81 +198,80 @@ impl<const SENDERS: usize> ReplayGuard<SENDERS> {
     }
 
     /// Admits the frame of `header` and records it, or refuses it with
-    /// [`InboxError::Replayed`], [`InboxError::Duplicate`] or [`InboxError::GuardFull`]
-    /// (nothing is recorded then).
+    /// [`InboxError::Replayed`], [`InboxError::Duplicate`], [`InboxError::SeqJump`] or
+    /// [`InboxError::GuardFull`] (nothing is recorded then). The sender counts as one that
+    /// concerns the receiver ([`ReplayGuard::admit_as`]).
     pub fn admit(&mut self, header: &Header) -> Result<(), InboxError> {
+        self.admit_as(header, true)
+    }
+
+    /// [`ReplayGuard::admit`] for a sender that concerns the receiver (`concerns`) or is a
+    /// stranger to it (see [Strangers](self#strangers)): a stranger is recorded while there is
+    /// room, gives way to a sender that concerns the receiver, and passes unrecorded when the
+    /// table is full.
+    pub fn admit_as(&mut self, header: &Header, concerns: bool) -> Result<(), InboxError> {
         let (sender, tick, seq) = (header.sender, header.tick, header.seq);
-        let replayed = InboxError::Replayed { sender, tick, seq };
         let found = self.entries[..self.len]
             .iter()
             .position(|e| e.sender == sender);
-        let Some(i) = found else {
-            if self.floor.is_some_and(|floor| tick <= floor) {
-                return Err(replayed);
+        match found {
+            Some(i) => {
+                self.entries[i].check(tick, seq)?;
+                let e = &mut self.entries[i];
+                e.stranger &= !concerns;
+                Ok(())
             }
-            let entry = Entry {
-                sender,
-                tick,
-                seq,
-                window: 1,
-            };
-            if self.len < SENDERS {
-                self.entries[self.len] = entry;
-                self.len += 1;
-                return Ok(());
-            }
-            // Full: the entry with the oldest newest tick, if older than this frame.
-            let mut oldest = 0;
-            for (k, e) in self.entries.iter().enumerate() {
-                if e.tick < self.entries[oldest].tick {
-                    oldest = k;
-                }
-            }
-            let evicted = self.entries[oldest].tick;
-            if evicted >= tick {
-                return Err(InboxError::GuardFull { sender });
-            }
-            self.floor = Some(self.floor.map_or(evicted, |f| f.max(evicted)));
-            self.evictions = self.evictions.wrapping_add(1);
-            self.entries[oldest] = entry;
-            return Ok(());
+            None => self.insert(sender, tick, seq, concerns),
+        }
+    }
+
+    /// A sender not in the table: checked against the floor, then given an entry (a free one,
+    /// the oldest-tick one if older than this frame, or a stranger's for a sender that concerns
+    /// the receiver).
+    fn insert(
+        &mut self,
+        sender: u16,
+        tick: u32,
+        seq: u32,
+        concerns: bool,
+    ) -> Result<(), InboxError> {
+        if self.floor.is_some_and(|floor| tick <= floor) {
+            return Err(InboxError::Replayed { sender, tick, seq });
+        }
+        let entry = Entry {
+            sender,
+            tick,
+            seq,
+            window: 1,
+            stranger: !concerns,
         };
-        let e = &mut self.entries[i];
-        if tick > e.tick {
-            // A later tick (also a rebooted sender whose seq restarted): the window restarts.
-            *e = Entry {
-                sender,
-                tick,
-                seq,
-                window: 1,
-            };
+        if self.len < SENDERS {
+            self.entries[self.len] = entry;
+            self.len += 1;
             return Ok(());
         }
-        if tick < e.tick {
-            return Err(replayed);
-        }
-        let ahead = seq.wrapping_sub(e.seq);
-        if ahead == 0 {
-            return Err(InboxError::Duplicate { sender, seq });
-        }
-        if ahead < 1 << 31 {
-            e.window = if ahead >= REPLAY_WINDOW {
-                1
-            } else {
-                (e.window << ahead) | 1
+        // Full: the entry with the oldest newest tick, if older than this frame.
+        let oldest = (0..SENDERS)
+            .min_by_key(|&k| (self.entries[k].tick, k))
+            .unwrap_or(0);
+        let evicted = self.entries[oldest].tick;
+        if evicted < tick {
+            self.floor = Some(self.floor.map_or(evicted, |f| f.max(evicted)));
+        } else if !concerns {
+            // A stranger's frame changes nothing a replay could undo: it passes unrecorded.
+            return Ok(());
+        } else {
+            // Every entry is of this tick: a stranger's gives way (its floor is not raised,
+            // which would refuse every newcomer for the rest of the tick).
+            let Some(k) = (0..SENDERS).find(|&k| self.entries[k].stranger) else {
+                return Err(InboxError::GuardFull { sender });
             };
-            e.seq = seq;
+            self.evictions = self.evictions.wrapping_add(1);
+            self.entries[k] = entry;
             return Ok(());
         }
-        let behind = e.seq.wrapping_sub(seq);
-        if behind >= REPLAY_WINDOW {
-            return Err(replayed);
-        }
-        let bit = 1u64 << behind;
-        if e.window & bit != 0 {
-            return Err(InboxError::Duplicate { sender, seq });
-        }
-        e.window |= bit;
+        self.evictions = self.evictions.wrapping_add(1);
+        self.entries[oldest] = entry;
         Ok(())
     }
 
@@ -304,6 +379,65 @@ mod tests {
             g.admit(&h(7, 21, 1)),
             Err(InboxError::Duplicate { .. })
         ));
+    }
+
+    #[test]
+    fn a_far_jump_is_refused_and_does_not_move_the_window() {
+        let mut g = ReplayGuard::<4>::new();
+        g.admit(&h(1, 5, 10)).unwrap();
+        let far = 10 + (1 << 20);
+        assert_eq!(
+            g.admit(&h(1, 5, far)),
+            Err(InboxError::SeqJump {
+                sender: 1,
+                seq: far
+            })
+        );
+        // The genuine next frames are still admitted, up to the cap ahead.
+        assert_eq!(g.admit(&h(1, 5, 11)), Ok(()));
+        assert_eq!(g.admit(&h(1, 5, 11 + MAX_SEQ_JUMP)), Ok(()));
+        // Later ticks: the cap per tick elapsed; backwards (a reboot) is admitted.
+        let s = 11 + MAX_SEQ_JUMP;
+        assert!(matches!(
+            g.admit(&h(1, 6, s + 2 * MAX_SEQ_JUMP)),
+            Err(InboxError::SeqJump { .. })
+        ));
+        assert_eq!(g.admit(&h(1, 7, s + 2 * MAX_SEQ_JUMP)), Ok(()));
+        assert_eq!(g.admit(&h(1, 8, 0)), Ok(()));
+    }
+
+    #[test]
+    fn strangers_give_way_and_pass_unrecorded_when_full() {
+        let mut g = ReplayGuard::<2>::new();
+        // Two strangers fill the table; they are checked while they hold their entries.
+        assert_eq!(g.admit_as(&h(10, 3, 0), false), Ok(()));
+        assert_eq!(g.admit_as(&h(11, 3, 0), false), Ok(()));
+        assert!(matches!(
+            g.admit_as(&h(10, 3, 0), false),
+            Err(InboxError::Duplicate { .. })
+        ));
+        // A third stranger of the same tick passes unrecorded (no GuardFull).
+        assert_eq!(g.admit_as(&h(12, 3, 0), false), Ok(()));
+        assert_eq!(g.newest(12), None);
+        // Senders that concern the receiver take the strangers' entries, without a floor.
+        assert_eq!(g.admit_as(&h(1, 3, 0), true), Ok(()));
+        assert_eq!(g.admit_as(&h(2, 3, 0), true), Ok(()));
+        assert_eq!((g.newest(1), g.newest(2)), (Some((3, 0)), Some((3, 0))));
+        assert_eq!(g.evictions(), 2);
+        // Now full of senders that concern it: a third one is refused, a stranger passes.
+        assert_eq!(
+            g.admit_as(&h(3, 3, 0), true),
+            Err(InboxError::GuardFull { sender: 3 })
+        );
+        assert_eq!(g.admit_as(&h(13, 3, 0), false), Ok(()));
+        // A stranger that turns out to concern the receiver is no longer one.
+        let mut g = ReplayGuard::<1>::new();
+        assert_eq!(g.admit_as(&h(10, 3, 0), false), Ok(()));
+        assert_eq!(g.admit_as(&h(10, 3, 1), true), Ok(()));
+        assert_eq!(
+            g.admit_as(&h(1, 3, 0), true),
+            Err(InboxError::GuardFull { sender: 1 })
+        );
     }
 
     #[test]

@@ -189,19 +189,44 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
         })
     }
 
-    /// [`Agent::admit`].
+    /// [`Agent::admit`]: the header checks, then the guard (a sender that is not a neighbour
+    /// or candidate of this tick is a stranger to it).
     pub(crate) fn admit<const SENDERS: usize>(
         &self,
         header: &Header,
         guard: &mut ReplayGuard<SENDERS>,
     ) -> Result<(), InboxError> {
+        self.check_header(header)?;
+        guard.admit_as(header, self.knows(header.sender))
+    }
+
+    /// [`Agent::concerns`], with the robot model that places a state.
+    pub(crate) fn concerns<D: Dynamics<S, NX, NU>, const N: usize>(
+        &self,
+        dynamics: &D,
+        msg: &Message<N>,
+    ) -> bool {
+        if self.knows(msg.header.sender) {
+            return true;
+        }
+        match &msg.body {
+            Body::State { state } => {
+                let mut x = [S::ZERO; NX];
+                read_block(state, &mut x).is_err() || self.within_radius(dynamics, &x)
+            }
+            Body::Copy { .. } | Body::Global { .. } => false,
+        }
+    }
+
+    /// Not this agent's own id ([`InboxError::OwnId`]), this tick ([`InboxError::Stale`]).
+    pub(crate) fn check_header(&self, header: &Header) -> Result<(), InboxError> {
         if header.sender == self.config.id {
             return Err(InboxError::OwnId);
         }
         if header.tick != self.tick {
             return Err(InboxError::Stale { tick: header.tick });
         }
-        guard.admit(header)
+        Ok(())
     }
 
     /// [`Agent::receive`], with the robot model and the solver the inboxes need.

@@ -183,3 +183,67 @@ fn guard_full_refuses_newcomers_of_the_same_tick_only() {
         Err(InboxError::Replayed { .. })
     ));
 }
+
+#[test]
+fn distant_strangers_do_not_fill_the_guard() {
+    // Strangers (states from beyond the neighbour radius, globals of senders that are not
+    // neighbours or candidates) never take room from senders that concern the agent, so a
+    // crowd of distant senders cannot make it deaf (128 idle agents parked 30 m away would
+    // otherwise fill a 128-sender guard before a head-on pair near each other is heard).
+    let mut b = agent(9, [0.0, 0.0]);
+    let mut gb = ReplayGuard::<2>::new();
+    b.begin_tick(3, &[0.0, 0.0, 0.0]).unwrap();
+    let mut far: Vec<SmallAgent> = (0..3).map(|i| agent(i, [30.0, 0.0])).collect();
+    for s in far.iter_mut() {
+        s.begin_tick(3, &[30.0, 0.0, 0.0]).unwrap();
+        let m = s.state_message::<N>(Encoding::Plain).unwrap();
+        assert!(!b.concerns(&m), "a state from 30 m away");
+        assert_eq!(b.receive_guarded(&m, &mut gb), Ok(()), "heard, ignored");
+        let g = s.global_message::<N>(Encoding::Plain).unwrap();
+        assert!(!b.concerns(&g), "a stranger's global");
+        assert_eq!(b.receive_guarded(&g, &mut gb), Ok(()));
+    }
+    // The first two strangers hold the table (their replays are refused while they do); the
+    // third passed unrecorded.
+    assert_eq!(gb.len(), 2);
+    assert_eq!(gb.newest(far[2].id()), None);
+    let mut near = [agent(5, [1.0, 0.0]), agent(6, [1.0, 0.0])];
+    for s in near.iter_mut() {
+        s.begin_tick(3, &[0.5, 0.0, 0.0]).unwrap();
+        let m = s.state_message::<N>(Encoding::Plain).unwrap();
+        assert!(b.concerns(&m));
+        assert_eq!(b.receive_guarded(&m, &mut gb), Ok(()));
+        // A replay of a near sender's frame is still refused.
+        assert_eq!(
+            b.receive_guarded(&m, &mut gb),
+            Err(InboxError::Duplicate {
+                sender: s.id(),
+                seq: m.header.seq
+            })
+        );
+    }
+    b.select_neighbours();
+    assert_eq!(b.neighbours().collect::<Vec<_>>(), [5, 6]);
+    // A neighbour's copy for another agent is checked (its sender is in the guard), not
+    // taken.
+    near[0].select_neighbours();
+    let _ = near[0].local_update(0);
+    let stranger_copy = Message::<N> {
+        header: near[0].state_message::<N>(Encoding::Plain).unwrap().header,
+        body: dss_core::msg::Body::Copy {
+            subject: 6,
+            x0: dss_core::msg::Values::Plain(heapless::Vec::from_slice(&[0.5, 0.0, 0.0]).unwrap()),
+            controls: dss_core::msg::Values::Plain(heapless::Vec::new()),
+        },
+    };
+    assert!(b.concerns(&stranger_copy));
+    assert_eq!(
+        b.receive_guarded(&stranger_copy, &mut gb),
+        Err(InboxError::NotForMe { subject: 6 })
+    );
+    assert!(matches!(
+        b.receive_guarded(&stranger_copy, &mut gb),
+        Err(InboxError::Duplicate { sender: 5, .. })
+    ));
+    assert_eq!(gb.len(), 2, "only the two near senders");
+}

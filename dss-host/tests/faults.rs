@@ -106,8 +106,7 @@ fn the_quick_formation_passes_every_check_of_the_campaign() {
     );
     assert_eq!(i.accepted, mac.inbox().accepted);
     assert_eq!(attacked.result.trajectories, mac.result.trajectories);
-    // The same attacker without the MAC gets forged plans in (and its advanced seq numbers
-    // shut genuine senders out of the replay guard for the rest of the tick).
+    // The same attacker without the MAC gets forged plans in.
     let open = row(&rows, "MAC off, same attacker");
     assert_eq!(open.inbox().rejected_auth, 0);
     assert_ne!(open.inbox().accepted, none.inbox().accepted);

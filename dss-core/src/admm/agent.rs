@@ -479,19 +479,32 @@ where
     /// ([`InboxError::Replayed`], [`InboxError::Duplicate`], [`InboxError::GuardFull`]), then
     /// feeds the inbox. A message the guard admits is recorded there even if the inbox then
     /// refuses it (a copy meant for another agent, say): the guard tracks frames heard, not
-    /// their use, so a replay of it is still a replay. Call it with messages that passed their
-    /// CRC (and MAC, when the swarm authenticates frames).
+    /// their use, so a replay of it is still a replay.
+    ///
+    /// A stranger (a sender that does not concern this agent, [`Agent::concerns`]) never takes
+    /// room in the guard from one that does ([`ReplayGuard::admit_as`]): a crowd of distant
+    /// senders cannot fill the guard and make this agent deaf to the agents near it. Call it
+    /// with messages that passed their CRC (and MAC, when the swarm authenticates frames).
     pub fn receive_guarded<const N: usize, const SENDERS: usize>(
         &mut self,
         msg: &Message<N>,
         guard: &mut ReplayGuard<SENDERS>,
     ) -> Result<(), InboxError> {
-        self.admit(&msg.header, guard)?;
+        self.consensus.check_header(&msg.header)?;
+        guard.admit_as(&msg.header, self.concerns(msg))?;
         self.receive(msg)
     }
 
+    /// Whether `msg` is from a sender that concerns this agent (the others are strangers to its
+    /// replay guard): a state from within the neighbour radius (or one that does not decode: the
+    /// inbox refuses it), or any message of a neighbour or candidate of this tick.
+    pub fn concerns<const N: usize>(&self, msg: &Message<N>) -> bool {
+        self.consensus.concerns(&self.dynamics, msg)
+    }
+
     /// The header checks of [`Agent::receive_guarded`], before it reads the body: not our own
-    /// id, this tick, then the replay guard (which records the frame). A receiver that has read
+    /// id, this tick, then the replay guard (which records the frame; a sender that is not a
+    /// neighbour or candidate of this tick is a stranger to it). A receiver that has read
     /// only the [`Front`](crate::msg::Front) of a frame uses it to drop a copy meant for another
     /// agent without decoding it, with the guard and the refusals as `receive_guarded` leaves
     /// them (that copy then counts as [`InboxError::NotForMe`] whatever its numbers hold).

@@ -109,6 +109,20 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
         Ok(())
     }
 
+    /// Whether a robot at `state` is within the neighbour radius of this agent.
+    pub(crate) fn within_radius<D: Dynamics<S, NX, NU>>(
+        &self,
+        dynamics: &D,
+        state: &[S; NX],
+    ) -> bool {
+        self.candidate(dynamics, 0, state, self.tick).is_some()
+    }
+
+    /// Whether `id` is a neighbour of this tick or a candidate heard within the radius in it.
+    pub(crate) fn knows(&self, id: u16) -> bool {
+        self.neighbours.iter().any(|n| n.id == id) || self.heard.iter().any(|h| h.id == id)
+    }
+
     /// A neighbour candidate at `state`, if within the neighbour radius.
     fn candidate<D: Dynamics<S, NX, NU>>(
         &self,

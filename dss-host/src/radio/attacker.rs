@@ -127,7 +127,8 @@ impl<T: Air> Transport for Attacker<T> {
 }
 
 /// A forged message from a captured frame `genuine`: every number changed, `seq` advanced by
-/// 2^20 (so that a replay guard would take it as new), sealed under `key` or, with `None`,
+/// 32 (ahead of the genuine frames still to come in the phase, so that a replay guard takes it
+/// as new; within its jump cap, `dss_core::replay::MAX_SEQ_JUMP`), sealed under `key` or, with `None`,
 /// sent as a plain frame without a MAC. `None` if the capture does not decode.
 fn forge(genuine: &[u8], auth: bool, key: Option<&SwarmKey>) -> Option<Vec<u8>> {
     // Anyone can read a frame: the tag only authenticates it.
@@ -137,7 +138,7 @@ fn forge(genuine: &[u8], auth: bool, key: Option<&SwarmKey>) -> Option<Vec<u8>> 
         decode::<MSG_CAPACITY>(genuine)
     }
     .ok()?;
-    msg.header.seq = msg.header.seq.wrapping_add(1 << 20);
+    msg.header.seq = msg.header.seq.wrapping_add(32);
     let shift = |v: &mut Values<MSG_CAPACITY>| match v {
         Values::Plain(x) => x.iter_mut().for_each(|a| *a += 0.5),
         Values::Quantised { scale, .. } => *scale *= 2.0,
