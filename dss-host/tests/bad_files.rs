@@ -280,6 +280,12 @@ fn a_value_out_of_range() {
             "agents[0].start",
         ),
         (
+            "same-start.toml",
+            edit("start = [1.6, 0.6, 3.1416]", "start = [-1.6, 0.6, 3.1416]"),
+            "start = [-1.6, 0.6, 3.1416]",
+            "agents[1].start",
+        ),
+        (
             "far-goal.toml",
             edit("goal = [1.6, 0.6, 0]", "goal = [1e30, 0.6, 0]"),
             "goal = ",

@@ -110,6 +110,7 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         document: toml::from_str(src).unwrap_or_default(),
     };
     c.starts_clear(&raw.agents, &scenario)?;
+    c.starts_apart(&raw.agents, &scenario)?;
     Ok(scenario)
 }
 
@@ -319,6 +320,44 @@ impl Checker<'_> {
                         format!(
                             "inside obstacles[{j}] (the agent's body overlaps it by {:.3} m)",
                             -gap
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// No two agents start closer than one agent radius (a centre inside another's body):
+    /// their bodies would be one, with no direction to part in. A lighter contact is allowed: it
+    /// is a collision in the first step, which `escape_contacts` is for. Sorted by x and swept,
+    /// so ten thousand agents take milliseconds.
+    fn starts_apart(&self, files: &[AgentFile], scn: &Scenario) -> Result<(), ScenarioError> {
+        let r = scn.agent_radius;
+        let p: Vec<[f64; 3]> = scn
+            .agents
+            .iter()
+            .map(|a| goal_position(scn, &a.start))
+            .collect();
+        let mut order: Vec<usize> = (0..p.len()).collect();
+        order.sort_by(|&a, &b| p[a][0].total_cmp(&p[b][0]).then(a.cmp(&b)));
+        for (k, &i) in order.iter().enumerate() {
+            for &j in order[k + 1..]
+                .iter()
+                .take_while(|&&j| p[j][0] - p[i][0] < r)
+            {
+                let d = (0..3)
+                    .map(|c| (p[j][c] - p[i][c]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                if d < r {
+                    let (first, second) = (i.min(j), i.max(j));
+                    return Err(self.err(
+                        &format!("agents[{second}].start"),
+                        files[second].start.span(),
+                        format!(
+                            "{d:.3} m from agents[{first}].start, less than agent_radius \
+                             ({r} m): one body inside the other"
                         ),
                     ));
                 }
