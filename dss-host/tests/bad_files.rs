@@ -280,6 +280,12 @@ fn a_value_out_of_range() {
             "agents[0].start",
         ),
         (
+            "rounds.toml",
+            edit("admm_rounds = 10", "admm_rounds = 456"),
+            "admm_rounds = ",
+            "search.admm_rounds",
+        ),
+        (
             "same-start.toml",
             edit("start = [1.6, 0.6, 3.1416]", "start = [-1.6, 0.6, 3.1416]"),
             "start = [-1.6, 0.6, 3.1416]",

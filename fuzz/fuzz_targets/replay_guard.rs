@@ -5,8 +5,12 @@
 //! it and the *set* of seqs admitted in `T` within the window `S - 63 ..= S` (the guard keeps a
 //! bitmap), in a table of at most 4 senders with the documented eviction (the entry whose
 //! newest tick is the oldest, lowest index among ties, if older than the frame's tick) and
-//! floor. Every answer of the guard (admitted, `Replayed`, `Duplicate`, `GuardFull`), its
-//! `newest`, `len` and `evictions` must be the model's.
+//! floor, the jump cap (`MAX_SEQ_JUMP` per tick elapsed) and strangers (`Agent::admit` of an
+//! agent with no neighbours: every sender is a stranger, recorded while there is room, passed
+//! unrecorded when the table is full of this tick's senders; a stranger's entry gives way to a
+//! frame through `ReplayGuard::admit`). Every answer of the guard (admitted, `Replayed`,
+//! `Duplicate`, `SeqJump`, `GuardFull`), its `newest`, `len` and `evictions` must be the
+//! model's.
 //!
 //! The input is a list of records, an op byte then its operands:
 //! `o % 8 < 6`: a frame to the guard: sender `(o >> 3) % 6`, tick offset (`i8`, from the last
@@ -20,7 +24,7 @@
 #![no_main]
 
 use dss_core::msg::Header;
-use dss_core::replay::{ReplayGuard, REPLAY_WINDOW};
+use dss_core::replay::{ReplayGuard, MAX_SEQ_JUMP, REPLAY_WINDOW};
 use dss_core::{Agent, AgentConfig, InboxError, SsConfig, TrackingCost, Unicycle};
 use libfuzzer_sys::fuzz_target;
 use std::collections::BTreeSet;
@@ -34,6 +38,8 @@ struct Entry {
     seq: u32,
     /// Seqs admitted in `tick` within the window below `seq`.
     seen: BTreeSet<u32>,
+    /// Admitted only as a stranger so far.
+    stranger: bool,
 }
 
 #[derive(Default)]
@@ -44,7 +50,7 @@ struct Model {
 }
 
 impl Model {
-    fn admit(&mut self, h: &Header) -> Result<(), InboxError> {
+    fn admit(&mut self, h: &Header, concerns: bool) -> Result<(), InboxError> {
         let (sender, tick, seq) = (h.sender, h.tick, h.seq);
         let replayed = Err(InboxError::Replayed { sender, tick, seq });
         let fresh = Entry {
@@ -52,6 +58,7 @@ impl Model {
             tick,
             seq,
             seen: BTreeSet::from([seq]),
+            stranger: !concerns,
         };
         let Some(e) = self.entries.iter_mut().find(|e| e.sender == sender) else {
             if self.floor.is_some_and(|f| tick <= f) {
@@ -63,7 +70,15 @@ impl Model {
             }
             let oldest_tick = self.entries.iter().map(|e| e.tick).min().unwrap();
             if oldest_tick >= tick {
-                return Err(InboxError::GuardFull { sender });
+                if !concerns {
+                    return Ok(());
+                }
+                let Some(k) = self.entries.iter().position(|e| e.stranger) else {
+                    return Err(InboxError::GuardFull { sender });
+                };
+                self.evictions = self.evictions.wrapping_add(1);
+                self.entries[k] = fresh;
+                return Ok(());
             }
             let k = self
                 .entries
@@ -75,15 +90,39 @@ impl Model {
             self.entries[k] = fresh;
             return Ok(());
         };
+        let result = Self::check(e, tick, seq, fresh);
+        if result.is_ok() {
+            e.stranger &= !concerns;
+        }
+        result
+    }
+
+    /// The rule for a sender in the table.
+    fn check(e: &mut Entry, tick: u32, seq: u32, fresh: Entry) -> Result<(), InboxError> {
+        let (sender, replayed) = (
+            e.sender,
+            Err(InboxError::Replayed {
+                sender: e.sender,
+                tick,
+                seq,
+            }),
+        );
+        let elapsed = u64::from(tick.saturating_sub(e.tick).max(1));
+        let ahead = seq.wrapping_sub(e.seq);
+        if ahead < 1 << 31 && u64::from(ahead) > u64::from(MAX_SEQ_JUMP) * elapsed {
+            return Err(InboxError::SeqJump { sender, seq });
+        }
         if tick > e.tick {
-            *e = fresh;
+            *e = Entry {
+                stranger: e.stranger,
+                ..fresh
+            };
             return Ok(());
         }
         if tick < e.tick {
             return replayed;
         }
         // Serial-number order: `seq` is ahead of `S` if it is less than half the circle ahead.
-        let ahead = seq.wrapping_sub(e.seq);
         if ahead != 0 && ahead < 1 << 31 {
             e.seq = seq;
             e.seen.insert(seq);
@@ -150,11 +189,11 @@ fuzz_target!(|data: &[u8]| {
             } else if tick != agent.tick() {
                 Err(InboxError::Stale { tick })
             } else {
-                model.admit(&header)
+                model.admit(&header, false)
             };
             (got, want)
         } else {
-            (guard.admit(&header), model.admit(&header))
+            (guard.admit(&header), model.admit(&header, true))
         };
         assert_eq!(got, want, "{header:?}");
         assert_eq!(guard.len(), model.entries.len());

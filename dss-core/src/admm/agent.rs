@@ -16,7 +16,7 @@ use crate::cost::TrackingCost;
 use crate::dynamics::Dynamics;
 use crate::error::{ConfigError, InboxError, SolveError};
 use crate::msg::{Header, Message};
-use crate::replay::ReplayGuard;
+use crate::replay::{ReplayGuard, MAX_SEQ_JUMP};
 use crate::scalar::Scalar;
 use crate::ss::{Solver, SsStatus};
 use crate::tick::{Inbox, Participant};
@@ -207,6 +207,17 @@ where
         config: AgentConfig<S, NU>,
     ) -> Result<(), ConfigError> {
         config.validate()?;
+        // A tick's messages (a state, then per round a copy per neighbour and a global) must
+        // fit the replay guard's jump cap, or a receiver that missed a tick of this agent
+        // would refuse it from then on.
+        let max_rounds = (MAX_SEQ_JUMP as usize - 1) / B;
+        if config.rounds > max_rounds {
+            return Err(ConfigError::ExceedsCapacity {
+                field: "rounds",
+                value: config.rounds,
+                capacity: max_rounds,
+            });
+        }
         cost.validate()?;
         self.solver.configure(config.ss)?;
         self.solver.reset(self.dynamics.rest_control());

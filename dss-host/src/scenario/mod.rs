@@ -24,6 +24,11 @@ use std::path::Path;
 
 /// Capacity limits of the simulator (const generics of the agent core).
 pub const MAX_NEIGHBOURS: usize = 8;
+/// ADMM rounds per tick: an agent sends `1 + rounds * (MAX_NEIGHBOURS + 1)` messages a tick
+/// at most, which must stay within the replay guard's jump cap
+/// ([`dss_core::replay::MAX_SEQ_JUMP`]) so that a receiver that missed a whole tick of a sender
+/// still admits its next frame.
+pub const MAX_ROUNDS: usize = (dss_core::replay::MAX_SEQ_JUMP as usize - 1) / (MAX_NEIGHBOURS + 1);
 /// Horizon capacity.
 pub const MAX_HORIZON: usize = 30;
 /// Sample capacity.

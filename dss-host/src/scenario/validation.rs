@@ -9,7 +9,7 @@ use super::schema::{
 };
 use super::{
     goal_position, AgentSpec, Fault, FaultKind, InteractionSpec, ObstacleSpec, PerOptimizer,
-    Scenario, MAX_HORIZON, MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_SAMPLES,
+    Scenario, MAX_HORIZON, MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_ROUNDS, MAX_SAMPLES,
 };
 use crate::config::{Attack, CorruptionMode, GilbertElliott, RadioConfig, MSG_CAPACITY};
 use dss_core::msg::{
@@ -238,7 +238,7 @@ impl Checker<'_> {
         }
         let ss_iterations = self.count("search.ss_iterations", &s.ss_iterations, 1, 10_000)?;
         let admm_rounds = self.per_optimizer("search.admm_rounds", &s.admm_rounds, |k, v| {
-            self.count(k, v, 1, 10_000)
+            self.count(k, v, 1, MAX_ROUNDS as i64)
         })?;
         let rho = self.per_optimizer("search.rho", &s.rho, |k, v| {
             self.number(k, v, 0.0, 1e6, false)
