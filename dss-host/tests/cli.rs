@@ -234,3 +234,26 @@ fn implausible_thread_counts_and_an_empty_fault_campaign_are_refused() {
     }
     assert!(!d.join("out").exists(), "nothing ran");
 }
+
+#[test]
+fn the_demonstration_key_is_warned_about() {
+    let d = dir("demo-key");
+    let out = d.join("out").to_string_lossy().into_owned();
+    let demo = dss(&["run", "--auth", "--ticks", "1", "--out", &out]);
+    assert_eq!(demo.status.code(), Some(0), "{}", text(&demo.stderr));
+    assert!(
+        text(&demo.stderr).contains("public demonstration key"),
+        "{}",
+        text(&demo.stderr)
+    );
+    let key = format!("radio.key={}", "0f".repeat(32));
+    let own = dss(&[
+        "run", "--auth", "--set", &key, "--ticks", "1", "--out", &out,
+    ]);
+    assert_eq!(own.status.code(), Some(0), "{}", text(&own.stderr));
+    assert!(
+        !text(&own.stderr).contains("demonstration"),
+        "{}",
+        text(&own.stderr)
+    );
+}

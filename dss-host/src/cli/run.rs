@@ -96,6 +96,9 @@ impl RunArgs {
         }
         check_mode(&scn, self.mode)?;
         check_writable(&self.out)?;
+        if let Some(warning) = demo_key_warning(&scn) {
+            eprintln!("{warning}");
+        }
         let seeds = self.seeds.clone().map_or_else(|| vec![self.seed], |s| s.0);
         let (mut stdout, mut stderr) = (std::io::stdout(), std::io::stderr());
         let say: &mut dyn Write = if self.jsonl { &mut stderr } else { &mut stdout };
@@ -174,6 +177,16 @@ fn check_mode(scn: &Scenario, mode: Mode) -> Result<(), Failure> {
         )));
     }
     crate::table::unsupported(scn, mode).map_or(Ok(()), |why| Err(Failure::Input(why)))
+}
+
+/// The warning for authenticated frames under the public demonstration key (the default when a
+/// scenario names no `radio.key`): anyone can forge such frames, so it must not leave the
+/// simulator.
+fn demo_key_warning(scn: &Scenario) -> Option<&'static str> {
+    (scn.radio.auth && scn.radio.key == crate::config::DEFAULT_SWARM_KEY).then_some(
+        "warning: radio.auth uses the public demonstration key; set radio.key to a secret \
+         of your own before relying on the MAC",
+    )
 }
 
 #[cfg(test)]
