@@ -320,9 +320,9 @@ pub struct InboxCounters {
     pub rejected_duplicate: u64,
     /// Refused because the replay guard's table was full of senders of this tick.
     pub guard_full: u64,
-    /// Refused for the frame's CRC-32 after reassembly. Over the radio this stays 0: every
-    /// corrupted fragment is refused for its own CRC-16 before reassembly, so nothing corrupted
-    /// is ever delivered.
+    /// Refused for the frame's CRC-32 after reassembly: 0 over the radio for the errors the
+    /// fragments' CRC-16 always detects; a multi-bit error or a burst the CRC-16 missed ends
+    /// here, never delivered.
     pub rejected_crc: u64,
     /// Refused on decoding otherwise (version, parse, numbers; also a frame with a MAC tag at
     /// a receiver that expects none).

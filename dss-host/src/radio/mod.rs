@@ -6,11 +6,14 @@
 //! `range` may hear it. Per frame and receiver, in this order: the sender's per-phase byte budget
 //! (`bandwidth`, excess frames are not sent), loss (iid `loss`, or a Gilbert-Elliott two-state
 //! channel per link), duplication (delivered twice), and for each copy delivered, corruption (one
-//! random bit flipped). Delivered frames wait `latency` exchange phases, may be shuffled per
+//! random bit flipped, `corruption_bits` random bits, or a burst of `corruption_burst` bits).
+//! Delivered frames wait `latency` exchange phases, may be shuffled per
 //! receiver (`reorder`), and are reassembled per receiver, when the receiver is read, into frames
 //! in fixed slots (a slot holds a buffer only while its frame is in flight), where every
 //! fragment's CRC-16 is checked on arrival: each corrupted reception is refused and counted
-//! (`rejected_corrupt == corrupted`, both counted when the frame reaches its receiver). All
+//! (`rejected_corrupt`), every one for the errors the CRC-16 always detects (1 to 3 bits, an odd
+//! number, a burst of up to 16); a multi-bit error it misses meets the frame's CRC-32 after
+//! reassembly (docs/reliability.md). All
 //! randomness comes from one seeded PCG stream drawn in a fixed order, so a run is the same
 //! whatever the thread count.
 //!
@@ -80,10 +83,10 @@ pub struct RadioCounters {
     pub out_of_range: u64,
     /// Extra copies made by duplication.
     pub duplicated: u64,
-    /// Delivered frame receptions with a bit flipped.
+    /// Delivered frame receptions corrupted (bits flipped).
     pub corrupted: u64,
-    /// Delivered frame receptions refused for their CRC-16 (every corrupted one: the test
-    /// suites hold `rejected_corrupt == corrupted`).
+    /// Delivered frame receptions refused for their CRC-16 (every corrupted one when the
+    /// errors are of a kind the CRC-16 always detects).
     pub rejected_corrupt: u64,
     /// Duplicate frame receptions dropped by the reassembler.
     pub duplicate_fragments: u64,
