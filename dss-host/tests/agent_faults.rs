@@ -28,12 +28,7 @@ fn the_others_go_on_around_a_crashed_agent_and_a_rebooted_one_rejoins() {
     let scn = faulty();
     assert_eq!(scn.faults.len(), 2);
     assert_eq!(scn.faults[1].kind, FaultKind::Reboot);
-    let options = RunOptions {
-        mode: Mode::Distributed,
-        optimizer: scn.optimizer,
-        seed: 1,
-        threads: 2,
-    };
+    let options = RunOptions::of(&scn, Mode::Distributed, 1);
     let r = run(&scn, &options, &|_, _| {});
     assert_eq!(
         r.inter_agent_collisions, 0,

@@ -44,12 +44,7 @@ fn a_parked_crowd_does_not_fill_the_guards_of_a_head_on_pair() {
         scn.radio.range.is_infinite(),
         "every agent hears every other"
     );
-    let options = RunOptions {
-        mode: Mode::Distributed,
-        optimizer: scn.optimizer,
-        seed: 1,
-        threads: 2,
-    };
+    let options = RunOptions::of(&scn, Mode::Distributed, 1);
     let r = run(&scn, &options, &|_, _| {});
     let inbox = r.inbox.unwrap();
     assert_eq!(inbox.guard_full, 0, "{inbox:?}");

@@ -20,12 +20,7 @@ fn scenario(name: &str) -> Scenario {
 }
 
 fn options(scn: &Scenario, seed: u64) -> RunOptions {
-    RunOptions {
-        mode: Mode::Distributed,
-        optimizer: scn.optimizer,
-        seed,
-        threads: 2,
-    }
+    RunOptions::of(scn, Mode::Distributed, seed)
 }
 
 fn row<'a>(rows: &'a [FaultRow], name: &str) -> &'a FaultRow {

@@ -264,6 +264,19 @@ pub struct RunOptions {
     pub threads: usize,
 }
 
+impl RunOptions {
+    /// A run of `scenario` in `mode` with its own optimizer, seed `seed`, on 2 threads (a run
+    /// is the same whatever the thread count).
+    pub fn of(scenario: &Scenario, mode: Mode, seed: u64) -> Self {
+        RunOptions {
+            mode,
+            optimizer: scenario.optimizer,
+            seed,
+            threads: 2,
+        }
+    }
+}
+
 /// The position of a state of `system` (its position components; `z = 0` for planar robots).
 pub fn goal_position(scenario: &Scenario, goal: &[f64]) -> [f64; 3] {
     match scenario.system {
