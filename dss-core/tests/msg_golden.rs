@@ -181,25 +181,27 @@ fn golden_fragment_check_is_crc16_ibm_sdlc() {
     assert_eq!(hex(&out[..n]), "0000000000010900fb85313233343536373839");
 }
 
-/// The authenticated frame (feature `auth`): message bytes, the first 16 bytes of
-/// HMAC-SHA256(key, "dss-frame-v1" || message bytes), then the CRC-32 of both. Computed
-/// independently with Python's hmac, hashlib and zlib.
+/// The authenticated frame (feature `auth`): message bytes, the key id (0), the first 16 bytes
+/// of HMAC-SHA256(K, "dss-frame-v2" || message bytes || key id) with the sender's key
+/// K = HMAC-SHA256(secret, "dss-agent-key" || key id || sender as u16 LE), then the CRC-32 of
+/// all before it. Computed independently with Python's hmac, hashlib, struct and zlib.
 #[cfg(feature = "auth")]
 #[test]
 fn golden_authenticated_frame() {
     use dss_core::msg::{
         decode_auth, decode_cobs_auth, encode_auth, encode_cobs_auth, max_encoded_auth_len,
-        max_encoded_cobs_auth_len, DecodeError, SwarmKey, TAG_LEN,
+        max_encoded_cobs_auth_len, DecodeError, SwarmKey, AUTH_LEN, TAG_LEN,
     };
     let key_bytes: [u8; 32] = core::array::from_fn(|i| i as u8);
     let key = SwarmKey::new(&key_bytes);
     let msg = state(false);
     let mut buf = [0u8; max_encoded_auth_len(N)];
     let n = encode_auth(&msg, &key, &mut buf).unwrap();
-    assert_eq!(n, wire_size(&msg) + TAG_LEN);
+    assert_eq!(n, wire_size(&msg) + AUTH_LEN);
+    assert_eq!(AUTH_LEN, 1 + TAG_LEN);
     assert_eq!(
         hex(&buf[..n]),
-        "0103e807024d0000030000803f000020c00000803e7dfdd50b220717cf3428141d0538cda41fb84017"
+        "0103e807024d0000030000803f000020c00000803e00b76b25497679d89d0412a772c30bbf6e30eea7b9"
     );
     assert_eq!(decode_auth::<N>(&buf[..n], &key).unwrap(), msg);
     let wrong = SwarmKey::new(&[0xAA; 32]);
@@ -210,4 +212,13 @@ fn golden_authenticated_frame() {
     let mut cobs = [0u8; max_encoded_cobs_auth_len(N)];
     let c = encode_cobs_auth(&msg, &key, &mut cobs).unwrap();
     assert_eq!(decode_cobs_auth::<N>(&cobs[..c], &key).unwrap(), msg);
+    // Key id 7 of the same secret: another sender key, so another tag.
+    let epoch7 = SwarmKey::with_key_id(&key_bytes, 7);
+    let n = encode_auth(&msg, &epoch7, &mut buf).unwrap();
+    assert_eq!(
+        hex(&buf[..n]),
+        "0103e807024d0000030000803f000020c00000803e070adbf6d73d912c3cacee8ee29fc5ffb1bc187b68"
+    );
+    assert_eq!(decode_auth::<N>(&buf[..n], &epoch7).unwrap(), msg);
+    assert_eq!(decode_auth::<N>(&buf[..n], &key), Err(DecodeError::BadMac));
 }

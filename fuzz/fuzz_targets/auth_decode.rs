@@ -3,7 +3,7 @@
 //!
 //! The input's first byte picks the key (bit 0: the swarm's or another) and the form of the
 //! rest: as it is (bit 1 clear), or sealed (bit 1 set): the rest taken as a message's postcard
-//! bytes, with the swarm key's tag and a valid CRC-32 appended, so that the parse behind the
+//! bytes, with the swarm key's key id, its tag and a valid CRC-32 appended, so that the parse behind the
 //! MAC is reached. Checked besides "never panics":
 //!
 //! - `decode_auth`, `check_auth(..).decode()` and, for a frame that passes the MAC,
@@ -29,9 +29,13 @@ const N: usize = 64;
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 const TAG: usize = 16;
 
+/// `message`, the key's id and the tag of both (zeros where `message` has no header to name a
+/// sender), then the CRC.
 fn seal(message: &[u8], key: &SwarmKey) -> Vec<u8> {
     let mut frame = message.to_vec();
-    frame.extend_from_slice(&key.tag(message));
+    frame.push(key.key_id());
+    let tag = key.tag(&frame).unwrap_or([0; TAG]);
+    frame.extend_from_slice(&tag);
     let crc = CRC.checksum(&frame);
     frame.extend_from_slice(&crc.to_le_bytes());
     frame

@@ -1,38 +1,57 @@
-//! Authenticated frames (feature `auth`): a MAC under a pre-shared swarm key, so that a
-//! transmitter without the key cannot inject messages.
+//! Authenticated frames (feature `auth`): a MAC under a key derived per sender from a pre-shared
+//! swarm secret, so that a transmitter without the secret cannot inject messages.
 //!
 //! # Layout
 //!
 //! ```text
-//! postcard bytes of the message | tag (16 bytes) | CRC-32 of everything before it (4 bytes, LE)
+//! postcard bytes of the message | key id (1 byte) | tag (16 bytes) | CRC-32 of everything before it (4 bytes, LE)
 //! ```
 //!
-//! `tag` is the first [`TAG_LEN`] bytes of HMAC-SHA256 (RFC 2104, FIPS 198-1) under the 32-byte
-//! swarm key of `"dss-frame-v1" || postcard bytes`: it covers the whole message, header
+//! The sender's key is `K = HMAC-SHA256(secret, "dss-agent-key" || key id || sender (u16 LE))`
+//! and `tag` is the first [`TAG_LEN`] bytes of HMAC-SHA256 (RFC 2104, FIPS 198-1) under `K` of
+//! `"dss-frame-v2" || postcard bytes || key id`: it covers the whole message, header
 //! (version, sender, tick, round, seq) included, so a replayed frame cannot be given a fresh
-//! header. The CRC stays outermost, so radio noise is still reported as
-//! [`DecodeError::BadCrc`] and only a frame that arrived intact but fails the MAC is
-//! [`DecodeError::BadMac`] (a foreign transmitter: wrong key, or no MAC at all). The tag is
-//! checked in constant time and before the message is parsed: nothing unauthenticated is ever
-//! parsed. The frame then travels like any other: COBS-stuffed for a UART
-//! ([`encode_cobs_auth`] / [`decode_cobs_auth`], or a [`CobsAccumulator`](super::CobsAccumulator)
-//! and [`decode_auth`]), or fragmented for a radio (fragments carry bytes, whatever they are).
+//! header, and the key id. The receiver reads the sender from the header (the only field read
+//! before the tag is checked: a header that does not parse is [`DecodeError::BadMac`], as it
+//! cannot be authenticated), derives `K` and checks the tag in constant time before the message
+//! is parsed. The CRC stays outermost, so radio noise is still reported as
+//! [`DecodeError::BadCrc`]; a frame that arrived intact but fails the MAC is
+//! [`DecodeError::BadMac`] (a foreign transmitter: wrong secret, no MAC at all, or a frame
+//! sealed under another key id than the receiver's; [`open_auth`] reads the key id a frame
+//! names, which is all a receiver can learn of a frame it cannot verify). The frame then travels like any
+//! other: COBS-stuffed for a UART ([`encode_cobs_auth`] / [`decode_cobs_auth`], or a
+//! [`CobsAccumulator`](super::CobsAccumulator) and [`decode_auth`]), or fragmented for a radio
+//! (fragments carry bytes, whatever they are).
+//!
+//! # What the key id and the per-sender keys buy, and what they do not
+//!
+//! The key id names the epoch of the secret. A swarm rekeys by giving its members a new secret
+//! under a new id; during the switch a receiver holds both [`SwarmKey`]s and tries the one whose
+//! [`SwarmKey::key_id`] the frame names (the id is readable with [`open_auth`]), so no frame is
+//! lost. An agent left out of the new epoch (a lost or captured robot) can no longer speak: that
+//! is revocation, by epoch. The per-sender keys make a tag valid for one sender only, so a key
+//! table provisioned per robot (a ground station that verifies everyone, or a deployment that
+//! hands each robot only the keys of its own links) needs no code change. They do **not** stop an
+//! insider: every robot that verifies every other holds the secret and can derive any sender's
+//! key, so it can speak for any id until the next epoch. The receiver-side checks (the
+//! [`ReplayGuard`](crate::ReplayGuard)'s jump cap, the plausibility checks on states and copies,
+//! the robust global) bound what such an insider can do; docs/reliability.md measures it.
 //!
 //! A MAC does not stop replays of genuine frames: a [`ReplayGuard`](crate::ReplayGuard) does,
 //! and the MAC is what makes the guard's sequence numbers trustworthy. Nor does it stop a
 //! transmitter from jamming, or from sending fragments that claim a genuine sender and message
 //! id (which can make that one message fail its CRC or MAC after reassembly: a loss, never an
-//! injection). The key is symmetric and shared by the whole swarm: any member can speak for any
-//! other; per-agent keys would need a key per link.
+//! injection).
 //!
-//! Cost per message: 16 bytes on the wire, and two SHA-256 compressions per 64 bytes of message
-//! plus two (the key's inner and outer pads are hashed once, in [`SwarmKey::new`]).
+//! Cost per message: 17 bytes on the wire; four SHA-256 compressions to derive the sender's key
+//! (the secret's pads are hashed once, in [`SwarmKey::new`]), and two per 64 bytes of message
+//! plus one.
 
 use super::cobs::{CobsBytes, CobsFlavor, CobsWriter};
 use super::codec::{
     check_encodable, map_ser, parse, strip_crc, CheckedFrame, Front, CRC32, CRC_LEN,
 };
-use super::{max_cobs_len, max_encoded_len, DecodeError, EncodeError, Message};
+use super::{max_cobs_len, max_encoded_len, DecodeError, EncodeError, Header, Message};
 use core::fmt;
 use hmac::{Hmac, KeyInit, Mac};
 use postcard::ser_flavors::{crc::CrcModifier, Flavor, Slice};
@@ -42,54 +61,108 @@ use sha2::Sha256;
 /// Bytes of the tag (the left half of HMAC-SHA256, as RFC 2104 section 5 recommends at least).
 pub const TAG_LEN: usize = 16;
 
-/// Bytes of the pre-shared swarm key.
+/// Bytes of the key id.
+pub const KEY_ID_LEN: usize = 1;
+
+/// Bytes an authenticated frame adds to a plain one: the key id and the tag.
+pub const AUTH_LEN: usize = KEY_ID_LEN + TAG_LEN;
+
+/// Bytes of the pre-shared swarm secret.
 pub const KEY_LEN: usize = 32;
 
-/// Domain separation: the key authenticates dss frames of this layout only.
-const DOMAIN: &[u8] = b"dss-frame-v1";
+/// Domain separation of the per-sender key derivation.
+const AGENT_KEY_DOMAIN: &[u8] = b"dss-agent-key";
 
-/// The shortest authenticated frame: the shortest message, the tag and the CRC.
-const MIN_AUTH_FRAME_LEN: usize = super::codec::min_frame_len() + TAG_LEN;
+/// Domain separation: a sender's key authenticates dss frames of this layout only.
+const FRAME_DOMAIN: &[u8] = b"dss-frame-v2";
 
-/// A pre-shared swarm key, ready to authenticate frames (its HMAC pads already hashed).
+/// The largest postcard header (a u8 and varints of at most 3 + 5 + 3 + 5 bytes).
+const MAX_HEADER_LEN: usize = 17;
+
+/// The shortest authenticated frame: the shortest message, the key id, the tag and the CRC.
+const MIN_AUTH_FRAME_LEN: usize = super::codec::min_frame_len() + AUTH_LEN;
+
+/// A pre-shared swarm secret of one key id (epoch), ready to derive the senders' keys (its
+/// HMAC pads already hashed).
 ///
-/// About 230 bytes. `Debug` does not print the key.
+/// About 230 bytes. `Debug` prints the key id, never the secret.
 #[derive(Clone)]
 pub struct SwarmKey {
-    mac: Hmac<Sha256>,
+    secret: Hmac<Sha256>,
+    key_id: u8,
 }
 
 impl fmt::Debug for SwarmKey {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str("SwarmKey(..)")
+        write!(f, "SwarmKey(id {}, ..)", self.key_id)
     }
 }
 
+/// An HMAC-SHA256 keyed with a key of at most one block. HMAC pads a key shorter than the
+/// hash's 64-byte block with zeros (RFC 2104), so the padded block is the same key, and the
+/// infallible constructor takes it.
+fn keyed(key: &[u8; KEY_LEN]) -> Hmac<Sha256> {
+    let mut block = [0u8; 64];
+    block[..KEY_LEN].copy_from_slice(key);
+    <Hmac<Sha256> as KeyInit>::new(&block.into())
+}
+
 impl SwarmKey {
-    /// The key of a swarm.
-    pub fn new(key: &[u8; KEY_LEN]) -> Self {
-        // HMAC pads a key shorter than the hash's 64-byte block with zeros (RFC 2104), so the
-        // padded block is the same key, and the infallible constructor takes it.
-        let mut block = [0u8; 64];
-        block[..KEY_LEN].copy_from_slice(key);
-        let mut mac = <Hmac<Sha256> as KeyInit>::new(&block.into());
-        mac.update(DOMAIN);
-        SwarmKey { mac }
+    /// The secret of a swarm, as key id 0.
+    pub fn new(secret: &[u8; KEY_LEN]) -> Self {
+        Self::with_key_id(secret, 0)
     }
 
-    /// The tag of `message` (postcard bytes).
-    pub fn tag(&self, message: &[u8]) -> [u8; TAG_LEN] {
-        let mut mac = self.mac.clone();
-        mac.update(message);
-        finish(mac)
+    /// The secret of a swarm under key id `key_id` (its epoch: see the [module](self)).
+    pub fn with_key_id(secret: &[u8; KEY_LEN], key_id: u8) -> Self {
+        SwarmKey {
+            secret: keyed(secret),
+            key_id,
+        }
     }
 
-    /// Whether `tag` is the tag of `message`, compared in constant time.
-    pub fn verify(&self, message: &[u8], tag: &[u8]) -> bool {
-        let mut mac = self.mac.clone();
-        mac.update(message);
+    /// The key id frames sealed under this key carry.
+    pub const fn key_id(&self) -> u8 {
+        self.key_id
+    }
+
+    /// The MAC of `sender`'s frames, its domain already fed.
+    fn sender_mac(&self, sender: u16) -> Hmac<Sha256> {
+        let mut derive = self.secret.clone();
+        derive.update(AGENT_KEY_DOMAIN);
+        derive.update(&[self.key_id]);
+        derive.update(&sender.to_le_bytes());
+        let key: [u8; KEY_LEN] = derive.finalize().into_bytes().into();
+        let mut mac = keyed(&key);
+        mac.update(FRAME_DOMAIN);
+        mac
+    }
+
+    /// The tag of `covered` (postcard bytes of a message followed by the key id) under the key
+    /// of the sender its header names; `None` when no header can be read.
+    pub fn tag(&self, covered: &[u8]) -> Option<[u8; TAG_LEN]> {
+        let mut mac = self.sender_mac(sender_of(covered)?);
+        mac.update(covered);
+        Some(finish(mac))
+    }
+
+    /// Whether `tag` is the tag of `covered` (see [`SwarmKey::tag`]), compared in constant
+    /// time.
+    pub fn verify(&self, covered: &[u8], tag: &[u8]) -> bool {
+        let Some(sender) = sender_of(covered) else {
+            return false;
+        };
+        let mut mac = self.sender_mac(sender);
+        mac.update(covered);
         tag.len() == TAG_LEN && mac.verify_truncated_left(tag).is_ok()
     }
+}
+
+/// The sender a message's header names, read without checking anything else.
+fn sender_of(message: &[u8]) -> Option<u16> {
+    postcard::take_from_bytes::<Header>(message)
+        .ok()
+        .map(|(h, _)| h.sender)
 }
 
 fn finish(mac: Hmac<Sha256>) -> [u8; TAG_LEN] {
@@ -101,7 +174,7 @@ fn finish(mac: Hmac<Sha256>) -> [u8; TAG_LEN] {
 
 /// An upper bound of [`encode_auth`]'s output for any `Message<n>`.
 pub const fn max_encoded_auth_len(n: usize) -> usize {
-    max_encoded_len(n) + TAG_LEN
+    max_encoded_len(n) + AUTH_LEN
 }
 
 /// An upper bound of [`encode_cobs_auth`]'s output (COBS overhead and the delimiter included)
@@ -112,14 +185,25 @@ pub const fn max_encoded_cobs_auth_len(n: usize) -> usize {
 
 /// The authenticated frame length of `msg` ([`encode_auth`]'s output).
 pub fn wire_size_auth<const N: usize>(msg: &Message<N>) -> usize {
-    super::wire_size(msg) + TAG_LEN
+    super::wire_size(msg) + AUTH_LEN
 }
 
-/// A postcard output flavor that feeds every byte to the MAC and appends the tag at the end,
-/// before the inner flavor (the CRC) finishes.
+/// A postcard output flavor that feeds every byte to the MAC and, when the message is done,
+/// appends the key id (to the MAC too) and the tag, before the inner flavor (the CRC) finishes.
 struct MacFlavor<F> {
     inner: F,
     mac: Hmac<Sha256>,
+    key_id: u8,
+}
+
+impl<F: Flavor> MacFlavor<F> {
+    fn new<const N: usize>(inner: F, key: &SwarmKey, msg: &Message<N>) -> Self {
+        MacFlavor {
+            inner,
+            mac: key.sender_mac(msg.header.sender),
+            key_id: key.key_id,
+        }
+    }
 }
 
 impl<F: Flavor> Flavor for MacFlavor<F> {
@@ -136,32 +220,31 @@ impl<F: Flavor> Flavor for MacFlavor<F> {
     }
 
     fn finalize(mut self) -> postcard::Result<Self::Output> {
+        self.try_push(self.key_id)?;
         let tag = finish(self.mac);
         self.inner.try_extend(&tag)?;
         self.inner.finalize()
     }
 }
 
-/// Encodes `msg` into `buf` as an authenticated frame (see the [module](self) for the
-/// layout); returns its length. A buffer of [`max_encoded_auth_len`]`(N)` bytes always
-/// suffices. Refuses what [`encode`](super::encode) refuses.
+/// Encodes `msg` into `buf` as an authenticated frame under the key of `msg`'s sender (see the
+/// [module](self) for the layout); returns its length. A buffer of
+/// [`max_encoded_auth_len`]`(N)` bytes always suffices. Refuses what
+/// [`encode`](super::encode) refuses.
 pub fn encode_auth<const N: usize>(
     msg: &Message<N>,
     key: &SwarmKey,
     buf: &mut [u8],
 ) -> Result<usize, EncodeError> {
     check_encodable(msg)?;
-    let flavor = MacFlavor {
-        inner: CrcModifier::new(Slice::new(buf), CRC32.digest()),
-        mac: key.mac.clone(),
-    };
+    let flavor = MacFlavor::new(CrcModifier::new(Slice::new(buf), CRC32.digest()), key, msg);
     postcard::serialize_with_flavor::<Message<N>, _, &mut [u8]>(msg, flavor)
         .map(|out| out.len())
         .map_err(map_ser)
 }
 
 /// Decodes an authenticated frame: checks the length, the CRC ([`DecodeError::BadCrc`]), the
-/// tag ([`DecodeError::BadMac`]), then parses and validates the message as
+/// key id and the tag under the header's sender's key ([`DecodeError::BadMac`]), then parses and validates the message as
 /// [`decode`](super::decode) does.
 pub fn decode_auth<const N: usize>(
     bytes: &[u8],
@@ -170,24 +253,28 @@ pub fn decode_auth<const N: usize>(
     check_auth(bytes, key)?.decode()
 }
 
-/// The checks of [`decode_auth`] without the parse: length, CRC, then the tag. The
+/// The checks of [`decode_auth`] without the parse: length, CRC, key id, then the tag. The
 /// [`CheckedFrame`] reads its front or its whole message, as a frame from
 /// [`CheckedFrame::check`] does.
 pub fn check_auth<'a>(bytes: &'a [u8], key: &SwarmKey) -> Result<CheckedFrame<'a>, DecodeError> {
     let open = open_auth(bytes)?;
-    if !key.verify(open.message, open.tag) {
+    if open.key_id != key.key_id || !key.verify(open.covered, open.tag) {
         return Err(DecodeError::BadMac);
     }
     Ok(CheckedFrame::checked(open.message))
 }
 
 /// An authenticated frame split into its parts, its CRC checked but its tag **not**: what any
-/// listener can read off the air without the key (see [`open_auth`]).
+/// listener can read off the air without the secret (see [`open_auth`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct OpenAuthFrame<'a> {
     /// The postcard bytes of the message, header first.
     pub message: &'a [u8],
-    /// The tag the sender claims for `message`.
+    /// The key id the frame was sealed under.
+    pub key_id: u8,
+    /// The bytes the tag covers: `message` and the key id.
+    pub covered: &'a [u8],
+    /// The tag the sender claims for `covered`.
     pub tag: &'a [u8; TAG_LEN],
 }
 
@@ -206,17 +293,24 @@ impl OpenAuthFrame<'_> {
 }
 
 /// Splits an authenticated frame (see the [module](self) for the layout) into its message
-/// bytes and tag after checking its length and CRC: [`DecodeError::Truncated`] or
+/// bytes, key id and tag after checking its length and CRC: [`DecodeError::Truncated`] or
 /// [`DecodeError::BadCrc`] as [`decode_auth`] reports them, and [`DecodeError::BadMac`] for an
-/// intact frame too short to hold a tag (a frame without a MAC). The tag is not verified.
+/// intact frame too short to hold a key id and a tag (a frame without a MAC). The tag is not
+/// verified.
 pub fn open_auth(bytes: &[u8]) -> Result<OpenAuthFrame<'_>, DecodeError> {
     let sealed = strip_crc(bytes)?;
     if bytes.len() < MIN_AUTH_FRAME_LEN {
         return Err(DecodeError::BadMac);
     }
-    let (message, tag) = sealed.split_at(sealed.len() - TAG_LEN);
+    let (covered, tag) = sealed.split_at(sealed.len() - TAG_LEN);
+    let (message, key_id) = covered.split_at(covered.len() - KEY_ID_LEN);
     let tag = tag.try_into().map_err(|_| DecodeError::Truncated)?;
-    Ok(OpenAuthFrame { message, tag })
+    Ok(OpenAuthFrame {
+        message,
+        key_id: key_id[0],
+        covered,
+        tag,
+    })
 }
 
 /// Encodes `msg` as COBS(authenticated frame) followed by one `0x00` delimiter; returns the
@@ -227,16 +321,17 @@ pub fn encode_cobs_auth<const N: usize>(
     buf: &mut [u8],
 ) -> Result<usize, EncodeError> {
     check_encodable(msg)?;
-    let flavor = MacFlavor {
-        inner: CrcModifier::new(CobsWriter::new(buf), CRC32.digest()),
-        mac: key.mac.clone(),
-    };
+    let flavor = MacFlavor::new(
+        CrcModifier::new(CobsWriter::new(buf), CRC32.digest()),
+        key,
+        msg,
+    );
     postcard::serialize_with_flavor::<Message<N>, _, usize>(msg, flavor).map_err(map_ser)
 }
 
 /// Decodes a COBS frame written by [`encode_cobs_auth`], with or without its trailing `0x00`,
-/// without a buffer (the frame is un-stuffed twice on the fly): the COBS rules, length, CRC,
-/// tag, then the parse, as [`decode_auth`].
+/// without a buffer (the frame is un-stuffed three times on the fly): the COBS rules, length,
+/// CRC, key id, tag, then the parse, as [`decode_auth`].
 pub fn decode_cobs_auth<const N: usize>(
     frame: &[u8],
     key: &SwarmKey,
@@ -245,54 +340,29 @@ pub fn decode_cobs_auth<const N: usize>(
         Some((0, rest)) => rest,
         _ => frame,
     };
-    // Pass 1: the last TAG_LEN + CRC_LEN bytes are held back; the rest goes to both the CRC
-    // and the MAC, the tag to the CRC only.
-    const HOLD: usize = TAG_LEN + CRC_LEN;
-    let mut digest = CRC32.digest();
-    let mut mac = key.mac.clone();
-    let mut tail = [0u8; HOLD];
-    let mut len = 0usize;
-    for b in CobsBytes::new(frame) {
-        let b = b?;
-        if len >= HOLD {
-            digest.update(&tail[..1]);
-            mac.update(&tail[..1]);
-        }
-        tail.copy_within(1.., 0);
-        tail[HOLD - 1] = b;
-        len += 1;
-    }
-    if len < super::codec::min_frame_len() {
-        return Err(DecodeError::Truncated);
-    }
-    if len < HOLD {
-        // Too short for a tag; the CRC of the `len - CRC_LEN` bytes held back decides.
-        let mut d = CRC32.digest();
-        d.update(&tail[HOLD - len..HOLD - CRC_LEN]);
-        let mut crc = [0u8; CRC_LEN];
-        crc.copy_from_slice(&tail[HOLD - CRC_LEN..]);
-        return Err(if d.finalize() == u32::from_le_bytes(crc) {
-            DecodeError::BadMac
-        } else {
-            DecodeError::BadCrc
-        });
-    }
-    digest.update(&tail[..TAG_LEN]);
-    let mut crc = [0u8; CRC_LEN];
-    crc.copy_from_slice(&tail[TAG_LEN..]);
-    if digest.finalize() != u32::from_le_bytes(crc) {
-        return Err(DecodeError::BadCrc);
-    }
-    if len < MIN_AUTH_FRAME_LEN {
+    let pass = cobs_crc_pass(frame)?;
+    if pass.len < MIN_AUTH_FRAME_LEN {
         return Err(DecodeError::BadMac);
     }
-    if mac.verify_truncated_left(&tail[..TAG_LEN]).is_err() {
+    if pass.tail[0] != key.key_id {
         return Err(DecodeError::BadMac);
     }
-    // Pass 2: parse the message bytes (authenticated now).
+    let message_len = pass.len - HOLD;
+    let sender = sender_of(&pass.head[..message_len.min(MAX_HEADER_LEN)]);
+    let mut mac = key.sender_mac(sender.ok_or(DecodeError::BadMac)?);
+    for b in CobsBytes::new(frame).take(message_len + KEY_ID_LEN) {
+        mac.update(&[b?]);
+    }
+    if mac
+        .verify_truncated_left(&pass.tail[KEY_ID_LEN..AUTH_LEN])
+        .is_err()
+    {
+        return Err(DecodeError::BadMac);
+    }
+    // The message bytes are authenticated now: parse them.
     let mut first = CobsBytes::new(frame);
     super::codec::check_version(first.next().and_then(Result::ok))?;
-    let flavor = CobsFlavor::new(CobsBytes::new(frame), len - HOLD);
+    let flavor = CobsFlavor::new(CobsBytes::new(frame), message_len);
     let mut de = postcard::Deserializer::from_flavor(flavor);
     let msg = Message::<N>::deserialize(&mut de).map_err(|_| DecodeError::Malformed)?;
     if de.finalize().map_err(|_| DecodeError::Malformed)? != 0 {
@@ -300,6 +370,64 @@ pub fn decode_cobs_auth<const N: usize>(
     }
     msg.validate()?;
     Ok(msg)
+}
+
+/// Bytes [`cobs_crc_pass`] holds back at the end of a frame: key id, tag and CRC.
+const HOLD: usize = AUTH_LEN + CRC_LEN;
+
+/// What the first pass over a COBS frame keeps: its un-stuffed length, its first bytes (the
+/// header) and its last [`HOLD`] bytes.
+struct CobsPass {
+    len: usize,
+    head: [u8; MAX_HEADER_LEN],
+    tail: [u8; HOLD],
+}
+
+/// The first pass of [`decode_cobs_auth`]: un-stuffs `frame`, checks its length and its CRC
+/// ([`DecodeError::Truncated`], [`DecodeError::BadCrc`]; an intact frame too short for a tag is
+/// [`DecodeError::BadMac`]) and keeps its head and tail.
+fn cobs_crc_pass(frame: &[u8]) -> Result<CobsPass, DecodeError> {
+    let mut digest = CRC32.digest();
+    let mut pass = CobsPass {
+        len: 0,
+        head: [0; MAX_HEADER_LEN],
+        tail: [0; HOLD],
+    };
+    for b in CobsBytes::new(frame) {
+        let b = b?;
+        if pass.len < MAX_HEADER_LEN {
+            pass.head[pass.len] = b;
+        }
+        if pass.len >= HOLD {
+            digest.update(&pass.tail[..1]);
+        }
+        pass.tail.copy_within(1.., 0);
+        pass.tail[HOLD - 1] = b;
+        pass.len += 1;
+    }
+    let len = pass.len;
+    if len < super::codec::min_frame_len() {
+        return Err(DecodeError::Truncated);
+    }
+    if len < HOLD {
+        // Too short for a tag; the CRC of the `len - CRC_LEN` bytes held back decides.
+        let mut d = CRC32.digest();
+        d.update(&pass.tail[HOLD - len..HOLD - CRC_LEN]);
+        let mut crc = [0u8; CRC_LEN];
+        crc.copy_from_slice(&pass.tail[HOLD - CRC_LEN..]);
+        return Err(if d.finalize() == u32::from_le_bytes(crc) {
+            DecodeError::BadMac
+        } else {
+            DecodeError::BadCrc
+        });
+    }
+    digest.update(&pass.tail[..AUTH_LEN]);
+    let mut crc = [0u8; CRC_LEN];
+    crc.copy_from_slice(&pass.tail[AUTH_LEN..]);
+    if digest.finalize() != u32::from_le_bytes(crc) {
+        return Err(DecodeError::BadCrc);
+    }
+    Ok(pass)
 }
 
 #[cfg(test)]
@@ -352,6 +480,55 @@ mod tests {
             decode_auth::<8>(&forged[..n], &key),
             Err(DecodeError::BadMac)
         );
+    }
+
+    #[test]
+    fn key_id_and_sender_are_bound_to_the_tag() {
+        let secret = [7; KEY_LEN];
+        let key = SwarmKey::with_key_id(&secret, 4);
+        let mut buf = [0u8; max_encoded_auth_len(8)];
+        let n = encode_auth(&msg(), &key, &mut buf).unwrap();
+        let open = open_auth(&buf[..n]).unwrap();
+        assert_eq!(open.key_id, 4);
+        assert_eq!(open.covered.len(), open.message.len() + KEY_ID_LEN);
+        assert_eq!(decode_auth::<8>(&buf[..n], &key), Ok(msg()));
+        // The same secret under another epoch: refused; the frame names its key id.
+        let epoch5 = SwarmKey::with_key_id(&secret, 5);
+        assert_eq!(
+            decode_auth::<8>(&buf[..n], &epoch5),
+            Err(DecodeError::BadMac)
+        );
+        let mut cobs = [0u8; max_encoded_cobs_auth_len(8)];
+        let c = encode_cobs_auth(&msg(), &key, &mut cobs).unwrap();
+        assert_eq!(decode_cobs_auth::<8>(&cobs[..c], &key), Ok(msg()));
+        assert_eq!(
+            decode_cobs_auth::<8>(&cobs[..c], &epoch5),
+            Err(DecodeError::BadMac)
+        );
+        // A key id rewritten (CRC fixed up) is refused by the MAC under the epoch it names.
+        let mut relabelled = buf;
+        relabelled[open.message.len()] = 5;
+        let crc = CRC32.checksum(&relabelled[..n - CRC_LEN]);
+        relabelled[n - CRC_LEN..n].copy_from_slice(&crc.to_le_bytes());
+        assert_eq!(
+            decode_auth::<8>(&relabelled[..n], &epoch5),
+            Err(DecodeError::BadMac)
+        );
+        // Each sender has its own key: the same bytes but for the sender get another tag.
+        let mut other = msg();
+        other.header.sender = 4;
+        let mut b2 = [0u8; max_encoded_auth_len(8)];
+        let m = encode_auth(&other, &key, &mut b2).unwrap();
+        assert_eq!(m, n);
+        assert_ne!(
+            buf[n - CRC_LEN - TAG_LEN..n - CRC_LEN],
+            b2[m - CRC_LEN - TAG_LEN..m - CRC_LEN]
+        );
+        assert_eq!(key.tag(open.covered).as_ref(), Some(open.tag));
+        assert!(key.verify(open.covered, open.tag));
+        // A header that does not parse cannot be authenticated.
+        assert_eq!(key.tag(&[1, 0xFF, 0xFF, 0xFF, 0xFF]), None);
+        assert!(!key.verify(&[1, 0xFF, 0xFF, 0xFF, 0xFF], open.tag));
     }
 
     #[test]

@@ -17,9 +17,9 @@
 //!    [`fragment`](mod@fragment)), for radios.
 //!
 //! With the feature `auth`, `encode_auth` / `decode_auth` (and their COBS forms) write and check
-//! *authenticated frames* instead: the message, a 16-byte HMAC-SHA256 tag under a pre-shared
-//! `SwarmKey`, then the CRC-32 (see the `auth` module); `open_auth` splits one into its message
-//! and tag without the key. They go through COBS and fragments unchanged. A receiver drops
+//! *authenticated frames* instead: the message, a key id, a 16-byte HMAC-SHA256 tag under the
+//! sender's key (derived from a pre-shared `SwarmKey` secret), then the CRC-32 (see the `auth`
+//! module); `open_auth` splits one into its message, key id and tag without the key. They go through COBS and fragments unchanged. A receiver drops
 //! replayed and duplicate frames with a [`ReplayGuard`](crate::ReplayGuard).
 //!
 //! # Wire format of a message (version 1)
@@ -83,8 +83,8 @@ pub use self::cobs::{
 #[cfg(feature = "auth")]
 pub use auth::{
     check_auth, decode_auth, decode_cobs_auth, encode_auth, encode_cobs_auth, max_encoded_auth_len,
-    max_encoded_cobs_auth_len, open_auth, wire_size_auth, OpenAuthFrame, SwarmKey, KEY_LEN,
-    TAG_LEN,
+    max_encoded_cobs_auth_len, open_auth, wire_size_auth, OpenAuthFrame, SwarmKey, AUTH_LEN,
+    KEY_ID_LEN, KEY_LEN, TAG_LEN,
 };
 pub use codec::{
     decode, encode, max_encoded_cobs_len, max_encoded_len, wire_size, CheckedFrame, Front, CRC_LEN,

@@ -13,8 +13,8 @@ use super::{
 };
 use crate::config::{Attack, CorruptionMode, GilbertElliott, RadioConfig, MSG_CAPACITY};
 use dss_core::msg::{
-    encode, fragment_count, max_encoded_len, Body, Header, Message, Values, FRAGMENT_HEADER_LEN,
-    MAX_FRAGMENTS, TAG_LEN,
+    encode, fragment_count, max_encoded_len, Body, Header, Message, Values, AUTH_LEN,
+    FRAGMENT_HEADER_LEN, MAX_FRAGMENTS,
 };
 use std::ops::Range;
 use toml::Spanned;
@@ -658,5 +658,5 @@ fn largest_frame(nx: usize, nu: usize, horizon: usize, auth: bool) -> usize {
     };
     let mut buf = vec![0u8; max_encoded_len(MSG_CAPACITY)];
     let plain = encode(&msg, &mut buf).unwrap_or(buf.len());
-    plain + if auth { TAG_LEN } else { 0 }
+    plain + if auth { AUTH_LEN } else { 0 }
 }
