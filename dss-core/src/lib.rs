@@ -62,6 +62,7 @@ pub mod scalar;
 mod select;
 pub mod shape;
 pub mod ss;
+pub mod sync;
 pub mod tick;
 pub mod wire;
 
@@ -79,5 +80,6 @@ pub use replay::ReplayGuard;
 pub use scalar::Scalar;
 pub use shape::{Shape, ShapeKind, ShapeParams};
 pub use ss::{LaneScores, Rollout, Solver, SsConfig, SsStatus, Workspace, LANES};
+pub use sync::{SyncEvent, TickSync};
 pub use tick::{Inbox, Link, Participant, Phase, TickDriver, TickError, TickReport};
 pub use wire::{Encoding, OutboxError};

@@ -26,7 +26,8 @@ use crate::scenario::RunOptions;
 use crate::scenario::{goal_position, Fault, InteractionSpec, ObstacleSpec, Scenario};
 use crate::series::{AgentTick, Series};
 use dss_core::cost::agents_meet;
-use dss_core::{Obstacle, SolveError, SsStatus};
+use dss_core::msg::DecodeError;
+use dss_core::{InboxError, Obstacle, SolveError, SsStatus};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -64,6 +65,20 @@ pub struct AgentOutcome {
     /// Copies of it that its core dropped because its table of holders was full, over the run
     /// and every reboot (distributed thread swarm only).
     pub dropped_copies: Option<u32>,
+    /// How the others heard it (distributed thread swarm only).
+    pub heard: Option<HeardBy>,
+}
+
+/// How the other agents heard one agent over a run (distributed thread swarm).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct HeardBy {
+    /// Its messages that another agent's inbox accepted.
+    pub accepted_by_others: u64,
+    /// The last tick in which another agent accepted a message of it; `None`: never.
+    pub last_accepted_tick: Option<u32>,
+    /// The ticks at which it rejoined the swarm after a reboot: the first tick it ran once its
+    /// clock had adopted the swarm's tick (`dss_core::TickSync`).
+    pub rejoined_at: Vec<u32>,
 }
 
 /// An inter-agent collision event: contact began in the step from `tick` to `tick + 1`.
@@ -330,6 +345,11 @@ pub struct InboxCounters {
     /// Refused by the agent's inbox (its own id, e.g. a replay of its own message; wrong
     /// length; non-finite).
     pub rejected_inbox: u64,
+    /// Read by a rebooted agent for its tick only, while its clock was not yet synced (it
+    /// runs no tick then: `dss_core::TickSync`).
+    pub listened: u64,
+    /// Delivered to an agent that was down (crashed, or rebooting): heard by nobody.
+    pub while_down: u64,
 }
 
 impl InboxCounters {
@@ -344,6 +364,29 @@ impl InboxCounters {
             + self.rejected_inbox
     }
 
+    /// Counts what an agent's inbox (or its replay guard) did with a message that decoded.
+    pub fn taken(&mut self, taken: Result<(), InboxError>) {
+        match taken {
+            Ok(()) => self.accepted += 1,
+            Err(InboxError::NotForMe { .. }) => self.not_for_me += 1,
+            // A late message from an earlier tick is normal with latency.
+            Err(InboxError::Stale { .. }) => self.stale += 1,
+            Err(InboxError::Replayed { .. }) => self.rejected_replay += 1,
+            Err(InboxError::Duplicate { .. }) => self.rejected_duplicate += 1,
+            Err(InboxError::GuardFull { .. }) => self.guard_full += 1,
+            Err(_) => self.rejected_inbox += 1,
+        }
+    }
+
+    /// Counts a frame refused on its checks or its decoding.
+    pub fn refused(&mut self, e: DecodeError) {
+        match e {
+            DecodeError::BadMac => self.rejected_auth += 1,
+            DecodeError::BadCrc => self.rejected_crc += 1,
+            _ => self.rejected_malformed += 1,
+        }
+    }
+
     /// Adds `other` to these counts.
     pub fn add(&mut self, other: &InboxCounters) {
         self.accepted += other.accepted;
@@ -356,6 +399,8 @@ impl InboxCounters {
         self.rejected_crc += other.rejected_crc;
         self.rejected_malformed += other.rejected_malformed;
         self.rejected_inbox += other.rejected_inbox;
+        self.listened += other.listened;
+        self.while_down += other.while_down;
     }
 }
 
@@ -580,6 +625,7 @@ impl Metrics {
                 collisions_with_obstacles: std::mem::take(&mut self.obstacle_events[a]),
                 ss: None,
                 dropped_copies: None,
+                heard: None,
             });
         }
         per_agent

@@ -14,9 +14,15 @@
 //! a rebooting one comes back after `down_ticks` with a fresh core (as after power-on) and
 //! rejoins. Its neighbours see it fall silent and keep clear of its last heard position
 //! (`dss_core::AgentConfig::silent_hold`).
+//!
+//! Every agent keeps its own tick clock ([`TickSync`]), fed with the header of every frame that
+//! passed its checks. The swarm starts synced at tick 0; a rebooted agent's clock starts over,
+//! unsynced, as a real robot's does: it listens for a tick ([`InboxCounters::listened`]), adopts
+//! the tick a quorum of [`SYNC_QUORUM`] distinct senders was heard at, and runs again from the
+//! next one ([`HeardBy::rejoined_at`]).
 
 pub use crate::config::MSG_CAPACITY;
-use crate::metrics::{InboxCounters, Metrics, RunResult, SsCounters};
+use crate::metrics::{HeardBy, InboxCounters, Metrics, RunResult, SsCounters};
 use crate::radio::{check_frame, Delivered, Radio, RadioCounters, Transport};
 pub use crate::scenario::RunOptions;
 use crate::scenario::{
@@ -24,13 +30,15 @@ use crate::scenario::{
     MAX_SAMPLES,
 };
 use crate::series::{AgentTick, Plan, RoundResidual, TickSs};
-use dss_core::msg::{encode, encode_auth, max_encoded_auth_len, DecodeError, Message, SwarmKey};
+use dss_core::msg::{encode, encode_auth, max_encoded_auth_len, Header, Message, SwarmKey};
 use dss_core::{
     Agent, AgentConfig, ControlBounds, Dubins, Dynamics, Encoding, Inbox, InboxError, Interaction,
     JointMpc, Link, NoiseKey, Obstacle, Phase, Quadcopter, ReplayGuard, Scalar, Selection, Shape,
-    ShapeParams, SsConfig, TickDriver, TickReport, TrackingCost, Trajectory, Unicycle,
+    ShapeParams, SsConfig, SyncEvent, TickDriver, TickReport, TickSync, TrackingCost, Trajectory,
+    Unicycle,
 };
 use rayon::prelude::*;
+use std::collections::HashMap;
 use std::convert::Infallible;
 use std::time::Instant;
 
@@ -43,6 +51,18 @@ const FRAME: usize = max_encoded_auth_len(MSG_CAPACITY);
 /// Senders each agent's replay guard holds: at least every agent it can hear in one tick
 /// (more, and the excess are refused as `GuardFull` until the next tick).
 pub const GUARD_SENDERS: usize = 128;
+/// Distinct senders a rebooted agent must hear at (or after) a tick before its clock adopts it:
+/// two, so that a single sender (a replayed old frame passes the MAC) cannot set it; one in a
+/// swarm of two.
+pub const SYNC_QUORUM: u8 = 2;
+/// Ticks a rebooted agent listens for a quorum before it starts on its own (a robot out of
+/// everyone's range still drives; it catches up when it meets a quorum).
+pub const SYNC_PATIENCE: u32 = 20;
+/// Senders an agent's clock counts per tick (more than the quorum needs).
+const SYNC_SENDERS: usize = 8;
+
+/// An agent's tick clock.
+type Clock = TickSync<SYNC_SENDERS>;
 
 type SwarmAgent<D, const NX: usize, const NU: usize> =
     Agent<f32, D, NX, NU, MAX_OBSTACLES, B, H, MAX_SAMPLES>;
@@ -181,12 +201,12 @@ where
         plan_ticks,
         progress,
     };
-    let (radio_counters, inbox, solvers, ss) = match options.mode {
+    let (radio_counters, inbox, stations, ss) = match options.mode {
         Mode::Distributed => {
-            let (radio, inbox, solvers) = run_distributed(&world, &mut states, &mut metrics);
+            let (radio, inbox, stations) = run_distributed(&world, &mut states, &mut metrics);
             let mut ss = SsCounters::default();
-            solvers.iter().for_each(|(s, _)| ss.merge(s));
-            (radio, Some(inbox), solvers, ss)
+            stations.iter().for_each(|s| ss.merge(&s.ss));
+            (radio, Some(inbox), stations, ss)
         }
         Mode::Centralized => {
             let ss = run_centralized(&world, &mut states, &mut metrics);
@@ -208,9 +228,10 @@ where
     );
     result.inbox = inbox;
     result.ss = Some(ss);
-    for (a, (ss, dropped)) in result.per_agent.iter_mut().zip(solvers) {
-        a.ss = Some(ss);
-        a.dropped_copies = Some(dropped);
+    for (a, s) in result.per_agent.iter_mut().zip(stations) {
+        a.ss = Some(s.ss);
+        a.dropped_copies = Some(s.dropped_copies);
+        a.heard = Some(s.heard);
     }
     result
 }
@@ -322,6 +343,28 @@ struct Station<D, const NX: usize, const NU: usize> {
     residuals: Vec<RoundResidual>,
     /// Its global of the round before in this tick (for the dual residual).
     last_global: Option<Trajectory<f32, NX, NU, H>>,
+    /// Its tick clock.
+    clock: Clock,
+    /// The quorum its clock resynchronises with after a reboot.
+    quorum: u8,
+    /// Per sender: the messages of it this agent accepted, and the last tick it did.
+    accepted_from: HashMap<u16, Accepted>,
+    /// The ticks it rejoined at after a reboot.
+    rejoined_at: Vec<u32>,
+}
+
+/// The messages of one sender that one receiver accepted.
+#[derive(Clone, Copy, Debug, Default)]
+struct Accepted {
+    messages: u64,
+    last_tick: u32,
+}
+
+/// What one station did over a run, for its `per_agent` entry.
+struct StationSummary {
+    ss: SsCounters,
+    dropped_copies: u32,
+    heard: HeardBy,
 }
 
 impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, NU> {
@@ -330,6 +373,7 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
     where
         D: Clone,
     {
+        let quorum = SYNC_QUORUM.min(world.scenario.agents.len().saturating_sub(1) as u8);
         Station {
             agent: new_agent(world, i),
             driver: TickDriver::new(),
@@ -341,6 +385,10 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
             dropped_copies: 0,
             residuals: Vec::new(),
             last_global: None,
+            clock: Clock::synced(0, quorum, SYNC_PATIENCE),
+            quorum,
+            accepted_from: HashMap::new(),
+            rejoined_at: Vec::new(),
         }
     }
 
@@ -377,7 +425,7 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
         self.last_global = Some(global);
     }
 
-    /// Back from a reboot: a fresh core and replay guard, as after power-on.
+    /// Back from a reboot: a fresh core, replay guard and clock (unsynced), as after power-on.
     fn reboot(&mut self, world: &World<D>, i: usize)
     where
         D: Clone,
@@ -385,16 +433,28 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
         self.dropped_copies += self.agent.dropped_copies();
         self.agent = new_agent(world, i);
         *self.guard = ReplayGuard::default();
+        self.clock = Clock::rebooted(self.quorum, SYNC_PATIENCE);
     }
 
-    /// Its SS counters and the copies its cores dropped, over the run.
-    fn solver(&self) -> (SsCounters, u32) {
-        (self.ss, self.dropped_copies + self.agent.dropped_copies())
+    /// Ends a tick of its clock; a clock that adopted the swarm's tick is a rejoin.
+    fn end_tick(&mut self) {
+        if let SyncEvent::Joined { .. } | SyncEvent::CaughtUp { .. } = self.clock.end_period() {
+            self.rejoined_at.extend(self.clock.tick());
+        }
     }
 
-    /// Runs this agent's tick up to its next exchange (or its end), hearing `delivered` first.
-    fn advance(&mut self, delivered: &Delivered, air: Air) -> Phase {
-        let mut link = RadioLink {
+    /// Its core, its tick driver and its end of the radio for the stretch of its tick that
+    /// hears `delivered`.
+    fn parts<'a>(
+        &'a mut self,
+        delivered: &'a Delivered,
+        air: Air<'a>,
+    ) -> (
+        &'a mut SwarmAgent<D, NX, NU>,
+        &'a mut TickDriver<f32>,
+        RadioLink<'a>,
+    ) {
+        let link = RadioLink {
             air,
             delivered,
             outbox: &mut self.outbox,
@@ -403,10 +463,57 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
             ss: &mut self.ss,
             tick_ss: &mut self.tick_ss,
             residuals: &mut self.residuals,
+            clock: &mut self.clock,
+            accepted_from: &mut self.accepted_from,
         };
-        let phase = match self.driver.advance(&mut *self.agent, &mut link) {
+        (&mut self.agent, &mut self.driver, link)
+    }
+
+    /// Starts its tick at its clock's tick from the true state `x`.
+    fn begin(&mut self, rounds: usize, x: &[f32; NX], air: Air) {
+        self.begin_tick(rounds);
+        let tick = self
+            .clock
+            .tick()
+            .expect("a running agent's clock is synced");
+        let nothing = Delivered::default();
+        let (agent, driver, mut link) = self.parts(&nothing, air);
+        driver
+            .begin(agent, &mut link, tick, x)
+            .expect("true states are finite");
+    }
+
+    /// Unsynced after a reboot: reads the headers of what it heard for its clock only.
+    fn listen(&mut self, delivered: &Delivered, air: Air) {
+        for f in delivered.iter() {
+            match check_frame(f, air.key).and_then(|frame| frame.front()) {
+                Ok(front) => {
+                    self.clock.hear(&front.header);
+                    self.counters.listened += 1;
+                }
+                Err(e) => self.counters.refused(e),
+            }
+        }
+    }
+
+    /// Its SS counters and the copies its cores dropped, over the run.
+    fn summary(&self) -> StationSummary {
+        StationSummary {
+            ss: self.ss,
+            dropped_copies: self.dropped_copies + self.agent.dropped_copies(),
+            heard: HeardBy {
+                rejoined_at: self.rejoined_at.clone(),
+                ..HeardBy::default()
+            },
+        }
+    }
+
+    /// Runs this agent's tick up to its next exchange (or its end), hearing `delivered` first.
+    fn advance(&mut self, delivered: &Delivered, air: Air) -> Phase {
+        let (agent, driver, mut link) = self.parts(delivered, air);
+        let phase = match driver.advance(agent, &mut link) {
             Ok(phase) => phase,
-            Err(e) => panic!("agent {}: {e}", self.agent.id()),
+            Err(e) => panic!("agent {}: {e}", agent.id()),
         };
         if let Phase::GlobalOut { round } = phase {
             self.record_dual_residual(round);
@@ -422,7 +529,7 @@ fn run_distributed<D, const NX: usize, const NU: usize>(
     world: &World<D>,
     states: &mut [[f32; NX]],
     metrics: &mut Metrics,
-) -> (RadioCounters, InboxCounters, Vec<(SsCounters, u32)>)
+) -> (RadioCounters, InboxCounters, Vec<StationSummary>)
 where
     D: Dynamics<f32, NX, NU> + Clone + Send + Sync,
 {
@@ -466,23 +573,16 @@ where
                 down[i] = None;
             }
         }
-        let running: Vec<bool> = down.iter().map(Option::is_none).collect();
+        // Up: not down (it hears); running: up with its clock synced (it runs the tick).
+        let up: Vec<bool> = down.iter().map(Option::is_none).collect();
+        let running: Vec<bool> = stations
+            .iter()
+            .zip(&up)
+            .map(|(s, &up)| up && s.clock.is_synced())
+            .collect();
         let positions: Vec<[f64; 3]> = states.iter().map(|x| position(dynamics, x)).collect();
         on_running(&mut stations, &running, |i, s| {
-            s.begin_tick(rounds);
-            let mut link = RadioLink {
-                air,
-                delivered: &nothing,
-                outbox: &mut s.outbox,
-                guard: &mut s.guard,
-                counters: &mut s.counters,
-                ss: &mut s.ss,
-                tick_ss: &mut s.tick_ss,
-                residuals: &mut s.residuals,
-            };
-            s.driver
-                .begin(&mut *s.agent, &mut link, tick, &states[i])
-                .expect("true states are finite");
+            s.begin(rounds, &states[i], air)
         });
         for k in 0..=exchanges {
             let phases = if k == 0 {
@@ -490,7 +590,7 @@ where
                     Some(s.advance(&nothing, air))
                 })
             } else {
-                hear(&mut radio, &mut stations, &running, air)
+                hear(&mut radio, &mut stations, &up, air)
             };
             debug_assert!(phases
                 .iter()
@@ -518,17 +618,30 @@ where
             .collect();
         record_tick(world, tick, &stations, &running, states, metrics);
         step_all(dynamics, scenario, states, &controls, &solves, metrics);
+        on_running(&mut stations, &up, |_, s| s.end_tick());
         (world.progress)(tick + 1, scenario.ticks);
     }
     let mut inbox = InboxCounters::default();
     for s in &stations {
         inbox.add(&s.counters);
     }
-    (
-        radio.counters(),
-        inbox,
-        stations.iter().map(Station::solver).collect(),
-    )
+    (radio.counters(), inbox, summaries(&stations))
+}
+
+/// Every station's summary, with how the others heard it.
+fn summaries<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
+    stations: &[Station<D, NX, NU>],
+) -> Vec<StationSummary> {
+    let mut all: Vec<StationSummary> = stations.iter().map(Station::summary).collect();
+    for s in stations {
+        for (&sender, a) in &s.accepted_from {
+            if let Some(heard) = all.get_mut(sender as usize).map(|x| &mut x.heard) {
+                heard.accepted_by_others += a.messages;
+                heard.last_accepted_tick = heard.last_accepted_tick.max(Some(a.last_tick));
+            }
+        }
+    }
+    all
 }
 
 /// The series of a distributed tick: the swarm's ADMM residuals per round (over the agents that
@@ -579,18 +692,31 @@ const HEARING_BATCH: usize = 64;
 fn hear<D: Dynamics<f32, NX, NU> + Send, const NX: usize, const NU: usize>(
     radio: &mut Radio,
     stations: &mut [Station<D, NX, NU>],
-    running: &[bool],
+    up: &[bool],
     air: Air,
 ) -> Vec<Option<Phase>> {
     let mut phases = Vec::with_capacity(stations.len());
     let batches = stations
         .chunks_mut(HEARING_BATCH)
-        .zip(running.chunks(HEARING_BATCH));
-    for (b, (batch, running)) in batches.enumerate() {
+        .zip(up.chunks(HEARING_BATCH));
+    for (b, (batch, up)) in batches.enumerate() {
         let first = b * HEARING_BATCH;
         let delivered = radio.receive(first..first + batch.len());
-        phases.extend(on_running(batch, running, |i, s| {
-            Some(s.advance(&delivered[i], air))
+        for ((s, _), heard) in batch
+            .iter_mut()
+            .zip(up)
+            .zip(delivered)
+            .filter(|((_, &up), _)| !up)
+        {
+            s.counters.while_down += heard.len() as u64;
+        }
+        phases.extend(on_running(batch, up, |i, s| {
+            if s.clock.is_synced() {
+                Some(s.advance(&delivered[i], air))
+            } else {
+                s.listen(&delivered[i], air);
+                None
+            }
         }));
     }
     phases
@@ -716,6 +842,10 @@ struct RadioLink<'a> {
     tick_ss: &'a mut TickSs,
     /// This tick's residuals per round: the primal residual of each dual update goes in.
     residuals: &'a mut [RoundResidual],
+    /// The agent's clock: the header of every frame that passed its checks goes in.
+    clock: &'a mut Clock,
+    /// Per sender, what the agent accepted.
+    accepted_from: &'a mut HashMap<u16, Accepted>,
 }
 
 impl Link<MSG_CAPACITY> for RadioLink<'_> {
@@ -745,35 +875,41 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
     }
 
     fn drain<I: Inbox>(&mut self, agent: &mut I) -> Result<(), Infallible> {
-        let c = &mut *self.counters;
         for f in self.delivered.iter() {
             // The front first: a copy meant for another agent (most of what an agent hears)
             // passes the header checks and the guard, and is dropped undecoded.
             let checked = check_frame(f, self.air.key);
             let heard = checked.and_then(|frame| {
                 let front = frame.front()?;
-                match front.subject {
-                    Some(subject) if subject != agent.id() => Ok(agent
+                let taken = match front.subject {
+                    Some(subject) if subject != agent.id() => agent
                         .admit(&front.header, self.guard)
-                        .and(Err(InboxError::NotForMe { subject }))),
-                    _ => Ok(agent.receive_guarded(&frame.decode::<MSG_CAPACITY>()?, self.guard)),
-                }
+                        .and(Err(InboxError::NotForMe { subject })),
+                    _ => agent.receive_guarded(&frame.decode::<MSG_CAPACITY>()?, self.guard),
+                };
+                Ok((front.header, taken))
             });
             match heard {
-                Ok(Ok(())) => c.accepted += 1,
-                Ok(Err(InboxError::NotForMe { .. })) => c.not_for_me += 1,
-                // A late message from an earlier tick is normal with latency.
-                Ok(Err(InboxError::Stale { .. })) => c.stale += 1,
-                Ok(Err(InboxError::Replayed { .. })) => c.rejected_replay += 1,
-                Ok(Err(InboxError::Duplicate { .. })) => c.rejected_duplicate += 1,
-                Ok(Err(InboxError::GuardFull { .. })) => c.guard_full += 1,
-                Ok(Err(_)) => c.rejected_inbox += 1,
-                Err(DecodeError::BadMac) => c.rejected_auth += 1,
-                Err(DecodeError::BadCrc) => c.rejected_crc += 1,
-                Err(_) => c.rejected_malformed += 1,
+                Ok((header, taken)) => {
+                    self.clock.hear(&header);
+                    if taken.is_ok() {
+                        self.accepted(&header);
+                    }
+                    self.counters.taken(taken);
+                }
+                Err(e) => self.counters.refused(e),
             }
         }
         Ok(())
+    }
+}
+
+impl RadioLink<'_> {
+    /// Counts a message of `header`'s sender that the agent accepted.
+    fn accepted(&mut self, header: &Header) {
+        let a = self.accepted_from.entry(header.sender).or_default();
+        a.messages += 1;
+        a.last_tick = a.last_tick.max(header.tick);
     }
 }
 

@@ -44,13 +44,29 @@ fn the_others_go_on_around_a_crashed_agent_and_a_rebooted_one_rejoins() {
     );
     assert!(stop[0].abs() < 1.0, "it crashed mid-lane: {stop:?}");
     assert!(!r.per_agent[0].arrived);
-    // The rebooted agent stood still while down, then reached its goal.
+    // The rebooted agent stood still while down (ticks 50-74) and while its fresh clock
+    // listened for the swarm's tick (tick 75), ran again from tick 76, and reached its goal.
     let rebooted = &r.trajectories[2];
-    assert!(rebooted[50..=75].iter().all(|p| *p == rebooted[50]));
+    assert!(rebooted[50..=76].iter().all(|p| *p == rebooted[50]));
     assert_ne!(
-        rebooted[76], rebooted[75],
+        rebooted[77], rebooted[76],
         "it moves again after the reboot"
     );
+    let heard = |i: usize| r.per_agent[i].heard.clone().expect("distributed");
+    assert_eq!(heard(2).rejoined_at, vec![76], "its clock adopted tick 75");
+    // The others hear it again: its messages were accepted long after it rejoined (a clock
+    // left at 0 after the reboot would be stale to everyone, and nobody would accept it).
+    let last = heard(2).last_accepted_tick.expect("heard");
+    assert!(last >= 76 + 30, "last accepted at tick {last}");
+    // Nobody accepts a crashed agent's messages after its crash.
+    assert!(heard(0).last_accepted_tick.is_some_and(|t| t < 60));
+    for i in [1, 3] {
+        assert!(heard(i).rejoined_at.is_empty());
+        assert!(heard(i).accepted_by_others > heard(0).accepted_by_others);
+    }
+    let inbox = r.inbox.as_ref().expect("distributed");
+    assert!(inbox.listened > 0, "the rebooted agent listened: {inbox:?}");
+    assert!(inbox.while_down > 0, "frames reached the down agents: {inbox:?}");
     for i in 1..4 {
         assert!(
             r.per_agent[i].arrived,
