@@ -66,7 +66,10 @@ fn the_others_go_on_around_a_crashed_agent_and_a_rebooted_one_rejoins() {
     }
     let inbox = r.inbox.as_ref().expect("distributed");
     assert!(inbox.listened > 0, "the rebooted agent listened: {inbox:?}");
-    assert!(inbox.while_down > 0, "frames reached the down agents: {inbox:?}");
+    assert!(
+        inbox.while_down > 0,
+        "frames reached the down agents: {inbox:?}"
+    );
     for i in 1..4 {
         assert!(
             r.per_agent[i].arrived,
