@@ -193,94 +193,98 @@ const fn clamp_quorum(quorum: u8, senders: usize) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use SyncEvent::{CaughtUp, Joined, Listening, StartedAlone, Ticked};
 
-    fn from(sender: u16, tick: u32) -> Header {
-        Header::new(sender, tick, 0, 0)
+    /// Runs `clock` through periods, each `(frames heard as (sender, tick), what its end does,
+    /// the clock's tick after it)`.
+    fn script<const C: usize>(
+        mut clock: TickSync<C>,
+        periods: &[(&[(u16, u32)], SyncEvent, Option<u32>)],
+    ) {
+        for (k, &(heard, event, tick)) in periods.iter().enumerate() {
+            for &(sender, t) in heard {
+                clock.hear(&Header::new(sender, t, 0, 0));
+            }
+            assert_eq!(clock.end_period(), event, "period {k}");
+            assert_eq!(clock.tick(), tick, "period {k}");
+        }
     }
 
     #[test]
     fn synced_clock_counts_periods() {
-        let mut c = TickSync::<4>::synced(7, 2, 10);
-        assert_eq!(c.tick(), Some(7));
-        c.hear(&from(1, 7));
-        c.hear(&from(2, 7));
-        assert_eq!(c.end_period(), SyncEvent::Ticked);
-        assert_eq!(c.tick(), Some(8));
+        assert_eq!(TickSync::<4>::synced(7, 2, 10).tick(), Some(7));
+        script(
+            TickSync::<4>::synced(7, 2, 10),
+            &[(&[(1, 7), (2, 7)], Ticked, Some(8))],
+        );
     }
 
     #[test]
     fn rebooted_clock_joins_after_a_quorum_and_sits_out_that_period() {
-        let mut c = TickSync::<4>::rebooted(2, 10);
-        assert_eq!(c.tick(), None);
-        // One sender is not a quorum.
-        c.hear(&from(1, 40));
-        c.hear(&from(1, 40));
-        assert_eq!(c.end_period(), SyncEvent::Listening);
-        assert_eq!(c.tick(), None);
-        c.hear(&from(1, 41));
-        c.hear(&from(3, 41));
-        assert_eq!(c.end_period(), SyncEvent::Joined { heard: 41 });
-        assert_eq!(c.tick(), Some(42));
+        assert_eq!(TickSync::<4>::rebooted(2, 10).tick(), None);
+        script(
+            TickSync::<4>::rebooted(2, 10),
+            &[
+                // One sender, twice, is not a quorum.
+                (&[(1, 40), (1, 40)], Listening, None),
+                (&[(1, 41), (3, 41)], Joined { heard: 41 }, Some(42)),
+            ],
+        );
     }
 
     #[test]
-    fn replayed_old_ticks_do_not_win_over_a_quorum_of_the_present() {
-        let mut c = TickSync::<8>::rebooted(2, 10);
-        // Two replayed frames of tick 5 and a late one, then the swarm at tick 90.
-        c.hear(&from(4, 5));
-        c.hear(&from(5, 5));
-        c.hear(&from(6, 89));
-        c.hear(&from(1, 90));
-        c.hear(&from(2, 90));
-        assert_eq!(c.end_period(), SyncEvent::Joined { heard: 90 });
-        assert_eq!(c.tick(), Some(91));
-        // Synced, an earlier tick never moves the clock back, nor a later one forward.
-        c.hear(&from(4, 5));
-        c.hear(&from(5, 5));
-        assert_eq!(c.end_period(), SyncEvent::Ticked);
-        assert_eq!(c.tick(), Some(92));
-        c.hear(&from(4, 500));
-        c.hear(&from(5, 500));
-        assert_eq!(c.end_period(), SyncEvent::Ticked);
-        assert_eq!(c.tick(), Some(93));
+    fn replayed_old_ticks_neither_win_over_the_present_nor_move_a_synced_clock() {
+        script(
+            TickSync::<8>::rebooted(2, 10),
+            &[
+                // Two replayed frames of tick 5 and a late one, then the swarm at tick 90.
+                (
+                    &[(4, 5), (5, 5), (6, 89), (1, 90), (2, 90)],
+                    Joined { heard: 90 },
+                    Some(91),
+                ),
+                // Synced: an earlier tick never moves the clock back, nor a later one forward.
+                (&[(4, 5), (5, 5)], Ticked, Some(92)),
+                (&[(4, 500), (5, 500)], Ticked, Some(93)),
+            ],
+        );
     }
 
     #[test]
-    fn alone_it_starts_on_its_own_and_catches_up_later() {
-        let mut c = TickSync::<4>::rebooted(2, 3);
-        assert_eq!(c.end_period(), SyncEvent::Listening);
-        assert_eq!(c.end_period(), SyncEvent::Listening);
-        assert_eq!(c.end_period(), SyncEvent::StartedAlone);
-        assert_eq!(c.tick(), Some(3));
-        c.hear(&from(1, 200));
-        c.hear(&from(2, 201));
-        assert_eq!(c.end_period(), SyncEvent::CaughtUp { heard: 200 });
-        assert_eq!(c.tick(), Some(201));
-        // Once: caught up, it is synced with the swarm.
-        c.hear(&from(1, 900));
-        c.hear(&from(2, 900));
-        assert_eq!(c.end_period(), SyncEvent::Ticked);
-        assert_eq!(c.tick(), Some(202));
+    fn alone_it_starts_on_its_own_and_catches_up_once() {
+        script(
+            TickSync::<4>::rebooted(2, 3),
+            &[
+                (&[], Listening, None),
+                (&[], Listening, None),
+                (&[], StartedAlone, Some(3)),
+                (&[(1, 200), (2, 201)], CaughtUp { heard: 200 }, Some(201)),
+                // Caught up, it is synced with the swarm and never jumps again.
+                (&[(1, 900), (2, 900)], Ticked, Some(202)),
+            ],
+        );
     }
 
     #[test]
     fn quorum_is_clamped_and_a_full_table_counts_the_first_senders() {
         assert_eq!(TickSync::<2>::rebooted(9, 1).quorum(), 2);
         assert_eq!(TickSync::<2>::rebooted(0, 1).quorum(), 1);
-        let mut c = TickSync::<2>::rebooted(2, 10);
-        c.hear(&from(1, 10));
-        c.hear(&from(2, 11));
-        c.hear(&from(3, 12));
-        assert_eq!(c.end_period(), SyncEvent::Joined { heard: 10 });
+        let heard: &[(u16, u32)] = &[(1, 10), (2, 11), (3, 12)];
+        script(
+            TickSync::<2>::rebooted(2, 10),
+            &[(heard, Joined { heard: 10 }, Some(11))],
+        );
     }
 
     #[test]
     fn ticks_saturate() {
-        let mut c = TickSync::<2>::rebooted(1, 10);
-        c.hear(&from(1, u32::MAX));
-        assert_eq!(c.end_period(), SyncEvent::Joined { heard: u32::MAX });
-        assert_eq!(c.tick(), Some(u32::MAX));
-        assert_eq!(c.end_period(), SyncEvent::Ticked);
-        assert_eq!(c.tick(), Some(u32::MAX));
+        let max = u32::MAX;
+        script(
+            TickSync::<2>::rebooted(1, 10),
+            &[
+                (&[(1, max)], Joined { heard: max }, Some(max)),
+                (&[], Ticked, Some(max)),
+            ],
+        );
     }
 }

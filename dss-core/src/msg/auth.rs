@@ -47,7 +47,7 @@
 //! (the secret's pads are hashed once, in [`SwarmKey::new`]), and two per 64 bytes of message
 //! plus one.
 
-use super::cobs::{CobsBytes, CobsFlavor, CobsWriter};
+use super::cobs::{parse_cobs, CobsBytes, CobsWriter};
 use super::codec::{
     check_encodable, map_ser, parse, strip_crc, CheckedFrame, Front, CRC32, CRC_LEN,
 };
@@ -55,7 +55,6 @@ use super::{max_cobs_len, max_encoded_len, DecodeError, EncodeError, Header, Mes
 use core::fmt;
 use hmac::{Hmac, KeyInit, Mac};
 use postcard::ser_flavors::{crc::CrcModifier, Flavor, Slice};
-use serde::Deserialize;
 use sha2::Sha256;
 
 /// Bytes of the tag (the left half of HMAC-SHA256, as RFC 2104 section 5 recommends at least).
@@ -236,11 +235,20 @@ pub fn encode_auth<const N: usize>(
     key: &SwarmKey,
     buf: &mut [u8],
 ) -> Result<usize, EncodeError> {
+    seal(msg, key, Slice::new(buf)).map(|out| out.len())
+}
+
+/// Serializes `msg` into `out` as an authenticated frame: the message and the key id through
+/// the MAC, the tag, then the CRC-32 of all of it. Refuses what [`encode`](super::encode)
+/// refuses.
+fn seal<const N: usize, F: Flavor>(
+    msg: &Message<N>,
+    key: &SwarmKey,
+    out: F,
+) -> Result<F::Output, EncodeError> {
     check_encodable(msg)?;
-    let flavor = MacFlavor::new(CrcModifier::new(Slice::new(buf), CRC32.digest()), key, msg);
-    postcard::serialize_with_flavor::<Message<N>, _, &mut [u8]>(msg, flavor)
-        .map(|out| out.len())
-        .map_err(map_ser)
+    let flavor = MacFlavor::new(CrcModifier::new(out, CRC32.digest()), key, msg);
+    postcard::serialize_with_flavor::<Message<N>, _, F::Output>(msg, flavor).map_err(map_ser)
 }
 
 /// Decodes an authenticated frame: checks the length, the CRC ([`DecodeError::BadCrc`]), the
@@ -320,13 +328,7 @@ pub fn encode_cobs_auth<const N: usize>(
     key: &SwarmKey,
     buf: &mut [u8],
 ) -> Result<usize, EncodeError> {
-    check_encodable(msg)?;
-    let flavor = MacFlavor::new(
-        CrcModifier::new(CobsWriter::new(buf), CRC32.digest()),
-        key,
-        msg,
-    );
-    postcard::serialize_with_flavor::<Message<N>, _, usize>(msg, flavor).map_err(map_ser)
+    seal(msg, key, CobsWriter::new(buf))
 }
 
 /// Decodes a COBS frame written by [`encode_cobs_auth`], with or without its trailing `0x00`,
@@ -360,16 +362,7 @@ pub fn decode_cobs_auth<const N: usize>(
         return Err(DecodeError::BadMac);
     }
     // The message bytes are authenticated now: parse them.
-    let mut first = CobsBytes::new(frame);
-    super::codec::check_version(first.next().and_then(Result::ok))?;
-    let flavor = CobsFlavor::new(CobsBytes::new(frame), message_len);
-    let mut de = postcard::Deserializer::from_flavor(flavor);
-    let msg = Message::<N>::deserialize(&mut de).map_err(|_| DecodeError::Malformed)?;
-    if de.finalize().map_err(|_| DecodeError::Malformed)? != 0 {
-        return Err(DecodeError::Malformed);
-    }
-    msg.validate()?;
-    Ok(msg)
+    parse_cobs(frame, message_len)
 }
 
 /// Bytes [`cobs_crc_pass`] holds back at the end of a frame: key id, tag and CRC.

@@ -304,16 +304,12 @@ pub fn decode_cobs<const N: usize>(frame: &[u8]) -> Result<Message<N>, DecodeErr
         Some((0, rest)) => rest,
         _ => frame,
     };
-    // Pass 1: length, CRC and version byte; the last 4 bytes are held back as the CRC.
+    // Pass 1: length and CRC; the last 4 bytes are held back as the CRC.
     let mut digest = CRC32.digest();
     let mut tail = [0u8; CRC_LEN];
     let mut len = 0usize;
-    let mut first = None;
     for b in CobsBytes::new(frame) {
         let b = b?;
-        if len == 0 {
-            first = Some(b);
-        }
         if len >= CRC_LEN {
             digest.update(&tail[..1]);
         }
@@ -327,9 +323,19 @@ pub fn decode_cobs<const N: usize>(frame: &[u8]) -> Result<Message<N>, DecodeErr
     if digest.finalize() != u32::from_le_bytes(tail) {
         return Err(DecodeError::BadCrc);
     }
-    check_version(first)?;
     // Pass 2: parse the message bytes.
-    let flavor = CobsFlavor::new(CobsBytes::new(frame), len - CRC_LEN);
+    parse_cobs(frame, len - CRC_LEN)
+}
+
+/// The message of the first `message_len` un-stuffed bytes of a COBS `frame` whose checks
+/// (CRC, and MAC) are done: the version byte, the parse (nothing may follow the message within
+/// `message_len`), then the numbers, as [`decode`](super::decode) does.
+pub(super) fn parse_cobs<const N: usize>(
+    frame: &[u8],
+    message_len: usize,
+) -> Result<Message<N>, DecodeError> {
+    check_version(CobsBytes::new(frame).next().and_then(Result::ok))?;
+    let flavor = CobsFlavor::new(CobsBytes::new(frame), message_len);
     let mut de = postcard::Deserializer::from_flavor(flavor);
     let msg = Message::<N>::deserialize(&mut de).map_err(|_| DecodeError::Malformed)?;
     if de.finalize().map_err(|_| DecodeError::Malformed)? != 0 {
