@@ -195,12 +195,12 @@ mod tests {
     use super::*;
     use SyncEvent::{CaughtUp, Joined, Listening, StartedAlone, Ticked};
 
-    /// Runs `clock` through periods, each `(frames heard as (sender, tick), what its end does,
-    /// the clock's tick after it)`.
-    fn script<const C: usize>(
-        mut clock: TickSync<C>,
-        periods: &[(&[(u16, u32)], SyncEvent, Option<u32>)],
-    ) {
+    /// One period of a script: the frames heard as (sender, tick), what its end does, and the
+    /// clock's tick after it.
+    type Period<'a> = (&'a [(u16, u32)], SyncEvent, Option<u32>);
+
+    /// Runs `clock` through `periods`.
+    fn script<const C: usize>(mut clock: TickSync<C>, periods: &[Period]) {
         for (k, &(heard, event, tick)) in periods.iter().enumerate() {
             for &(sender, t) in heard {
                 clock.hear(&Header::new(sender, t, 0, 0));
