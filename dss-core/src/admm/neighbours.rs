@@ -14,6 +14,15 @@ use crate::ss::Solver;
 use core::cmp::Ordering;
 use heapless::Vec;
 
+/// How much farther than its model's reach a neighbour's heard state may lie from the one
+/// heard before, as a share of the reach (Euler steps in `f32`, a robot model that is only an
+/// approximation of the real one).
+const REACH_SLACK: f64 = 0.25;
+/// And in metres on top: the rounding of a state on the wire (a quantised state is within half
+/// a quantisation step, millimetres at these scales) with room to spare. A neighbour's state
+/// may therefore move by this much within one tick.
+const REACH_MARGIN: f64 = 0.05;
+
 /// A neighbour that fell silent: an obstacle at its last heard position.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Silent<S> {
@@ -101,12 +110,64 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
         if !state.iter().all(|v| v.is_finite()) {
             return Err(InboxError::NonFinite);
         }
+        if !self.believable(dynamics, sender, state) {
+            return Err(InboxError::Implausible { sender });
+        }
         self.silent.retain(|s| s.id != sender);
         if let Some(entry) = self.candidate(dynamics, sender, state, self.tick) {
             let cap = self.candidate_cap();
             offer(&mut self.heard, entry, cap);
         }
         Ok(())
+    }
+
+    /// Whether `sender` can have reached `state` since its state was last heard (this tick, or
+    /// as a neighbour): its position within the model's [`reach`](Dynamics::reach) under the
+    /// control bounds over the ticks elapsed, plus [`REACH_SLACK`] of it and [`REACH_MARGIN`].
+    /// A second state of the same tick may differ by the margin only. True when there is
+    /// nothing to compare with (a sender not heard before, or one held only as a silent
+    /// obstacle), without control bounds, or for a model the controls do not bound.
+    fn believable<D: Dynamics<S, NX, NU>>(
+        &self,
+        dynamics: &D,
+        sender: u16,
+        state: &[S; NX],
+    ) -> bool {
+        let Some(bounds) = self.config.ss.bounds.as_ref() else {
+            return true;
+        };
+        let last = match self.heard.iter().find(|h| h.id == sender) {
+            Some(h) => Some((h.x0, h.tick)),
+            None => self
+                .neighbours
+                .iter()
+                .find(|n| n.id == sender)
+                .map(|n| (n.heard_x0, n.heard_tick)),
+        };
+        let Some((x, heard_tick)) = last else {
+            return true;
+        };
+        let t = S::from_u32(self.tick.wrapping_sub(heard_tick)) * self.tick_period();
+        let Some(reach) = dynamics.reach(&x, bounds, t) else {
+            return true;
+        };
+        let allowed = reach * S::from_f64(1.0 + REACH_SLACK) + S::from_f64(REACH_MARGIN);
+        let (a, b) = (dynamics.position(&x), dynamics.position(state));
+        let mut distance_sq = S::ZERO;
+        for k in 0..3 {
+            let d = b[k] - a[k];
+            distance_sq += d * d;
+        }
+        distance_sq <= allowed * allowed
+    }
+
+    /// The control period in seconds: the planning step over the control ticks it spans.
+    fn tick_period(&self) -> S {
+        match self.config.ticks_per_step {
+            _ if !cfg!(feature = "interaction") => self.config.dt,
+            0 | 1 => self.config.dt,
+            k => self.config.dt / S::from_u32(k),
+        }
     }
 
     /// Whether a robot at `state` is within the neighbour radius of this agent.

@@ -1,6 +1,7 @@
 //! Dubins car with speed state: state `[px, py, theta, v]`, control `[omega, a]`.
 
 use super::Dynamics;
+use crate::cost::ControlBounds;
 use crate::scalar::Scalar;
 
 /// `F = [v cos(theta), v sin(theta), omega, a]` (paper eq. for the Dubins car).
@@ -25,6 +26,13 @@ impl<S: Scalar> Dynamics<S, 4, 2> for Dubins {
             d[3][l] = u[1][l];
         }
         d
+    }
+
+    /// The speed is the state `v`, changed by the control `a`: Euler steps move the position
+    /// by `dt sum v_i` with `|v_i| <= |v_0| + i a_max dt`, at most `|v_0| t + a_max t^2 / 2`.
+    fn reach(&self, x: &[S; 4], bounds: &ControlBounds<S, 2>, t: S) -> Option<S> {
+        let a = bounds.lower[1].abs().max(bounds.upper[1].abs());
+        Some(x[3].abs() * t + S::from_f64(0.5) * a * t * t)
     }
 }
 

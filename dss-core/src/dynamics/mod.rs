@@ -15,6 +15,7 @@ pub use quadcopter::Quadcopter;
 pub use system::System;
 pub use unicycle::Unicycle;
 
+use crate::cost::ControlBounds;
 use crate::scalar::Scalar;
 
 /// A robot model with `NX` states and `NU` controls.
@@ -37,6 +38,16 @@ pub trait Dynamics<S: Scalar, const NX: usize, const NU: usize> {
     /// which have no velocity state, keep `x` as it is.
     fn stopped(&self, x: &[S; NX]) -> [S; NX] {
         *x
+    }
+
+    /// The farthest the position can move, in metres, in `t` seconds of Euler steps from the
+    /// state `x` under controls within `bounds`; `None` when the controls alone do not bound
+    /// it (the default: the quadcopter's thrust is not checked against a speed). A neighbour's
+    /// state that moves it farther than this since it was last heard is not believed
+    /// ([`InboxError::Implausible`](crate::InboxError::Implausible)).
+    fn reach(&self, x: &[S; NX], bounds: &ControlBounds<S, NU>, t: S) -> Option<S> {
+        let _ = (x, bounds, t);
+        None
     }
 
     /// `F(x, u)` for one robot.

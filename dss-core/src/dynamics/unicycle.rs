@@ -1,6 +1,7 @@
 //! Unicycle: state `[px, py, theta]`, control `[v, omega]`.
 
 use super::Dynamics;
+use crate::cost::ControlBounds;
 use crate::scalar::Scalar;
 
 /// Kinematic unicycle, `F = [v cos(theta), v sin(theta), omega]` (paper eq. for the unicycle).
@@ -20,6 +21,11 @@ impl<S: Scalar> Dynamics<S, 3, 2> for Unicycle {
             d[2][l] = u[1][l];
         }
         d
+    }
+
+    /// The speed is the control `v`: at most `max(|lower_v|, |upper_v|) t`.
+    fn reach(&self, _x: &[S; 3], bounds: &ControlBounds<S, 2>, t: S) -> Option<S> {
+        Some(bounds.lower[0].abs().max(bounds.upper[0].abs()) * t)
     }
 }
 
