@@ -72,6 +72,18 @@ type CentralizedPlanner<D, const NX: usize, const NU: usize> =
 /// Called after each tick with (ticks done, ticks in all).
 pub type Progress<'a> = &'a (dyn Fn(u32, u32) + Sync);
 
+/// Whether `scn` can run in `mode`, and why not: the centralised mode has no agent faults (they
+/// crash per-agent cores) and a bounded agent count ([`crate::table::unsupported`]).
+pub fn runnable(scn: &Scenario, mode: Mode) -> Result<(), String> {
+    if mode == Mode::Centralized && !scn.faults.is_empty() {
+        return Err(format!(
+            "{} has agent faults, which need the distributed mode (a centralized planner has no per-agent cores to crash)",
+            scn.name
+        ));
+    }
+    crate::table::unsupported(scn, mode).map_or(Ok(()), Err)
+}
+
 /// Runs a scenario.
 pub fn run(scenario: &Scenario, options: &RunOptions, progress: Progress) -> RunResult {
     run_with_plans(scenario, options, &[], progress)

@@ -167,16 +167,9 @@ impl RunArgs {
     }
 }
 
-/// Whether `scn` can run in `mode`: the centralised mode has no agent faults (they crash
-/// per-agent cores) and a bounded agent count ([`crate::table::unsupported`]).
+/// Whether `scn` can run in `mode` ([`crate::swarm::runnable`]), as an input error.
 fn check_mode(scn: &Scenario, mode: Mode) -> Result<(), Failure> {
-    if mode == Mode::Centralized && !scn.faults.is_empty() {
-        return Err(Failure::Input(format!(
-            "{} has agent faults, which need the distributed mode (a centralized planner has no per-agent cores to crash)",
-            scn.name
-        )));
-    }
-    crate::table::unsupported(scn, mode).map_or(Ok(()), |why| Err(Failure::Input(why)))
+    crate::swarm::runnable(scn, mode).map_err(Failure::Input)
 }
 
 /// The warning for authenticated frames under the public demonstration key (the default when a
