@@ -8,10 +8,10 @@
 //! options too (a planning step of several control ticks, the soft interaction terms, contacts
 //! counted only while closing in; docs/interaction.md); without it it refuses them.
 
-use crate::cost::{agents_meet_lanes, collision_reach, TrackingCost};
+use crate::cost::{collision_reach, TrackingCost};
 use crate::dynamics::Dynamics;
-use crate::error::{ConfigError, SolveError};
-use crate::interaction::{closing_contact_lanes, require_feature, Interaction};
+use crate::error::{require_non_negative, require_positive, ConfigError, SolveError};
+use crate::interaction::{require_feature, Interaction};
 use crate::noise::NoiseKey;
 use crate::scalar::Scalar;
 use crate::ss::{LaneScores, Rollout, Solver, SsConfig, SsStatus, LANES};
@@ -68,14 +68,8 @@ where
         safety_margin: S,
         config: SsConfig<S, NU>,
     ) -> Result<Self, ConfigError> {
-        if !dt.is_finite() || dt <= S::ZERO {
-            return Err(ConfigError::NotPositive { field: "dt" });
-        }
-        if !safety_margin.is_finite() || safety_margin < S::ZERO {
-            return Err(ConfigError::Negative {
-                field: "safety_margin",
-            });
-        }
+        require_positive("dt", dt)?;
+        require_non_negative("safety_margin", safety_margin)?;
         if costs.is_empty() {
             return Err(ConfigError::NotPositive { field: "agents" });
         }
@@ -87,8 +81,7 @@ where
         for cost in &costs {
             cost.validate()?;
         }
-        let mut solver = Solver::new(config)?;
-        solver.reset(dynamics.rest_control());
+        let solver = Solver::at_rest(config, dynamics.rest_control())?;
         Ok(Self {
             dynamics,
             costs,
@@ -118,7 +111,8 @@ where
 
     /// The same planner with the soft `interaction` terms added for every pair of agents and,
     /// if `escape_contacts`, contacts counted only while a pair closes in
-    /// ([`closing_contact_lanes`]), as [`AgentConfig::interaction`](crate::AgentConfig) and
+    /// ([`closing_contact_lanes`](crate::interaction::closing_contact_lanes)), as
+    /// [`AgentConfig::interaction`](crate::AgentConfig) and
     /// [`AgentConfig::escape_contacts`](crate::AgentConfig) do for an agent. Anything but
     /// [`Interaction::OFF`] and `false` needs dss-core's `interaction` feature.
     pub fn with_interaction(
@@ -267,18 +261,10 @@ where
                     self.costs[b].agent_radius,
                     self.safety_margin,
                 );
-                let (a0, a1, b0, b1) = (&before[a], &after[a], &before[b], &after[b]);
-                let hits = if cfg!(feature = "interaction") && self.escape_contacts {
-                    closing_contact_lanes(a0, a1, b0, b1, reach)
-                } else {
-                    agents_meet_lanes(a0, a1, b0, b1, reach)
-                };
-                for l in 0..LANES {
-                    scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
-                }
-                if cfg!(feature = "interaction") && self.interaction.is_on() {
-                    scores.add_costs(&self.interaction.step_lanes(a0, a1, b0, b1, reach));
-                }
+                let (own, other) = ((&before[a], &after[a]), (&before[b], &after[b]));
+                let escape = self.escape_contacts;
+                self.interaction
+                    .add_pair_lanes(escape, own, other, reach, scores);
             }
         }
     }

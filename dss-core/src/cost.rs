@@ -11,7 +11,7 @@
 //! fixed-point type. Checking the swept segment instead of the sampled instants catches agents
 //! that jump through an obstacle between two steps.
 
-use crate::error::ConfigError;
+use crate::error::{require_non_negative, require_positive, ConfigError};
 use crate::scalar::Scalar;
 use heapless::Vec;
 
@@ -80,11 +80,7 @@ impl<S: Scalar> Obstacle<S> {
                 field: "obstacle.center",
             });
         }
-        if !radius.is_finite() || radius <= S::ZERO {
-            return Err(ConfigError::NotPositive {
-                field: "obstacle.radius",
-            });
-        }
+        require_positive("obstacle.radius", radius)?;
         if let Some((lo, hi)) = z {
             if !lo.is_finite() || !hi.is_finite() {
                 return Err(ConfigError::NonFinite {
@@ -233,13 +229,15 @@ pub fn agents_meet<S: Scalar>(
     segment_enters_ball(&rel0, &rel1, &[S::ZERO; 3], reach)
 }
 
-/// [`agents_meet`] for `L` pairs side by side (positions as `[coordinate][lane]`).
+/// One agent's linear motion over a step for `L` lanes side by side: its positions at the
+/// start and at the end, each as `[coordinate][lane]`.
+pub type Swept<'a, S, const L: usize> = (&'a [[S; L]; 3], &'a [[S; L]; 3]);
+
+/// [`agents_meet`] for `L` pairs side by side: `a0 -> a1` and `b0 -> b1`.
 #[inline(always)]
 pub(crate) fn agents_meet_lanes<S: Scalar, const L: usize>(
-    a0: &[[S; L]; 3],
-    a1: &[[S; L]; 3],
-    b0: &[[S; L]; 3],
-    b1: &[[S; L]; 3],
+    (a0, a1): Swept<S, L>,
+    (b0, b1): Swept<S, L>,
     reach: S,
 ) -> [bool; L] {
     let lane = |p: &[[S; L]; 3], l: usize| [p[0][l], p[1][l], p[2][l]];
@@ -396,11 +394,7 @@ impl<S: Scalar, const NX: usize, const NU: usize, const NO: usize> TrackingCost<
         if !self.u_ref.iter().all(|v| v.is_finite()) {
             return Err(ConfigError::NonFinite { field: "u_ref" });
         }
-        if !self.agent_radius.is_finite() || self.agent_radius < S::ZERO {
-            return Err(ConfigError::Negative {
-                field: "agent_radius",
-            });
-        }
+        require_non_negative("agent_radius", self.agent_radius)?;
         self.obstacles.iter().try_for_each(Obstacle::validate)
     }
 

@@ -1,5 +1,6 @@
 //! Error types: one small enum per operation, each with `Display`.
 
+use crate::scalar::Scalar;
 use core::fmt;
 
 /// A configuration value that the core refuses, naming the field and the reason.
@@ -67,6 +68,30 @@ impl fmt::Display for ConfigError {
     }
 }
 
+/// `Ok` if `value` is finite and above zero, else [`ConfigError::NotPositive`] naming `field`.
+pub(crate) fn require_positive<S: Scalar>(
+    field: &'static str,
+    value: S,
+) -> Result<(), ConfigError> {
+    if value.is_finite() && value > S::ZERO {
+        Ok(())
+    } else {
+        Err(ConfigError::NotPositive { field })
+    }
+}
+
+/// `Ok` if `value` is finite and not below zero, else [`ConfigError::Negative`] naming `field`.
+pub(crate) fn require_non_negative<S: Scalar>(
+    field: &'static str,
+    value: S,
+) -> Result<(), ConfigError> {
+    if value.is_finite() && value >= S::ZERO {
+        Ok(())
+    } else {
+        Err(ConfigError::Negative { field })
+    }
+}
+
 /// A name that is not one of a fixed set (a [`ShapeKind`](crate::ShapeKind) or a
 /// [`System`](crate::System) spelled wrong).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,6 +105,32 @@ impl fmt::Display for UnknownName {
         write!(f, "unknown name, expected {}", self.expected)
     }
 }
+
+/// `Display` (the name) and `FromStr` (by name, else an [`UnknownName`] listing `$expected`)
+/// for an enum of names with `ALL` (every variant) and `const fn name(self) -> &'static str`.
+macro_rules! display_and_parse_by_name {
+    ($t:ty, $expected:literal) => {
+        impl core::fmt::Display for $t {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl core::str::FromStr for $t {
+            type Err = $crate::error::UnknownName;
+
+            fn from_str(s: &str) -> Result<Self, Self::Err> {
+                <$t>::ALL
+                    .into_iter()
+                    .find(|k| k.name() == s)
+                    .ok_or($crate::error::UnknownName {
+                        expected: $expected,
+                    })
+            }
+        }
+    };
+}
+pub(crate) use display_and_parse_by_name;
 
 impl core::error::Error for UnknownName {}
 

@@ -100,35 +100,29 @@ const PIO2_Q44: i64 = 27_633_741_218_861;
 /// 2 / pi in Q2.30.
 const TWO_OVER_PI_Q30: i64 = 683_565_276;
 
-/// `1 / n!` in Q2.62 for `n = 0..=17`.
-const INV_FACT_Q62: [i128; 18] = {
-    let mut t = [0i128; 18];
-    let mut fact: i128 = 1;
-    let mut n = 0;
-    while n < 18 {
-        if n > 0 {
-            fact *= n as i128;
+/// The table `1 / n!` for `n = 0..$len` of type `[$int; $len]`, `$one` standing for 1, each
+/// entry rounded to nearest.
+macro_rules! inv_factorials {
+    ($int:ty, $len:expr, $one:expr) => {{
+        let mut t: [$int; $len] = [0; $len];
+        let mut fact: $int = 1;
+        let mut n = 0;
+        while n < $len {
+            if n > 0 {
+                fact *= n as $int;
+            }
+            t[n] = ($one + fact / 2) / fact;
+            n += 1;
         }
-        t[n] = (Q62 + fact / 2) / fact;
-        n += 1;
-    }
-    t
-};
+        t
+    }};
+}
+
+/// `1 / n!` in Q2.62 for `n = 0..=17`.
+const INV_FACT_Q62: [i128; 18] = inv_factorials!(i128, 18, Q62);
 
 /// `1 / n!` in Q2.30 for `n = 0..=10`.
-const INV_FACT_Q30: [i64; 11] = {
-    let mut t = [0i64; 11];
-    let mut fact: i64 = 1;
-    let mut n = 0;
-    while n < 11 {
-        if n > 0 {
-            fact *= n as i64;
-        }
-        t[n] = ((1i64 << 30) + fact / 2) / fact;
-        n += 1;
-    }
-    t
-};
+const INV_FACT_Q30: [i64; 11] = inv_factorials!(i64, 11, 1i64 << 30);
 
 #[inline(always)]
 const fn mul_q62(a: i128, b: i128) -> i128 {
@@ -281,6 +275,20 @@ fn ln_raw(raw: i64, frac: u32) -> i128 {
 // ---------------------------------------------------------------------------------------------
 // The two types.
 
+/// `impl $trait for $name` as `*self = *self $op rhs`, for each `$trait $method $op`.
+macro_rules! op_assign {
+    ($name:ident; $($trait:ident $method:ident $op:tt),+) => {
+        $(
+            impl $trait for $name {
+                #[inline(always)]
+                fn $method(&mut self, rhs: Self) {
+                    *self = *self $op rhs;
+                }
+            }
+        )+
+    };
+}
+
 macro_rules! fixed_scalar {
     (
         $(#[$doc:meta])*
@@ -392,33 +400,8 @@ macro_rules! fixed_scalar {
             }
         }
 
-        impl AddAssign for $name {
-            #[inline(always)]
-            fn add_assign(&mut self, rhs: Self) {
-                *self = *self + rhs;
-            }
-        }
-
-        impl SubAssign for $name {
-            #[inline(always)]
-            fn sub_assign(&mut self, rhs: Self) {
-                *self = *self - rhs;
-            }
-        }
-
-        impl MulAssign for $name {
-            #[inline(always)]
-            fn mul_assign(&mut self, rhs: Self) {
-                *self = *self * rhs;
-            }
-        }
-
-        impl DivAssign for $name {
-            #[inline(always)]
-            fn div_assign(&mut self, rhs: Self) {
-                *self = *self / rhs;
-            }
-        }
+        op_assign!($name; AddAssign add_assign +, SubAssign sub_assign -,
+            MulAssign mul_assign *, DivAssign div_assign /);
 
         impl From<$inner> for $name {
             fn from(v: $inner) -> Self {

@@ -20,9 +20,10 @@
 //! Both weights zero (the default) leaves the paper's cost: the terms are then skipped, not
 //! added as zeros, so results are bit-identical to a build without them.
 
-use crate::cost::agents_meet_lanes;
-use crate::error::ConfigError;
+use crate::cost::{agents_meet_lanes, Swept};
+use crate::error::{require_non_negative, ConfigError};
 use crate::scalar::Scalar;
+use crate::ss::{LaneScores, LANES};
 
 /// Refuses interaction options off the paper's method (`published` false) when dss-core is
 /// built without its `interaction` feature; `field` names the options. The agent and the joint
@@ -64,23 +65,9 @@ impl<S: Scalar> Interaction<S> {
 
     /// Checks that the weights and the band are finite and non-negative.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let ok = |v: S| v.is_finite() && v >= S::ZERO;
-        if !ok(self.proximity) {
-            return Err(ConfigError::Negative {
-                field: "interaction.proximity",
-            });
-        }
-        if !ok(self.rotation) {
-            return Err(ConfigError::Negative {
-                field: "interaction.rotation",
-            });
-        }
-        if !ok(self.band) {
-            return Err(ConfigError::Negative {
-                field: "interaction.band",
-            });
-        }
-        Ok(())
+        require_non_negative("interaction.proximity", self.proximity)?;
+        require_non_negative("interaction.rotation", self.rotation)?;
+        require_non_negative("interaction.band", self.band)
     }
 
     /// The cost of one step for `L` pairs side by side: own positions `a0 -> a1`, the other's
@@ -91,10 +78,8 @@ impl<S: Scalar> Interaction<S> {
     #[inline(never)]
     pub fn step_lanes<const L: usize>(
         &self,
-        a0: &[[S; L]; 3],
-        a1: &[[S; L]; 3],
-        b0: &[[S; L]; 3],
-        b1: &[[S; L]; 3],
+        (a0, a1): Swept<S, L>,
+        (b0, b1): Swept<S, L>,
         reach: S,
     ) -> [S; L] {
         let inv_band_sq = S::ONE / (self.band * self.band);
@@ -109,6 +94,24 @@ impl<S: Scalar> Interaction<S> {
             self.proximity * close * close + self.rotation * close * clockwise
         })
     }
+
+    /// What one rollout step charges `scores` for the pair of motions `own` and `other`: a
+    /// collision in each lane where they make contact ([`contact_lanes`]) and, when these terms
+    /// are on (and the `interaction` feature), their cost ([`Interaction::step_lanes`]).
+    #[inline(always)]
+    pub(crate) fn add_pair_lanes(
+        &self,
+        escape_contacts: bool,
+        own: Swept<S, LANES>,
+        other: Swept<S, LANES>,
+        reach: S,
+        scores: &mut LaneScores<S>,
+    ) {
+        scores.add_collisions(&contact_lanes(escape_contacts, own, other, reach));
+        if cfg!(feature = "interaction") && self.is_on() {
+            scores.add_costs(&self.step_lanes(own, other, reach));
+        }
+    }
 }
 
 /// Whether two agents moving linearly over one step come closer than `reach` **while closing
@@ -121,15 +124,13 @@ impl<S: Scalar> Interaction<S> {
 /// [`Interaction::step_lanes`].
 #[inline(never)]
 pub fn closing_contact_lanes<S: Scalar, const L: usize>(
-    a0: &[[S; L]; 3],
-    a1: &[[S; L]; 3],
-    b0: &[[S; L]; 3],
-    b1: &[[S; L]; 3],
+    (a0, a1): Swept<S, L>,
+    (b0, b1): Swept<S, L>,
     reach: S,
 ) -> [bool; L] {
     // The swept test already requires closing in for a contact that starts outside; inside,
     // it counts every step. `meet & closing` keeps the first and drops the second.
-    let meet = agents_meet_lanes(a0, a1, b0, b1, reach);
+    let meet = agents_meet_lanes((a0, a1), (b0, b1), reach);
     core::array::from_fn(|l| {
         let mut dv = S::ZERO;
         for k in 0..3 {
@@ -141,6 +142,22 @@ pub fn closing_contact_lanes<S: Scalar, const L: usize>(
     })
 }
 
+/// The contact test of a rollout step: [`closing_contact_lanes`] if `escape_contacts` (and the
+/// `interaction` feature is on), else the plain swept test of [`crate::cost::agents_meet`].
+#[inline(always)]
+pub(crate) fn contact_lanes<S: Scalar, const L: usize>(
+    escape_contacts: bool,
+    a: Swept<S, L>,
+    b: Swept<S, L>,
+    reach: S,
+) -> [bool; L] {
+    if cfg!(feature = "interaction") && escape_contacts {
+        closing_contact_lanes(a, b, reach)
+    } else {
+        agents_meet_lanes(a, b, reach)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -150,7 +167,7 @@ mod tests {
     }
 
     fn cost(i: &Interaction<f64>, a0: [f64; 2], a1: [f64; 2], b0: [f64; 2], b1: [f64; 2]) -> f64 {
-        i.step_lanes(&lanes(a0), &lanes(a1), &lanes(b0), &lanes(b1), 0.25)[0]
+        i.step_lanes((&lanes(a0), &lanes(a1)), (&lanes(b0), &lanes(b1)), 0.25)[0]
     }
 
     const ROT: Interaction<f64> = Interaction {
@@ -182,7 +199,7 @@ mod tests {
     #[test]
     fn contact_counts_only_while_closing_in() {
         let hit = |a0: [f64; 2], a1: [f64; 2], b: [f64; 2]| {
-            closing_contact_lanes(&lanes(a0), &lanes(a1), &lanes(b), &lanes(b), 0.25)[0]
+            closing_contact_lanes((&lanes(a0), &lanes(a1)), (&lanes(b), &lanes(b)), 0.25)[0]
         };
         // Inside the reach: moving closer counts, moving apart or sideways does not.
         assert!(hit([0.2, 0.0], [0.15, 0.0], [0.0, 0.0]));

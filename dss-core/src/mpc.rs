@@ -2,7 +2,7 @@
 
 use crate::cost::TrackingCost;
 use crate::dynamics::Dynamics;
-use crate::error::{ConfigError, SolveError};
+use crate::error::{require_positive, ConfigError, SolveError};
 use crate::noise::NoiseKey;
 use crate::scalar::Scalar;
 use crate::ss::{LaneScores, Rollout, Solver, SsConfig, SsStatus, LANES};
@@ -104,12 +104,9 @@ where
         dt: S,
         config: SsConfig<S, NU>,
     ) -> Result<Self, ConfigError> {
-        if !dt.is_finite() || dt <= S::ZERO {
-            return Err(ConfigError::NotPositive { field: "dt" });
-        }
+        require_positive("dt", dt)?;
         cost.validate()?;
-        let mut solver = Solver::new(config)?;
-        solver.reset(dynamics.rest_control());
+        let solver = Solver::at_rest(config, dynamics.rest_control())?;
         Ok(Self {
             dynamics,
             cost,

@@ -104,6 +104,18 @@ pub trait Scalar:
     }
 }
 
+/// The methods `fn $method(self) -> Self` of [`Scalar`] as calls of `$f`, for each `$method $f`.
+macro_rules! unary {
+    ($($method:ident $f:path),+) => {
+        $(
+            #[inline]
+            fn $method(self) -> Self {
+                $f(self)
+            }
+        )+
+    };
+}
+
 macro_rules! float_scalar {
     ($t:ty, $sqrt:path, $sin:path, $cos:path, $sin_cos:path, $sin_cos_lanes:path, $exp:path, $ln:path) => {
         impl Scalar for $t {
@@ -132,18 +144,7 @@ macro_rules! float_scalar {
             fn is_finite(self) -> bool {
                 <$t>::is_finite(self)
             }
-            #[inline]
-            fn sqrt(self) -> Self {
-                $sqrt(self)
-            }
-            #[inline]
-            fn sin(self) -> Self {
-                $sin(self)
-            }
-            #[inline]
-            fn cos(self) -> Self {
-                $cos(self)
-            }
+            unary!(sqrt $sqrt, sin $sin, cos $cos, exp $exp, ln $ln);
             #[inline]
             fn sin_cos(self) -> (Self, Self) {
                 $sin_cos(self)
@@ -151,14 +152,6 @@ macro_rules! float_scalar {
             #[inline(always)]
             fn sin_cos_lanes<const L: usize>(x: &[Self; L]) -> ([Self; L], [Self; L]) {
                 $sin_cos_lanes(x)
-            }
-            #[inline]
-            fn exp(self) -> Self {
-                $exp(self)
-            }
-            #[inline]
-            fn ln(self) -> Self {
-                $ln(self)
             }
         }
     };

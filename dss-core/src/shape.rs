@@ -20,10 +20,8 @@
 //! elite fraction. When `gamma = 0` (the elite samples all tie with the best) Tsallis and both
 //! CEM shapes give weight 1 to the samples at `dj = 0` and 0 to the rest.
 
-use crate::error::{ConfigError, UnknownName};
+use crate::error::{display_and_parse_by_name, require_positive, ConfigError};
 use crate::scalar::Scalar;
-use core::fmt;
-use core::str::FromStr;
 use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
 
@@ -63,24 +61,7 @@ impl ShapeKind {
     }
 }
 
-impl fmt::Display for ShapeKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for ShapeKind {
-    type Err = UnknownName;
-
-    fn from_str(s: &str) -> Result<Self, UnknownName> {
-        ShapeKind::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or(UnknownName {
-                expected: "mppi, tsallis, cem or cem-soft",
-            })
-    }
-}
+display_and_parse_by_name!(ShapeKind, "mppi, tsallis, cem or cem-soft");
 
 /// The parameters of every shape function; [`Shape::new`] takes those its kind uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -188,9 +169,7 @@ impl<S: Scalar> Shape<S> {
         let elite_ok = |e: S| e.is_finite() && e > S::ZERO && e <= S::ONE;
         match *self {
             Shape::Mppi { eta } => {
-                if !eta.is_finite() || eta <= S::ZERO {
-                    return Err(ConfigError::NotPositive { field: "mppi.eta" });
-                }
+                require_positive("mppi.eta", eta)?;
             }
             Shape::Tsallis { q, elite } => {
                 if !q.is_finite() || q >= S::ONE {
@@ -221,11 +200,7 @@ impl<S: Scalar> Shape<S> {
                         valid: "(0, 1]",
                     });
                 }
-                if !steepness.is_finite() || steepness <= S::ZERO {
-                    return Err(ConfigError::NotPositive {
-                        field: "cem.steepness",
-                    });
-                }
+                require_positive("cem.steepness", steepness)?;
             }
         }
         Ok(())

@@ -33,7 +33,7 @@
 use core::ops::Range;
 
 use crate::cost::ControlBounds;
-use crate::error::{ConfigError, SolveError};
+use crate::error::{require_non_negative, ConfigError, SolveError};
 use crate::isa::Isa;
 use crate::noise::{LaneStreams, NoiseKey, NORMAL_FRAC_BITS};
 use crate::scalar::Scalar;
@@ -83,6 +83,14 @@ impl<S: Scalar> LaneScores<S> {
     pub fn add_costs(&mut self, cost: &[S; LANES]) {
         for l in 0..LANES {
             self.cost[l] += cost[l];
+        }
+    }
+
+    /// Adds one collision to each lane where `hits` is true (saturating).
+    #[inline(always)]
+    pub fn add_collisions(&mut self, hits: &[bool; LANES]) {
+        for l in 0..LANES {
+            self.collisions[l] = self.collisions[l].saturating_add(hits[l] as u32);
         }
     }
 }
@@ -198,11 +206,7 @@ impl<S: Scalar, const NU: usize> SsConfig<S, NU> {
                 valid: "(0, 1]",
             });
         }
-        if !self.collision_penalty.is_finite() || self.collision_penalty < S::ZERO {
-            return Err(ConfigError::Negative {
-                field: "collision_penalty",
-            });
-        }
+        require_non_negative("collision_penalty", self.collision_penalty)?;
         if let Some(bounds) = &self.bounds {
             bounds.validate()?;
         }
@@ -282,6 +286,26 @@ pub struct Solver<S, const NU: usize, const B: usize, const H: usize, const M: u
     ws: Workspace<S, NU, B, H, M>,
 }
 
+/// Declares a method `$name` of [`Solver`] that is [`Solver::iterate`] compiled with the target
+/// features `$features` (host builds on x86-64; `Solver::iterate_on` calls it only after
+/// [`Isa::available`] has found them on the CPU).
+macro_rules! iterate_with {
+    ($(#[$doc:meta])* $name:ident, $features:literal) => {
+        $(#[$doc])*
+        #[cfg(all(feature = "host", target_arch = "x86_64"))]
+        #[target_feature(enable = $features)]
+        fn $name<R: Rollout<S, NU, B>>(
+            &mut self,
+            problem: &R,
+            blocks: usize,
+            digest: u64,
+            status: &mut SsStatus<S>,
+        ) {
+            self.iterate(problem, blocks, digest, status);
+        }
+    };
+}
+
 impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
     Solver<S, NU, B, H, M>
 {
@@ -294,6 +318,14 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
             config,
             ws: Workspace::zeroed(),
         })
+    }
+
+    /// A solver whose plan holds `u` (clamped to the bounds) at every step of every block:
+    /// [`Solver::new`] followed by [`Solver::reset`].
+    pub fn at_rest(config: SsConfig<S, NU>, u: [S; NU]) -> Result<Self, ConfigError> {
+        let mut solver = Self::new(config)?;
+        solver.reset(u);
+        Ok(solver)
     }
 
     /// A solver that is not configured yet: every field zero (a `static` of it costs no flash),
@@ -463,31 +495,15 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         self.iterate(problem, blocks, digest, status);
     }
 
-    /// [`Solver::iterate`] compiled for AVX2 (no `fma`: see [`crate::isa`]).
-    #[cfg(all(feature = "host", target_arch = "x86_64"))]
-    #[target_feature(enable = "avx2")]
-    fn iterate_avx2<R: Rollout<S, NU, B>>(
-        &mut self,
-        problem: &R,
-        blocks: usize,
-        digest: u64,
-        status: &mut SsStatus<S>,
-    ) {
-        self.iterate(problem, blocks, digest, status);
+    iterate_with! {
+        /// [`Solver::iterate`] compiled for AVX2 (no `fma`: see [`crate::isa`]).
+        iterate_avx2, "avx2"
     }
 
-    /// [`Solver::iterate`] compiled for AVX-512 (LLVM counts `fma` in it, but Rust's float
-    /// operations are never contracted into fused ones: see [`crate::isa`]).
-    #[cfg(all(feature = "host", target_arch = "x86_64"))]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]
-    fn iterate_avx512<R: Rollout<S, NU, B>>(
-        &mut self,
-        problem: &R,
-        blocks: usize,
-        digest: u64,
-        status: &mut SsStatus<S>,
-    ) {
-        self.iterate(problem, blocks, digest, status);
+    iterate_with! {
+        /// [`Solver::iterate`] compiled for AVX-512 (LLVM counts `fma` in it, but Rust's float
+        /// operations are never contracted into fused ones: see [`crate::isa`]).
+        iterate_avx512, "avx512f,avx512bw,avx512dq,avx512vl"
     }
 
     /// One iteration: score every sample, weigh them, move the plan. With `host`, inlined into

@@ -142,19 +142,6 @@ where
     S: Scalar,
     D: Dynamics<S, NX, NU>,
 {
-    /// Validates everything; the plan starts at the robot's rest control. The same as
-    /// [`Agent::unconfigured`] followed by [`Agent::reset`]; to keep a large agent off the stack
-    /// (a microcontroller), put an unconfigured one in a `static` and reset it there.
-    pub fn new(
-        dynamics: D,
-        cost: TrackingCost<S, NX, NU, NO>,
-        config: AgentConfig<S, NU>,
-    ) -> Result<Self, ConfigError> {
-        let mut agent = Self::unconfigured(dynamics);
-        agent.reset(cost, config)?;
-        Ok(agent)
-    }
-
     /// An agent that is not configured yet, built at compile time: every field zero besides
     /// `dynamics`. With a unit-struct model ([`Unicycle`](crate::Unicycle),
     /// [`Dubins`](crate::Dubins)) a `static` of it is all zero, so it lands in `.bss`, costs no
@@ -189,6 +176,19 @@ where
             solver: Solver::unconfigured(),
             consensus: Consensus::unconfigured(),
         }
+    }
+
+    /// Validates everything; the plan starts at the robot's rest control. The same as
+    /// [`Agent::unconfigured`] followed by [`Agent::reset`]; to keep a large agent off the stack
+    /// (a microcontroller), put an unconfigured one in a `static` and reset it there.
+    pub fn new(
+        dynamics: D,
+        cost: TrackingCost<S, NX, NU, NO>,
+        config: AgentConfig<S, NU>,
+    ) -> Result<Self, ConfigError> {
+        let mut agent = Self::unconfigured(dynamics);
+        agent.reset(cost, config)?;
+        Ok(agent)
     }
 
     /// Reboots the agent in place: validates `cost` and `config` as [`Agent::new`] does (the

@@ -1,7 +1,7 @@
 //! The settings of an ADMM agent and their validation.
 
 use super::approach::Selection;
-use crate::error::ConfigError;
+use crate::error::{require_non_negative, require_positive, ConfigError};
 use crate::interaction::{require_feature, Interaction};
 use crate::scalar::Scalar;
 use crate::ss::SsConfig;
@@ -129,31 +129,12 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
         if self.rounds == 0 {
             return Err(ConfigError::NotPositive { field: "rounds" });
         }
-        let non_negative = |v: S| v.is_finite() && v >= S::ZERO;
-        if !non_negative(self.rho) {
-            return Err(ConfigError::Negative { field: "rho" });
-        }
-        if !non_negative(self.mu) {
-            return Err(ConfigError::Negative { field: "mu" });
-        }
-        if !non_negative(self.neighbour_radius) {
-            return Err(ConfigError::Negative {
-                field: "neighbour_radius",
-            });
-        }
-        if !non_negative(self.safety_margin) {
-            return Err(ConfigError::Negative {
-                field: "safety_margin",
-            });
-        }
-        if !self.max_deviation.is_finite() || self.max_deviation <= S::ZERO {
-            return Err(ConfigError::NotPositive {
-                field: "max_deviation",
-            });
-        }
-        if !self.dt.is_finite() || self.dt <= S::ZERO {
-            return Err(ConfigError::NotPositive { field: "dt" });
-        }
+        require_non_negative("rho", self.rho)?;
+        require_non_negative("mu", self.mu)?;
+        require_non_negative("neighbour_radius", self.neighbour_radius)?;
+        require_non_negative("safety_margin", self.safety_margin)?;
+        require_positive("max_deviation", self.max_deviation)?;
+        require_positive("dt", self.dt)?;
         if self.ticks_per_step == 0 {
             return Err(ConfigError::NotPositive {
                 field: "ticks_per_step",

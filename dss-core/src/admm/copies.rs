@@ -20,6 +20,18 @@ pub(super) struct Received<T> {
 impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize>
     Consensus<S, NX, NU, B, H>
 {
+    /// Whether `traj`, heard from another agent, starts near `x0` and stays near it
+    /// ([`AgentConfig::max_deviation`](crate::AgentConfig::max_deviation)).
+    fn plausible(&self, traj: &Trajectory<S, NX, NU, H>, x0: &[S; NX]) -> bool {
+        let bounds = self.config.ss.bounds.as_ref();
+        traj.plausible(
+            self.config.ss.horizon,
+            x0,
+            bounds,
+            self.config.max_deviation,
+        )
+    }
+
     /// [`Agent::hear_copy`](super::Agent::hear_copy), with the robot model that re-rolls the copy.
     pub(crate) fn hear_copy<D: Dynamics<S, NX, NU>>(
         &mut self,
@@ -115,18 +127,6 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
         // the own block (it would only hold the plan back towards the previous round's).
         self.has_global = count > 1;
         (&self.global, count - 1)
-    }
-
-    /// Whether `traj`, heard from another agent, starts near `x0` and stays near it
-    /// ([`AgentConfig::max_deviation`](crate::AgentConfig::max_deviation)).
-    fn plausible(&self, traj: &Trajectory<S, NX, NU, H>, x0: &[S; NX]) -> bool {
-        let bounds = self.config.ss.bounds.as_ref();
-        traj.plausible(
-            self.config.ss.horizon,
-            x0,
-            bounds,
-            self.config.max_deviation,
-        )
     }
 
     /// The mean of `own` and the held copies as a sum of terms each scaled by `scale` first

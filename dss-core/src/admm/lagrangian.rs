@@ -6,10 +6,10 @@ use super::agent::Consensus;
 use super::approach::announced;
 use super::config::AgentConfig;
 use super::trajectory::Trajectory;
-use crate::cost::{agents_meet_lanes, collision_reach, TrackingCost};
+use crate::cost::{collision_reach, TrackingCost};
 use crate::dynamics::Dynamics;
 use crate::error::SolveError;
-use crate::interaction::closing_contact_lanes;
+use crate::interaction::contact_lanes;
 use crate::noise::NoiseKey;
 use crate::scalar::Scalar;
 use crate::ss::{LaneScores, Rollout, Solver, SsStatus, LANES};
@@ -248,31 +248,14 @@ where
             self.config.safety_margin,
         );
         let interaction = &self.config.interaction;
-        let meet = |a0: &_, a1: &_, b0: &_, b1: &_| {
-            if cfg!(feature = "interaction") && self.config.escape_contacts {
-                closing_contact_lanes(a0, a1, b0, b1, reach)
-            } else {
-                agents_meet_lanes(a0, a1, b0, b1, reach)
-            }
-        };
+        let own = (&before, &after);
         for b in 1..self.blocks {
             let before_copy = self.dynamics.position_lanes(&state[b]);
             self.dynamics
                 .step_lanes(&mut state[b], &u[b], self.config.dt);
             let after_copy = self.dynamics.position_lanes(&state[b]);
-            let hits = meet(&before, &after, &before_copy, &after_copy);
-            for l in 0..LANES {
-                scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
-            }
-            if cfg!(feature = "interaction") && interaction.is_on() {
-                scores.add_costs(&interaction.step_lanes(
-                    &before,
-                    &after,
-                    &before_copy,
-                    &after_copy,
-                    reach,
-                ));
-            }
+            let copy = (&before_copy, &after_copy);
+            interaction.add_pair_lanes(self.config.escape_contacts, own, copy, reach, scores);
             if let Some(g) = self.targets[b]
                 .filter(|_| cfg!(feature = "interaction") && self.config.avoid_globals)
             {
@@ -282,13 +265,8 @@ where
         // Silent former neighbours stand still where they were last heard.
         for p in self.silent {
             let at = p.map(|v| [v; LANES]);
-            let hits = meet(&before, &after, &at, &at);
-            for l in 0..LANES {
-                scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
-            }
-            if cfg!(feature = "interaction") && interaction.is_on() {
-                scores.add_costs(&interaction.step_lanes(&before, &after, &at, &at, reach));
-            }
+            let still = (&at, &at);
+            interaction.add_pair_lanes(self.config.escape_contacts, own, still, reach, scores);
         }
         if cfg!(feature = "interaction") {
             for (x0, g) in self.passing {
@@ -358,13 +336,12 @@ where
         };
         let p0 = self.dynamics.position(from).map(|v| [v; LANES]);
         let p1 = self.dynamics.position(to).map(|v| [v; LANES]);
-        let hits = if self.config.escape_contacts {
-            closing_contact_lanes(before, after, &p0, &p1, reach)
-        } else {
-            agents_meet_lanes(before, after, &p0, &p1, reach)
-        };
-        for l in 0..LANES {
-            scores.collisions[l] = scores.collisions[l].saturating_add(hits[l] as u32);
-        }
+        let hits = contact_lanes(
+            self.config.escape_contacts,
+            (before, after),
+            (&p0, &p1),
+            reach,
+        );
+        scores.add_collisions(&hits);
     }
 }

@@ -1,6 +1,6 @@
 //! Dubins car with speed state: state `[px, py, theta, v]`, control `[omega, a]`.
 
-use super::Dynamics;
+use super::{heading_velocity_lanes, Dynamics};
 use crate::cost::ControlBounds;
 use crate::scalar::Scalar;
 
@@ -17,15 +17,8 @@ impl<S: Scalar> Dynamics<S, 4, 2> for Dubins {
 
     #[inline(always)]
     fn derivative_lanes<const L: usize>(&self, x: &[[S; L]; 4], u: &[[S; L]; 2]) -> [[S; L]; 4] {
-        let (sin, cos) = S::sin_cos_lanes(&x[2]);
-        let mut d = [[S::ZERO; L]; 4];
-        for l in 0..L {
-            d[0][l] = x[3][l] * cos[l];
-            d[1][l] = x[3][l] * sin[l];
-            d[2][l] = u[0][l];
-            d[3][l] = u[1][l];
-        }
-        d
+        let [vx, vy] = heading_velocity_lanes(&x[2], &x[3]);
+        [vx, vy, u[0], u[1]]
     }
 
     /// The speed is the state `v`, changed by the control `a`: Euler steps move the position

@@ -89,6 +89,17 @@ pub trait Dynamics<S: Scalar, const NX: usize, const NU: usize> {
     }
 }
 
+/// `[v cos(theta), v sin(theta)]` for `L` lanes: the planar velocity of a vehicle heading
+/// `theta` at speed `v`, the position rows of the [`Unicycle`]'s and the [`Dubins`] car's `F`.
+#[inline(always)]
+fn heading_velocity_lanes<S: Scalar, const L: usize>(theta: &[S; L], v: &[S; L]) -> [[S; L]; 2] {
+    let (sin, cos) = S::sin_cos_lanes(theta);
+    [
+        core::array::from_fn(|l| v[l] * cos[l]),
+        core::array::from_fn(|l| v[l] * sin[l]),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,10 +1,8 @@
 //! The built-in robot models by name: what a scenario file or a command line picks.
 
-use core::fmt;
-use core::str::FromStr;
 use serde::{Deserialize, Serialize};
 
-use crate::error::UnknownName;
+use crate::error::display_and_parse_by_name;
 
 /// One of the built-in robot models: [`Unicycle`](super::Unicycle), [`Dubins`](super::Dubins)
 /// or [`Quadcopter`](super::Quadcopter). Its name (`unicycle`, `dubins`, `quadcopter`) is what
@@ -43,21 +41,4 @@ impl System {
     }
 }
 
-impl fmt::Display for System {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for System {
-    type Err = UnknownName;
-
-    fn from_str(s: &str) -> Result<Self, UnknownName> {
-        System::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or(UnknownName {
-                expected: "unicycle, dubins or quadcopter",
-            })
-    }
-}
+display_and_parse_by_name!(System, "unicycle, dubins or quadcopter");

@@ -1,6 +1,6 @@
 //! Unicycle: state `[px, py, theta]`, control `[v, omega]`.
 
-use super::Dynamics;
+use super::{heading_velocity_lanes, Dynamics};
 use crate::cost::ControlBounds;
 use crate::scalar::Scalar;
 
@@ -13,14 +13,8 @@ impl<S: Scalar> Dynamics<S, 3, 2> for Unicycle {
 
     #[inline(always)]
     fn derivative_lanes<const L: usize>(&self, x: &[[S; L]; 3], u: &[[S; L]; 2]) -> [[S; L]; 3] {
-        let (sin, cos) = S::sin_cos_lanes(&x[2]);
-        let mut d = [[S::ZERO; L]; 3];
-        for l in 0..L {
-            d[0][l] = u[0][l] * cos[l];
-            d[1][l] = u[0][l] * sin[l];
-            d[2][l] = u[1][l];
-        }
-        d
+        let [vx, vy] = heading_velocity_lanes(&x[2], &u[0]);
+        [vx, vy, u[1]]
     }
 
     /// The speed is the control `v`: at most `max(|lower_v|, |upper_v|) t`.
