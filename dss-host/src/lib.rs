@@ -12,6 +12,13 @@
 //! [`metrics`] (with [`clearance`] and [`series`]), [`plot`], [`replay`], [`telemetry`] and [`outputs`] read results; [`faults`] runs
 //! campaigns and [`table`] the Table I runs on top; [`cli`] is the front end over them all.
 
+/// `$to.field += $from.field` for each `field` named: a sum of counters, field by field.
+macro_rules! add_fields {
+    ($to:expr, $from:expr; $($field:ident),+ $(,)?) => {
+        $($to.$field += $from.$field;)+
+    };
+}
+
 pub mod clearance;
 pub mod cli;
 pub mod config;

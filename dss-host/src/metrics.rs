@@ -133,12 +133,8 @@ impl SsCounters {
 
     /// Adds `other` to these counts.
     pub fn merge(&mut self, other: &SsCounters) {
-        self.solves += other.solves;
-        self.failed_solves += other.failed_solves;
-        self.iterations += other.iterations;
-        self.skipped_iterations += other.skipped_iterations;
-        self.rejected_samples += other.rejected_samples;
-        self.best_in_collision += other.best_in_collision;
+        add_fields!(self, other; solves, failed_solves, iterations, skipped_iterations,
+            rejected_samples, best_in_collision);
     }
 }
 
@@ -389,18 +385,9 @@ impl InboxCounters {
 
     /// Adds `other` to these counts.
     pub fn add(&mut self, other: &InboxCounters) {
-        self.accepted += other.accepted;
-        self.not_for_me += other.not_for_me;
-        self.stale += other.stale;
-        self.rejected_auth += other.rejected_auth;
-        self.rejected_replay += other.rejected_replay;
-        self.rejected_duplicate += other.rejected_duplicate;
-        self.guard_full += other.guard_full;
-        self.rejected_crc += other.rejected_crc;
-        self.rejected_malformed += other.rejected_malformed;
-        self.rejected_inbox += other.rejected_inbox;
-        self.listened += other.listened;
-        self.while_down += other.while_down;
+        add_fields!(self, other; accepted, not_for_me, stale, rejected_auth, rejected_replay,
+            rejected_duplicate, guard_full, rejected_crc, rejected_malformed, rejected_inbox,
+            listened, while_down);
     }
 }
 

@@ -321,19 +321,10 @@ fn summary_row(v: &Value) -> Vec<String> {
         .sum::<Option<u64>>()
         .map_or(String::new(), |d| d.to_string());
     let s = &v["settings"];
-    vec![
-        text(&v["scenario"]),
-        text(&s["preset"]),
-        text(&v["mode"]),
-        text(&v["optimizer"]),
-        text(&v["seed"]),
-        text(&v["agents"]),
-        text(&v["ticks"]),
-        text(&v["completion_percent"]),
-        text(&v["inter_agent_collisions"]),
-        text(&v["obstacle_collisions"]),
-        text(&v["trajectory_cost"]),
-        text(&v["wall_time_s"]),
+    let mut row = vec![text(&v["scenario"]), text(&s["preset"])];
+    // The columns from `mode` to `wall_time_s` are keys of the run's JSON.
+    row.extend(SUMMARY_COLUMNS[2..12].iter().map(|key| text(&v[*key])));
+    row.extend([
         least("min_separation_agents_m"),
         least("min_separation_obstacles_m"),
         last_arrival,
@@ -344,5 +335,6 @@ fn summary_row(v: &Value) -> Vec<String> {
         dropped,
         text(&s["method_keys"]),
         text(&v["program_version"]),
-    ]
+    ]);
+    row
 }

@@ -49,41 +49,28 @@ pub fn configure_agent<S: Scalar, const B: usize, const H: usize, const M: usize
 }
 
 /// The agent of this build: [`ReferenceAgent`], or [`PaperAgent`] with feature `paper-size`.
-#[cfg(not(feature = "paper-size"))]
 pub mod variant {
+    /// Whether this is the paper-size build.
+    const PAPER: bool = cfg!(feature = "paper-size");
     /// Name printed in the banner.
-    pub const NAME: &str = "reference";
+    pub const NAME: &str = if PAPER { "paper-size" } else { "reference" };
     /// Samples.
-    pub const M: usize = 64;
+    pub const M: usize = if PAPER { 1024 } else { 64 };
     /// Horizon.
-    pub const H: usize = 20;
+    pub const H: usize = if PAPER { 30 } else { 20 };
     /// Blocks: the agent and its K = B - 1 neighbours at most.
-    pub const B: usize = 5;
+    pub const B: usize = if PAPER { 9 } else { 5 };
     /// Message capacity (values per block).
-    pub const MSG_N: usize = super::AGENT_MSG_CAPACITY;
+    pub const MSG_N: usize = if PAPER {
+        super::PAPER_MSG_CAPACITY
+    } else {
+        super::AGENT_MSG_CAPACITY
+    };
     /// Ticks run alone before the tick with phantom neighbours.
-    pub const LONE_TICKS: u32 = 5;
-    /// The agent of this build.
-    pub type FirmwareAgent<S> = super::ReferenceAgent<S>;
-}
-
-/// The agent of this build: [`ReferenceAgent`], or [`PaperAgent`] with feature `paper-size`.
-#[cfg(feature = "paper-size")]
-pub mod variant {
-    /// Name printed in the banner.
-    pub const NAME: &str = "paper-size";
-    /// Samples.
-    pub const M: usize = 1024;
-    /// Horizon.
-    pub const H: usize = 30;
-    /// Blocks: the agent and its K = B - 1 neighbours at most.
-    pub const B: usize = 9;
-    /// Message capacity (values per block).
-    pub const MSG_N: usize = super::PAPER_MSG_CAPACITY;
-    /// Ticks run alone before the tick with phantom neighbours.
-    pub const LONE_TICKS: u32 = 2;
-    /// The agent of this build.
-    pub type FirmwareAgent<S> = super::PaperAgent<S>;
+    pub const LONE_TICKS: u32 = if PAPER { 2 } else { 5 };
+    /// The agent of this build: [`ReferenceAgent`](super::ReferenceAgent) or
+    /// [`PaperAgent`](super::PaperAgent).
+    pub type FirmwareAgent<S> = dss_core::Agent<S, dss_core::Unicycle, 3, 2, 1, B, H, M>;
 }
 
 pub use variant::FirmwareAgent;

@@ -36,6 +36,24 @@ pub struct Run<'a> {
     pub scenario: &'a Scenario,
 }
 
+impl Run<'_> {
+    /// Fills `root` white and writes the title line, the run's scenario, mode, optimizer and
+    /// seed followed by `outcome`; returns the area below the title.
+    fn titled<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        outcome: &str,
+    ) -> Result<DrawingArea<DB, Shift>, String> {
+        let r = self.result;
+        root.fill(&WHITE).map_err(err)?;
+        let title = format!(
+            "{} · {} {} · seed {} · {outcome}",
+            r.scenario, r.mode, r.optimizer, r.seed
+        );
+        root.titled(&title, text(20.0)).map_err(err)
+    }
+}
+
 /// A picture drawn on any backend.
 trait Picture {
     /// The file name without its extension.

@@ -27,17 +27,8 @@ impl Picture for Summary<'_> {
 
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let Run { result, scenario } = self.0;
-        root.fill(&WHITE).map_err(err)?;
-        let title = format!(
-            "{} · {} {} · seed {} · {} agents, {} ticks",
-            result.scenario,
-            result.mode,
-            result.optimizer,
-            result.seed,
-            result.agents,
-            result.ticks
-        );
-        let area = root.titled(&title, text(20.0)).map_err(err)?;
+        let outcome = format!("{} agents, {} ticks", result.agents, result.ticks);
+        let area = self.0.titled(root, &outcome)?;
         let panels = area.split_evenly((2, 3));
         let s = &result.series;
         let dt = scenario.dt;

@@ -35,19 +35,12 @@ impl Picture for Trajectories<'_> {
     const SIZE: (u32, u32) = (1090, 900);
 
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let Run { result, .. } = self.0;
-        root.fill(&WHITE).map_err(err)?;
-        let title = format!(
-            "{} · {} {} · seed {} · completion {:.1} % · collisions {} agent, {} obstacle",
-            result.scenario,
-            result.mode,
-            result.optimizer,
-            result.seed,
-            result.completion_percent,
-            result.inter_agent_collisions,
-            result.obstacle_collisions
+        let result = self.0.result;
+        let outcome = format!(
+            "completion {:.1} % · collisions {} agent, {} obstacle",
+            result.completion_percent, result.inter_agent_collisions, result.obstacle_collisions
         );
-        let area = root.titled(&title, text(20.0)).map_err(err)?;
+        let area = self.0.titled(root, &outcome)?;
         let (w, _) = area.dim_in_pixel();
         let (map_area, legend_area) = area.split_horizontally(w - LEGEND);
         let mut map = self.map(&map_area)?;

@@ -106,13 +106,8 @@ pub struct RadioCounters {
 impl RadioCounters {
     /// Adds the counts the receivers keep (what their reassembly made of the arrivals).
     pub(crate) fn add_receptions(&mut self, other: &RadioCounters) {
-        self.delivered += other.delivered;
-        self.corrupted += other.corrupted;
-        self.injected_delivered += other.injected_delivered;
-        self.messages_delivered += other.messages_delivered;
-        self.duplicate_fragments += other.duplicate_fragments;
-        self.rejected_corrupt += other.rejected_corrupt;
-        self.rejected_fragments += other.rejected_fragments;
+        add_fields!(self, other; delivered, corrupted, injected_delivered, messages_delivered,
+            duplicate_fragments, rejected_corrupt, rejected_fragments);
     }
 }
 
@@ -210,6 +205,12 @@ mod tests {
         buf[..n].to_vec()
     }
 
+    /// Agent 0 of two side by side sends [`frame`]; what the radio delivers.
+    fn send_to_neighbour(radio: &mut Radio) -> Vec<(usize, Vec<u8>)> {
+        radio.send(0, &frame(), &[[0.0; 3]; 2]);
+        radio.deliver_frames()
+    }
+
     #[test]
     fn perfect_radio_delivers_everything_once() {
         let mut radio = Radio::new(RadioConfig::default(), 3, 1);
@@ -229,10 +230,8 @@ mod tests {
             ..RadioConfig::default()
         };
         let mut radio = Radio::new(config, 2, 9);
-        let pos = [[0.0; 3]; 2];
         for _ in 0..5000 {
-            radio.send(0, &frame(), &pos);
-            radio.deliver_frames();
+            send_to_neighbour(&mut radio);
         }
         let c = radio.counters();
         let rate = c.lost as f64 / (c.lost + c.delivered) as f64;
@@ -252,12 +251,10 @@ mod tests {
             ..RadioConfig::default()
         };
         let mut radio = Radio::new(config, 2, 3);
-        let pos = [[0.0; 3]; 2];
         let mut outcomes = Vec::new();
         for _ in 0..20000 {
             let before = radio.counters().lost;
-            radio.send(0, &frame(), &pos);
-            radio.deliver_frames();
+            send_to_neighbour(&mut radio);
             outcomes.push(radio.counters().lost > before);
         }
         let rate = outcomes.iter().filter(|l| **l).count() as f64 / outcomes.len() as f64;
@@ -280,10 +277,8 @@ mod tests {
             ..RadioConfig::default()
         };
         let mut radio = Radio::new(config, 2, 5);
-        let pos = [[0.0; 3]; 2];
         for _ in 0..200 {
-            radio.send(0, &frame(), &pos);
-            for (_, f) in radio.deliver_frames() {
+            for (_, f) in send_to_neighbour(&mut radio) {
                 assert!(decode::<64>(&f).is_err(), "a corrupted frame decoded");
             }
         }
