@@ -154,17 +154,25 @@ fn a_rebooted_sender_is_heard_again_and_its_old_frames_stay_refused() {
     assert_eq!(next[0].header.seq, 1);
 }
 
+/// Agent 9 at the origin in tick 3 with a guard of two senders, and agents 0 to 2 at `(x, 0)`
+/// (their goal) in tick 3 too.
+fn receiver_and_three_senders(x: f32) -> (SmallAgent, ReplayGuard<2>, Vec<SmallAgent>) {
+    let mut b = agent(9, [0.0, 0.0]);
+    b.begin_tick(3, &[0.0, 0.0, 0.0]).unwrap();
+    let mut senders: Vec<SmallAgent> = (0..3).map(|i| agent(i, [x, 0.0])).collect();
+    for s in senders.iter_mut() {
+        s.begin_tick(3, &[x, 0.0, 0.0]).unwrap();
+    }
+    (b, ReplayGuard::new(), senders)
+}
+
 #[test]
 fn guard_full_refuses_newcomers_of_the_same_tick_only() {
-    let mut b = agent(9, [0.0, 0.0]);
-    let mut gb = ReplayGuard::<2>::new();
-    b.begin_tick(3, &[0.0, 0.0, 0.0]).unwrap();
-    let mut senders: Vec<SmallAgent> = (0..3).map(|i| agent(i, [1.0, 0.0])).collect();
-    let mut msgs = Vec::new();
-    for s in senders.iter_mut() {
-        s.begin_tick(3, &[1.0, 0.0, 0.0]).unwrap();
-        msgs.push(s.state_message::<N>(Encoding::Plain).unwrap());
-    }
+    let (mut b, mut gb, mut senders) = receiver_and_three_senders(1.0);
+    let msgs: Vec<Message<N>> = senders
+        .iter_mut()
+        .map(|s| s.state_message::<N>(Encoding::Plain).unwrap())
+        .collect();
     assert_eq!(b.receive_guarded(&msgs[0], &mut gb), Ok(()));
     assert_eq!(b.receive_guarded(&msgs[1], &mut gb), Ok(()));
     assert_eq!(
@@ -190,12 +198,8 @@ fn distant_strangers_do_not_fill_the_guard() {
     // neighbours or candidates) never take room from senders that concern the agent, so a
     // crowd of distant senders cannot make it deaf (128 idle agents parked 30 m away would
     // otherwise fill a 128-sender guard before a head-on pair near each other is heard).
-    let mut b = agent(9, [0.0, 0.0]);
-    let mut gb = ReplayGuard::<2>::new();
-    b.begin_tick(3, &[0.0, 0.0, 0.0]).unwrap();
-    let mut far: Vec<SmallAgent> = (0..3).map(|i| agent(i, [30.0, 0.0])).collect();
+    let (mut b, mut gb, mut far) = receiver_and_three_senders(30.0);
     for s in far.iter_mut() {
-        s.begin_tick(3, &[30.0, 0.0, 0.0]).unwrap();
         let m = s.state_message::<N>(Encoding::Plain).unwrap();
         assert!(!b.concerns(&m), "a state from 30 m away");
         assert_eq!(b.receive_guarded(&m, &mut gb), Ok(()), "heard, ignored");

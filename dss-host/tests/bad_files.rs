@@ -57,6 +57,15 @@ fn check(d: &std::path::Path, name: &str, text: &str, line_prefix: &str, key: &s
     err
 }
 
+/// Per case `(name, from, to, line_prefix, key)`: [`check`] of the quick default with `from`
+/// replaced by `to` ([`edit`]), whose error must also contain `reason`.
+fn check_edits(d: &std::path::Path, cases: &[(&str, &str, &str, &str, &str)], reason: &str) {
+    for &(name, from, to, prefix, key) in cases {
+        let e = check(d, name, &edit(from, to), prefix, key);
+        assert!(e.contains(reason), "{name}: {e}");
+    }
+}
+
 #[test]
 fn a_missing_required_key() {
     let d = dir("missing");
@@ -166,8 +175,7 @@ fn a_negative_count() {
 
 #[test]
 fn nan_and_inf_values() {
-    let d = dir("nan");
-    for (name, from, to, prefix, key) in [
+    let cases = [
         ("dt-nan.toml", "dt = 0.02", "dt = nan", "dt = ", "dt"),
         ("dt-inf.toml", "dt = 0.02", "dt = inf", "dt = ", "dt"),
         (
@@ -198,16 +206,13 @@ fn nan_and_inf_values() {
             "rho = ",
             "search.rho",
         ),
-    ] {
-        let e = check(&d, name, &edit(from, to), prefix, key);
-        assert!(e.contains("finite"), "{e}");
-    }
+    ];
+    check_edits(&dir("nan"), &cases, "finite");
 }
 
 #[test]
 fn an_unknown_key() {
-    let d = dir("unknown");
-    for (name, from, to, prefix, key) in [
+    let cases = [
         ("top.toml", "ticks = 300", "tics = 300", "tics = ", "tics"),
         (
             "nested.toml",
@@ -224,10 +229,8 @@ fn an_unknown_key() {
             "gaol = ",
             "agents[0].gaol",
         ),
-    ] {
-        let e = check(&d, name, &edit(from, to), prefix, key);
-        assert!(e.contains("unknown key"), "{e}");
-    }
+    ];
+    check_edits(&dir("unknown"), &cases, "unknown key");
 }
 
 #[test]
@@ -322,8 +325,7 @@ fn a_value_out_of_range() {
 
 #[test]
 fn malformed_toml_syntax() {
-    let d = dir("syntax");
-    for (name, from, to, prefix, key) in [
+    let cases = [
         ("header.toml", "[search]", "[search", "[search", "search"),
         ("number.toml", "dt = 0.02", "dt = 0.02.5", "dt = ", "dt"),
         (
@@ -347,9 +349,8 @@ fn malformed_toml_syntax() {
             "dt = 0.03",
             "dt",
         ),
-    ] {
-        check(&d, name, &edit(from, to), prefix, key);
-    }
+    ];
+    check_edits(&dir("syntax"), &cases, "");
 }
 
 #[test]
@@ -378,63 +379,54 @@ fn a_nonexistent_file() {
 #[test]
 fn a_bad_per_optimizer_setting() {
     let d = dir("per-optimizer");
-    let e = check(
-        &d,
-        "rounds-cem.toml",
-        &edit(
-            "admm_rounds = 10",
+    // Each `to` replaces the quick default's line of the key it sets.
+    for (name, to, key, expect) in [
+        (
+            "rounds-cem.toml",
             "admm_rounds = { tsallis = 40, cem = -1, mppi = 50 }",
+            "search.admm_rounds.cem",
+            "is outside",
         ),
-        "admm_rounds = ",
-        "search.admm_rounds.cem",
-    );
-    assert!(e.contains("is outside"), "{e}");
-    let e = check(
-        &d,
-        "rho-mppi.toml",
-        &edit("rho = 0.2", "rho = { tsallis = 0.85, cem = 1, mppi = nan }"),
-        "rho = ",
-        "search.rho.mppi",
-    );
-    assert!(e.contains("finite"), "{e}");
-    let e = check(
-        &d,
-        "rho-missing.toml",
-        &edit("rho = 0.2", "rho = { tsallis = 0.85, cem = 1 }"),
-        "rho = ",
-        "search.rho.mppi",
-    );
-    assert!(e.contains("missing"), "{e}");
-    let e = check(
-        &d,
-        "rho-unknown.toml",
-        &edit(
-            "rho = 0.2",
+        (
+            "rho-mppi.toml",
+            "rho = { tsallis = 0.85, cem = 1, mppi = nan }",
+            "search.rho.mppi",
+            "finite",
+        ),
+        (
+            "rho-missing.toml",
+            "rho = { tsallis = 0.85, cem = 1 }",
+            "search.rho.mppi",
+            "missing",
+        ),
+        (
+            "rho-unknown.toml",
             "rho = { tsallis = 0.85, cem = 1, mppi = 1, ppo = 2 }",
+            "search.rho.ppo",
+            "unknown",
         ),
-        "rho = ",
-        "search.rho.ppo",
-    );
-    assert!(e.contains("unknown"), "{e}");
-    let e = check(
-        &d,
-        "rounds-string.toml",
-        &edit("admm_rounds = 10", "admm_rounds = \"many\""),
-        "admm_rounds = ",
-        "search.admm_rounds",
-    );
-    assert!(e.contains("a number, or a table"), "{e}");
-    let e = check(
-        &d,
-        "rounds-float.toml",
-        &edit(
-            "admm_rounds = 10",
+        (
+            "rounds-string.toml",
+            "admm_rounds = \"many\"",
+            "search.admm_rounds",
+            "a number, or a table",
+        ),
+        (
+            "rounds-float.toml",
             "admm_rounds = { tsallis = 40, cem = 40.5, mppi = 50 }",
+            "search.admm_rounds.cem",
+            "expected an integer",
         ),
-        "admm_rounds = ",
-        "search.admm_rounds.cem",
-    );
-    assert!(e.contains("expected an integer"), "{e}");
+    ] {
+        let prefix = &to[..to.find("= ").unwrap() + 2];
+        let from = if prefix == "rho = " {
+            "rho = 0.2"
+        } else {
+            "admm_rounds = 10"
+        };
+        let e = check(&d, name, &edit(from, to), prefix, key);
+        assert!(e.contains(expect), "{name}: {e}");
+    }
 }
 
 #[test]

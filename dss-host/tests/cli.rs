@@ -4,25 +4,18 @@
 //! per-seed results), `dss bench --threads`, `dss table --format`, the top-level help, and the
 //! limits of `--threads` and `faults --ticks`.
 
+mod common;
+
+use common::dss;
 use dss_host::scenario::QUICK_DEFAULT;
 use serde_json::Value;
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
 fn dir(test: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("dss-cli-{}-{test}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// `dss ARGS` from a directory outside the repository.
-fn dss(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dss"))
-        .current_dir(std::env::temp_dir())
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 fn text(bytes: &[u8]) -> String {

@@ -6,6 +6,9 @@
 //! Without a `chromium` binary (or `DSS_CHROMIUM`, a path to one) the test fails, unless
 //! `DSS_SKIP_BROWSER=1` says to skip it.
 
+mod common;
+
+use common::dss_ok;
 use dss_host::plot::palette;
 use dss_host::scenario::QUICK_DEFAULT;
 use serde_json::Value;
@@ -211,18 +214,14 @@ fn the_replay_renders_the_run_in_headless_chromium() {
     let scn = dir.join("replay-test.toml");
     std::fs::write(&scn, scenario()).unwrap();
     let out = dir.join("out");
-    let run = Command::new(env!("CARGO_BIN_EXE_dss"))
-        .arg("run")
-        .arg(&scn)
-        .args(["--plan-ticks", PLAN_TICKS, "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let run = dss_ok(&[
+        "run",
+        scn.to_str().unwrap(),
+        "--plan-ticks",
+        PLAN_TICKS,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(String::from_utf8_lossy(&run.stdout).contains("replay.html"));
     let results: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();

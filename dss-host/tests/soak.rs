@@ -7,6 +7,9 @@
 //! `DSS_SOAK_TICKS` sets the length (default 3,000, the CI version); `scripts/soak.sh` runs
 //! 100,000 ticks in release (docs/reliability.md, "Soak").
 
+mod common;
+
+use common::assert_finite;
 use dss_host::faults::ATTACK;
 use dss_host::metrics::RunResult;
 use dss_host::radio::RadioConfig;
@@ -140,12 +143,7 @@ fn a_long_run_under_every_fault_stays_flat_and_consistent() {
     assert!(start > 0, "no sample at tick {warm}");
     // No stall, nothing non-finite, no collision.
     assert!(r.trajectories.iter().all(|t| t.len() == ticks as usize + 1));
-    assert!(r
-        .trajectories
-        .iter()
-        .flatten()
-        .flatten()
-        .all(|v| v.is_finite()));
+    assert_finite(&r);
     assert_eq!(r.inter_agent_collisions + r.obstacle_collisions, 0);
     // Memory: the growth after the warm-up is at most what the run records in that time
     // (nine tenths of it), with room for the vectors' doubling, and 16 MB besides.

@@ -1,5 +1,8 @@
 //! Swarm runs: determinism across thread counts, lossy radio, centralised mode, the CLI.
 
+mod common;
+
+use common::assert_finite;
 use dss_host::scenario::{Mode, PerOptimizer, Scenario};
 use dss_host::swarm::{run, RunOptions};
 use std::process::Command;
@@ -63,12 +66,7 @@ fn twenty_percent_loss_runs_to_the_end_and_reports() {
         let left = r.per_agent[k].final_error;
         assert!(left < start - 0.5, "agent {k}: {start} m -> {left} m");
     }
-    assert!(r
-        .trajectories
-        .iter()
-        .flatten()
-        .flatten()
-        .all(|v| v.is_finite()));
+    assert_finite(&r);
 }
 
 #[test]

@@ -60,12 +60,12 @@ fn small_scenario(name: &str, extra: &str) -> String {
     s
 }
 
-/// `dss table FILES... ARGS --out OUT`; returns stdout.
-fn table(files: &[&Path], args: &[&str], out: &Path) -> String {
+/// `dss table FILES... ARGS --out OUT`, `args` split at white space; returns stdout.
+fn table(files: &[&Path], args: &str, out: &Path) -> String {
     let o = Command::new(env!("CARGO_BIN_EXE_dss"))
         .arg("table")
         .args(files)
-        .args(args)
+        .args(args.split_whitespace())
         .arg("--out")
         .arg(out)
         .output()
@@ -144,16 +144,8 @@ fn a_table_of_two_seeds_and_two_presets() {
     std::fs::write(&plain, small_scenario("plain", "")).unwrap();
     std::fs::write(&method, small_scenario("method", "plan_dt = 0.04")).unwrap();
     let out = d.join("out");
-    let args = [
-        "--seeds",
-        "1",
-        "2",
-        "--modes",
-        "distributed",
-        "--optimizers",
-        "tsallis",
-    ];
-    let log = table(&[&plain, &method], &args, &out);
+    let args = "--seeds 1 2 --modes distributed --optimizers tsallis";
+    let log = table(&[&plain, &method], args, &out);
     // The plain scenario has no method keys: its method runs are its paper runs, not repeated.
     assert_eq!(log.matches("skipped (no method keys").count(), 2, "{log}");
     let mut files = Vec::new();
@@ -230,7 +222,7 @@ fn a_table_of_two_seeds_and_two_presets() {
     assert_eq!(shown, least);
 
     // Again: every JSON is kept, nothing runs, the summary is the same.
-    let again = table(&[&plain, &method], &args, &out);
+    let again = table(&[&plain, &method], args, &out);
     assert_eq!(again.matches(": kept ").count(), 6, "{again}");
     assert_eq!(
         std::fs::read_to_string(out.join("summary.csv")).unwrap(),
@@ -244,22 +236,11 @@ fn forced_runs_repeat_bit_for_bit_on_any_thread_count() {
     let plain = d.join("plain.toml");
     std::fs::write(&plain, small_scenario("plain", "")).unwrap();
     let out = d.join("out");
-    let args = [
-        "--seeds",
-        "3",
-        "--modes",
-        "distributed",
-        "--optimizers",
-        "cem",
-    ];
+    let args = "--seeds 3 --modes distributed --optimizers cem";
     let path = out.join("plain/paper-distributed-cem-seed3.json");
-    table(&[&plain], &[&args[..], &["--threads", "2"]].concat(), &out);
+    table(&[&plain], &format!("{args} --threads 2"), &out);
     let mut first = read(&path);
-    let log = table(
-        &[&plain],
-        &[&args[..], &["--threads", "1", "--force"]].concat(),
-        &out,
-    );
+    let log = table(&[&plain], &format!("{args} --threads 1 --force"), &out);
     assert!(!log.contains("kept"), "{log}");
     let mut second = read(&path);
     assert_eq!(second["threads"], 1);

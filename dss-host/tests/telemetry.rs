@@ -4,6 +4,9 @@
 //! stdout, the summary on stderr), and the keys and types of `results.json` (schema 3: git
 //! commit, resolved scenario, units, per-agent ids), whose resolved scenario runs the same run.
 
+mod common;
+
+use common::dss_ok;
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -22,18 +25,7 @@ fn out_dir(test: &str) -> PathBuf {
 
 /// `dss run ARGS` from a directory outside the repository; asserts success.
 fn dss_run(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
-        .current_dir(std::env::temp_dir())
-        .arg("run")
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
+    dss_ok(&[&["run"], args].concat())
 }
 
 /// `dss run --ticks TICKS ARGS --out d` on the quick default ([`dss_run`]).
