@@ -146,36 +146,15 @@ class Result:
 # Per-model defaults: the paper's weights, sampling spread and control bounds (Sec. IV-A), as in
 # the single-agent tasks of `dss run --single` (dss-host/src/single.rs), and MPPI's temperature
 # per model (its cost scale).
-_MODELS: Dict[str, Dict[str, Any]] = {
-    "unicycle": dict(
-        nx=3,
-        q=[0.8, 0.8, 0.0],
-        qf=[10.0, 10.0, 0.0],
-        r=[0.1, 0.05],
-        sigma=[0.8, 0.8],
-        lower=[-1.5, -3.0],
-        upper=[1.5, 3.0],
-        eta=2.0,
-    ),
-    "dubins": dict(
-        nx=4,
-        q=[6.0, 6.0, 0.0, 1.0],
-        qf=[6.0, 6.0, 0.0, 1.0],
-        r=[0.1, 0.05],
-        sigma=[0.8, 0.8],
-        lower=[-3.0, -3.0],
-        upper=[3.0, 3.0],
-        eta=10.0,
-    ),
-    "quadcopter": dict(
-        nx=12,
-        q=[1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0, 1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0],
-        qf=[1e5, 1e5, 1e5, 1e4, 1e4, 1e4, 1e5, 1e5, 1e5, 1e4, 1e4, 1e4],
-        r=[1.0, 1.0, 1.0, 1.0],
-        sigma=[2.0, 1.0, 1.0, 1.0],
-        lower=[0.0, -10.0, -10.0, -10.0],
-        upper=[20.0, 10.0, 10.0, 10.0],
-        eta=5000.0,
+_FIELDS = ("q", "qf", "r", "sigma", "lower", "upper", "eta")
+_QUAD_Q = [1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0, 1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]
+_MODELS: Dict[str, "tuple[int, list, list, list, list, list, list, float]"] = {
+    # system: (states, q, qf, r, sigma, lower, upper, eta)
+    "unicycle": (3, [0.8, 0.8, 0.0], [10.0, 10.0, 0.0], [0.1, 0.05], [0.8, 0.8], [-1.5, -3.0], [1.5, 3.0], 2.0),
+    "dubins": (4, [6.0, 6.0, 0.0, 1.0], [6.0, 6.0, 0.0, 1.0], [0.1, 0.05], [0.8, 0.8], [-3.0, -3.0], [3.0, 3.0], 10.0),
+    "quadcopter": (
+        12, _QUAD_Q, [100.0 * w for w in _QUAD_Q], [1.0] * 4, [2.0, 1.0, 1.0, 1.0],
+        [0.0, -10.0, -10.0, -10.0], [20.0, 10.0, 10.0, 10.0], 5000.0,
     ),
 }
 
@@ -213,8 +192,8 @@ class Mpc:
     ) -> None:
         if system not in _MODELS:
             raise ValueError(f"system: {system!r}, expected one of {sorted(_MODELS)}")
-        model = dict(_MODELS[system])
-        nx = model.pop("nx")
+        nx, *defaults = _MODELS[system]
+        model: Dict[str, Any] = dict(zip(_FIELDS, defaults))
         unknown = set(settings) - set(model)
         if unknown:
             raise ValueError(f"unknown settings {sorted(unknown)}; known: {sorted(model)}")
