@@ -1,6 +1,6 @@
 //! Dubins car with speed state: state `[px, py, theta, v]`, control `[omega, a]`.
 
-use super::{heading_velocity_lanes, Dynamics};
+use super::{heading_derivative_lanes, Dynamics};
 use crate::cost::ControlBounds;
 use crate::scalar::Scalar;
 
@@ -17,8 +17,7 @@ impl<S: Scalar> Dynamics<S, 4, 2> for Dubins {
 
     #[inline(always)]
     fn derivative_lanes<const L: usize>(&self, x: &[[S; L]; 4], u: &[[S; L]; 2]) -> [[S; L]; 4] {
-        let [vx, vy] = heading_velocity_lanes(&x[2], &x[3]);
-        [vx, vy, u[0], u[1]]
+        heading_derivative_lanes(&x[2], &x[3], [&u[0], &u[1]])
     }
 
     /// The speed is the state `v`, changed by the control `a`: Euler steps move the position

@@ -89,15 +89,25 @@ pub trait Dynamics<S: Scalar, const NX: usize, const NU: usize> {
     }
 }
 
-/// `[v cos(theta), v sin(theta)]` for `L` lanes: the planar velocity of a vehicle heading
-/// `theta` at speed `v`, the position rows of the [`Unicycle`]'s and the [`Dubins`] car's `F`.
+/// `F` of a planar vehicle for `L` lanes: rows 0 and 1 the velocity `v cos(theta)`,
+/// `v sin(theta)` of the heading `theta` (state 2) at the speed `v`, then `rest` (the
+/// [`Unicycle`]'s and the [`Dubins`] car's `F`).
 #[inline(always)]
-fn heading_velocity_lanes<S: Scalar, const L: usize>(theta: &[S; L], v: &[S; L]) -> [[S; L]; 2] {
+fn heading_derivative_lanes<S: Scalar, const L: usize, const N: usize, const R: usize>(
+    theta: &[S; L],
+    v: &[S; L],
+    rest: [&[S; L]; R],
+) -> [[S; L]; N] {
     let (sin, cos) = S::sin_cos_lanes(theta);
-    [
-        core::array::from_fn(|l| v[l] * cos[l]),
-        core::array::from_fn(|l| v[l] * sin[l]),
-    ]
+    let mut d = [[S::ZERO; L]; N];
+    for l in 0..L {
+        d[0][l] = v[l] * cos[l];
+        d[1][l] = v[l] * sin[l];
+        for (k, r) in rest.iter().enumerate() {
+            d[2 + k][l] = r[l];
+        }
+    }
+    d
 }
 
 #[cfg(test)]

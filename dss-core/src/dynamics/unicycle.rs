@@ -1,6 +1,6 @@
 //! Unicycle: state `[px, py, theta]`, control `[v, omega]`.
 
-use super::{heading_velocity_lanes, Dynamics};
+use super::{heading_derivative_lanes, Dynamics};
 use crate::cost::ControlBounds;
 use crate::scalar::Scalar;
 
@@ -13,8 +13,7 @@ impl<S: Scalar> Dynamics<S, 3, 2> for Unicycle {
 
     #[inline(always)]
     fn derivative_lanes<const L: usize>(&self, x: &[[S; L]; 3], u: &[[S; L]; 2]) -> [[S; L]; 3] {
-        let [vx, vy] = heading_velocity_lanes(&x[2], &u[0]);
-        [vx, vy, u[1]]
+        heading_derivative_lanes(&x[2], &u[0], [&u[1]])
     }
 
     /// The speed is the control `v`: at most `max(|lower_v|, |upper_v|) t`.
