@@ -155,39 +155,64 @@ mod with_the_feature {
         assert_eq!(a.neighbours().collect::<Vec<_>>(), vec![1]);
     }
 
-    /// An agent standing in the way at (1, 0) announces that it stays; the own agent drives
-    /// from the origin to (2, 0). With room for no neighbour, nearest selection never checks it
-    /// and the plan drives through it; approach selection keeps the plan clear of it.
-    #[test]
-    fn an_approaching_agent_beyond_the_cap_is_avoided_along_its_plan() {
+    /// The own agent drives from the origin to (2, 0); agent 1 stands in the way at (1, 0)
+    /// and announces that it stays; `fake` more agents (forged states, say) stand nearer, off
+    /// the path, and announce nothing. Returns the planned closest approach to agent 1 after
+    /// two ticks of planning with room for `max_neighbours`, and the neighbourhood.
+    fn approach_to_the_agent_in_the_way(
+        selection: Selection<f32>,
+        max_neighbours: usize,
+        fake: &[[f32; 3]],
+    ) -> (f32, Vec<u16>) {
         type Wide = Agent<f32, Unicycle, 3, 2, 0, 9, H, 512>;
-        let plan_with = |selection| {
-            let mut config = config(selection);
-            config.max_neighbours = 0;
-            config.ss = unicycle_ss(512, H, 4);
-            let mut cost = unicycle_cost([2.0, 0.0]);
-            cost.agent_radius = 0.1;
-            let mut a = Wide::new(Unicycle, cost, config).unwrap();
-            let x0 = [1.0, 0.0, 0.0];
-            let stays = announce(x0, &steady(0.0, 0.0));
-            for tick in 0..2 {
-                a.begin_tick(tick, &[0.0; 3]).unwrap();
-                a.hear_state(1, &x0).unwrap();
-                a.select_neighbours();
-                for round in 0..4 {
-                    a.local_update(round).unwrap();
-                }
-                a.hear_global(1, &stays).unwrap();
+        let mut config = config(selection);
+        config.max_neighbours = max_neighbours;
+        config.ss = unicycle_ss(512, H, 4);
+        let mut cost = unicycle_cost([2.0, 0.0]);
+        cost.agent_radius = 0.1;
+        let mut a = Wide::new(Unicycle, cost, config).unwrap();
+        let x0 = [1.0, 0.0, 0.0];
+        let stays = announce(x0, &steady(0.0, 0.0));
+        for tick in 0..2 {
+            a.begin_tick(tick, &[0.0; 3]).unwrap();
+            a.hear_state(1, &x0).unwrap();
+            for (k, f) in fake.iter().enumerate() {
+                a.hear_state(k as u16 + 2, f).unwrap();
             }
-            assert_eq!(a.neighbours().count(), 0);
-            let own = a.own_trajectory();
-            sampled_approach([0.0; 3], &own, x0, &stays)
-        };
+            a.select_neighbours();
+            for round in 0..4 {
+                a.local_update(round).unwrap();
+            }
+            a.hear_global(1, &stays).unwrap();
+        }
+        let own = a.own_trajectory();
+        let chosen = a.neighbours().collect();
+        (sampled_approach([0.0; 3], &own, x0, &stays), chosen)
+    }
+
+    /// With room for no neighbour, agent 1 in the way is not negotiated with under either
+    /// selection, and both keep the plan clear of it: approach selection as an approaching
+    /// agent beyond the cap, nearest selection as a candidate that did not fit.
+    #[test]
+    fn an_agent_beyond_the_cap_is_avoided_along_its_plan() {
         let reach = 0.1 + 0.1 + 0.05;
-        let unchecked = plan_with(Selection::Nearest);
-        let checked = plan_with(Selection::Approach { radius: RADIUS });
-        assert!(unchecked < reach, "nearest selection: {unchecked} m");
-        assert!(checked >= reach, "approach selection: {checked} m");
+        for selection in [Selection::Nearest, Selection::Approach { radius: RADIUS }] {
+            let (approach, chosen) = approach_to_the_agent_in_the_way(selection, 0, &[]);
+            assert_eq!(chosen, Vec::<u16>::new());
+            assert!(approach >= reach, "{selection:?}: {approach} m");
+        }
+    }
+
+    /// Nearest selection, room for one neighbour: a fake neighbour planted 0.4 m beside the
+    /// agent pushes agent 1 (1 m ahead, in the way) out of the neighbourhood; agent 1 is
+    /// still kept clear of, as an obstacle along its announced plan.
+    #[test]
+    fn a_neighbour_pushed_out_by_a_nearer_one_is_still_avoided() {
+        let reach = 0.1 + 0.1 + 0.05;
+        let fake = [[0.0, 0.4, 0.0]];
+        let (approach, chosen) = approach_to_the_agent_in_the_way(Selection::Nearest, 1, &fake);
+        assert_eq!(chosen, vec![2]);
+        assert!(approach >= reach, "{approach} m");
     }
 
     #[test]

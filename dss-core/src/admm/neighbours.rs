@@ -236,6 +236,7 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
             }
         }
         self.keep_approaching(dynamics, solver, &mut heard);
+        self.keep_nearest(&mut heard);
         heard.sort_unstable_by_key(|h| h.id);
         let rest = dynamics.rest_control();
         // The list is rearranged in place, each neighbour with its copy's plan (solver block
@@ -307,21 +308,46 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
         }
     }
 
-    /// How many of the heard agents discovery keeps: all it can (`B - 1`) when the selection
-    /// ranks them by approach afterwards, else the `max_neighbours` nearest.
+    /// How many of the heard agents discovery keeps: all it can (`B - 1`) with the
+    /// `interaction` feature, where the selection ranks them afterwards and keeps clear of
+    /// those it leaves out ([`Self::keep_approaching`], [`Self::keep_nearest`]); without it
+    /// the `max_neighbours` nearest.
     pub(super) fn candidate_cap(&self) -> usize {
-        match self.approach_radius() {
-            Some(_) => B - 1,
-            None => self.config.max_neighbours,
+        match cfg!(feature = "interaction") {
+            true => B - 1,
+            false => self.config.max_neighbours,
         }
     }
 
-    /// Keeps the global of `id`, not a neighbour, if approach selection is on and `id` is a
-    /// candidate of this tick.
+    /// Keeps the global of `id`, not a neighbour, if `id` is a candidate of this tick (with
+    /// the `interaction` feature: the plans of the candidates left out of the neighbourhood
+    /// are kept clear of).
     pub(super) fn watch(&mut self, id: u16, global: Received<Trajectory<S, NX, NU, H>>) {
-        if self.approach_radius().is_some() && self.heard.iter().any(|h| h.id == id) {
+        if cfg!(feature = "interaction") && self.heard.iter().any(|h| h.id == id) {
             self.watched.put(id, global);
         }
+    }
+
+    /// Nearest selection: keeps of `heard` the `max_neighbours` nearest (ties: the lower id,
+    /// as discovery ranks them) and holds the rest, the agents within the neighbour radius
+    /// that did not fit, as moving obstacles along the plans they announced (standing where
+    /// they are when none is fresh), as approach selection holds its overflow: an agent pushed
+    /// out of the neighbourhood by nearer ones (real, or states forged by a holder of the
+    /// swarm key) is still kept clear of. Does nothing under [`Selection::Approach`] or without
+    /// the `interaction` feature (discovery then keeps only the nearest).
+    pub(super) fn keep_nearest(&mut self, heard: &mut Vec<Heard<S, NX>, B>) {
+        if !cfg!(feature = "interaction") || self.approach_radius().is_some() {
+            return;
+        }
+        heard.sort_unstable_by(|a, b| {
+            (a.distance_sq, a.id)
+                .partial_cmp(&(b.distance_sq, b.id))
+                .unwrap_or(Ordering::Equal)
+        });
+        let cap = self.config.max_neighbours.min(heard.len());
+        self.watched
+            .set_passing(heard[cap..].iter().map(|h| (h.id, h.x0)));
+        heard.truncate(cap);
     }
 
     /// The latest fresh global announced by `id` ([`announced`]).
