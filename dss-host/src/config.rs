@@ -22,6 +22,45 @@ pub struct Attack {
     pub replayed: usize,
 }
 
+/// An attacker inside the swarm: it holds the swarm key (`RadioConfig::key`) and seals its
+/// frames with it exactly as the agents do (`encode_auth`), so every frame it sends passes the
+/// MAC. It listens to every message and, when an exchange phase ends, sends after the phase's
+/// genuine frames (like [`Attack`], from its own radio id, to every agent without loss).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Insider {
+    /// Per exchange phase, `per_phase` captured messages of the phase re-sent under their real
+    /// sender's id with `seq` advanced by 32: a state placed 1 m away in `x` from where the
+    /// sender said it is, a copy or global with every number moved by 0.5.
+    Impersonation {
+        /// Messages per phase.
+        per_phase: usize,
+    },
+    /// In each phase with states (discovery), states from `ids` fake ids (above the agents'
+    /// and the attacker's radio id), all 1.9 m from one victim, the first agent heard in the
+    /// phase (inside the default 2 m neighbour radius, so that none is a stranger to the
+    /// victim's replay guard): more than 128 fill its guard.
+    GuardFlood {
+        /// Fake ids per discovery phase.
+        ids: usize,
+    },
+    /// In each discovery phase, `per_agent` fake ids per real agent, each a state 0.5 m from
+    /// that agent: nearer than its real neighbours, so that they push them out of the
+    /// nearest-`max_neighbours` set.
+    FakeNeighbours {
+        /// Fake neighbours planted around each agent.
+        per_agent: usize,
+    },
+    /// Per exchange phase, `per_phase` captured messages of the phase re-sent verbatim under
+    /// their real sender's id at `seq + MAX_SEQ_JUMP - 1` (the replay guard's jump cap,
+    /// `dss_core::replay::MAX_SEQ_JUMP`): the guard's window moves past the sender's genuine
+    /// frames still to come in the tick.
+    SeqLockout {
+        /// Messages per phase.
+        per_phase: usize,
+    },
+}
+
 /// Gilbert-Elliott bursty loss: a two-state Markov chain per link, stepped once per frame.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct GilbertElliott {
@@ -109,6 +148,9 @@ pub struct RadioConfig {
     pub key: [u8; 32],
     /// A foreign transmitter injecting forged and replayed messages.
     pub attack: Option<Attack>,
+    /// An attacker holding the swarm key (results list it only when set).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub insider: Option<Insider>,
 }
 
 impl Default for RadioConfig {
@@ -127,6 +169,7 @@ impl Default for RadioConfig {
             auth: false,
             key: DEFAULT_SWARM_KEY,
             attack: None,
+            insider: None,
         }
     }
 }

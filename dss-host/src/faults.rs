@@ -6,8 +6,9 @@
 //! duplication; reordering; corruption by single-bit, 4-bit and burst errors (with loss,
 //! duplication and reordering around it); the MAC on, alone and under a foreign transmitter
 //! injecting forged and replayed messages (and the same attack with the MAC off, to show what it
-//! stops; replays alone with the MAC off); everything at once; an agent that crashes and one
-//! that reboots, under loss.
+//! stops; replays alone with the MAC off); everything at once; an insider holding the swarm key
+//! ([`INSIDERS`]: impersonation, a guard flood, fake neighbours, a sequence lockout), one row
+//! each with the MAC on; an agent that crashes and one that reboots, under loss.
 //!
 //! Checks of every row ([`FaultRow::problems`]): the run reached its last tick (no panic, no
 //! stall: every agent has a position for every tick), no collision between agents or with an
@@ -18,8 +19,11 @@
 //! refused; and where nothing lets an injected message be the first copy of a genuine one
 //! (no loss, no corruption, no latency, no range limit), the attacker's messages changed nothing:
 //! the run accepted as many messages as the same run without the attacker and moved the same.
+//! An insider's rows keep the checks above (no stall, no collision) and check that it ran and
+//! that its frames passed the MAC; what it changes (completion, refusals) is tabulated, not
+//! checked, since it holds the key.
 
-use crate::config::{Attack, CorruptionMode, GilbertElliott, RadioConfig};
+use crate::config::{Attack, CorruptionMode, GilbertElliott, Insider, RadioConfig};
 use crate::metrics::{InboxCounters, RunResult};
 use crate::scenario::{self, FaultKind, Scenario};
 use crate::swarm::{run, RunOptions};
@@ -30,6 +34,35 @@ pub const ATTACK: Attack = Attack {
     forged: 2,
     replayed: 4,
 };
+
+/// The insider rows' attacks (each on the MAC-on radio, the attacker holding the swarm key):
+/// 2 impersonations per phase, a flood of 160 fake ids around one victim (more than its
+/// 128-sender replay guard holds) per discovery phase, 4 fake neighbours per agent (the quick formation's
+/// `max_neighbours`), and 1 sequence lockout per phase.
+pub const INSIDERS: [Insider; 4] = [
+    Insider::Impersonation { per_phase: 2 },
+    Insider::GuardFlood { ids: 160 },
+    Insider::FakeNeighbours { per_agent: 4 },
+    Insider::SeqLockout { per_phase: 1 },
+];
+
+/// The table's name of an insider row.
+pub fn insider_name(insider: &Insider) -> String {
+    match *insider {
+        Insider::Impersonation { per_phase } => {
+            format!("insider (swarm key): impersonation, {per_phase} per phase")
+        }
+        Insider::GuardFlood { ids } => {
+            format!("insider (swarm key): guard flood, {ids} fake ids per tick")
+        }
+        Insider::FakeNeighbours { per_agent } => {
+            format!("insider (swarm key): {per_agent} fake neighbours per agent per tick")
+        }
+        Insider::SeqLockout { per_phase } => {
+            format!("insider (swarm key): sequence lockout, {per_phase} per phase")
+        }
+    }
+}
 
 /// One fault of the campaign.
 #[derive(Clone, Debug)]
@@ -183,6 +216,13 @@ pub fn faults(base: &RadioConfig, ticks: u32, agents: usize) -> Vec<Fault> {
     };
     let name = "all: bursty 20 %, dup. 10 %, reorder, corruption 5 %, MAC, attacker";
     out.push(Fault::radio(name.into(), radio));
+    for insider in INSIDERS {
+        let radio = RadioConfig {
+            insider: Some(insider),
+            ..mac
+        };
+        out.push(Fault::radio(insider_name(&insider), radio));
+    }
     if agents >= 2 {
         out.extend(agent_faults(RadioConfig { loss: 0.1, ..clean }, ticks));
     }
@@ -292,7 +332,30 @@ impl FaultRow {
         }
         self.corruption_problems(&mut p);
         self.attack_problems(&mut p);
+        self.insider_problems(&mut p);
         p
+    }
+
+    /// An insider's row: it ran (it sent frames), and its frames, sealed with the swarm key
+    /// as the agents seal theirs, passed the MAC (on a radio without corruption nothing is
+    /// refused for its MAC). What it does to the plans is tabulated, not checked: it holds the
+    /// key; the collision check above still applies.
+    fn insider_problems(&self, p: &mut Vec<String>) {
+        let radio = &self.fault.radio;
+        if radio.insider.is_none() {
+            return;
+        }
+        let c = &self.result.radio;
+        let i = self.inbox();
+        if c.injected_forged == 0 && self.ticks > 0 {
+            p.push("the insider sent nothing".into());
+        }
+        if radio.auth && radio.corruption == 0.0 && radio.attack.is_none() && i.rejected_auth != 0 {
+            p.push(format!(
+                "{} of the insider's receptions refused for their MAC (it holds the swarm key)",
+                i.rejected_auth
+            ));
+        }
     }
 
     fn corruption_problems(&self, p: &mut Vec<String>) {
@@ -536,6 +599,21 @@ mod tests {
         inbox.rejected_crc = 2;
         row.result.inbox = Some(inbox);
         assert!(row.problems()[0].contains("more than the 1"));
+    }
+
+    #[test]
+    fn an_insider_row_checks_that_it_ran_and_passed_the_mac() {
+        let mut row = clean_row();
+        row.fault.radio.auth = true;
+        row.fault.radio.insider = Some(INSIDERS[0]);
+        // The run had no insider: nothing was injected.
+        assert!(row.problems().iter().any(|p| p.contains("sent nothing")));
+        row.result.radio.injected_forged = 5;
+        assert!(row.problems().is_empty(), "{:?}", row.problems());
+        let mut inbox = row.inbox();
+        inbox.rejected_auth = 3;
+        row.result.inbox = Some(inbox);
+        assert!(row.problems().iter().any(|p| p.contains("MAC")));
     }
 
     #[test]

@@ -9,8 +9,9 @@ use std::time::Instant;
 ///
 /// Runs a scenario (default: scenarios/quick-formation-8.toml, built in) under
 /// iid and bursty loss, duplication, reordering, single-bit, multi-bit and burst corruption,
-/// with the MAC on under injected forged and replayed frames, and with an agent crashing or
-/// rebooting; checks every run (no stall, no collision, every corrupted fragment refused or
+/// with the MAC on under injected forged and replayed frames and under an insider holding the
+/// swarm key (impersonation, guard flood, fake neighbours, sequence lockout), and with an agent
+/// crashing or rebooting; checks every run (no stall, no collision, every corrupted fragment refused or
 /// caught by the frame CRC, nothing forged or replayed accepted) and prints a markdown table.
 /// Exit code 1 if a check fails.
 #[derive(clap::Args)]

@@ -22,7 +22,10 @@
 //! advanced, sealed under the attacker's own key, or with no MAC) and verbatim replays of
 //! captured genuine messages. It draws from a stream of its own and transmits after the genuine
 //! frames of the phase, from its own radio id, so when every injected frame is refused the
-//! swarm's run is exactly the run without it. A receiver checks every frame it reassembles (CRC-32,
+//! swarm's run is exactly the run without it. An insider (`insider`) holds the swarm key and
+//! seals its messages as the agents do: impersonations of real agents, a flood of fake ids,
+//! fake neighbours, a sequence lockout at the replay guard's jump cap (docs/reliability.md,
+//! "What an insider can still do"). A receiver checks every frame it reassembles (CRC-32,
 //! and the MAC with `auth`) and gives a bad one back to its reassembler
 //! ([`dss_core::msg::Reassembler::reject`]), so that a spoofed fragment under a genuine sender's
 //! id cannot make the genuine frame a duplicate of garbage.
@@ -36,7 +39,7 @@ mod channel;
 mod reassembly;
 mod storage;
 
-pub use crate::config::{Attack, GilbertElliott, RadioConfig, DEFAULT_SWARM_KEY};
+pub use crate::config::{Attack, GilbertElliott, Insider, RadioConfig, DEFAULT_SWARM_KEY};
 pub use attacker::Attacker;
 pub use channel::Channel;
 pub use storage::Delivered;
@@ -94,7 +97,8 @@ pub struct RadioCounters {
     pub rejected_fragments: u64,
     /// Complete messages reassembled and handed to the receiver.
     pub messages_delivered: u64,
-    /// Forged messages the attacker put on the air.
+    /// Forged messages the attacker put on the air (the insider's included: every message it
+    /// sends is forged, under the swarm key).
     pub injected_forged: u64,
     /// Replayed messages the attacker put on the air.
     pub injected_replayed: u64,
@@ -147,9 +151,9 @@ impl Radio {
     /// A radio for `agents` agents.
     pub fn new(config: RadioConfig, agents: usize, seed: u64) -> Self {
         let channel = Channel::new(config, agents, seed);
-        let inner: Box<dyn Transport + Send> = match config.attack {
-            None => Box::new(channel),
-            Some(attack) => Box::new(Attacker::new(channel, attack, &config, agents, seed)),
+        let inner: Box<dyn Transport + Send> = match (config.attack, config.insider) {
+            (None, None) => Box::new(channel),
+            _ => Box::new(Attacker::new(channel, &config, agents, seed)),
         };
         Radio { inner, agents }
     }
