@@ -148,10 +148,10 @@ fn golden_fragment() {
     let mut out = [0u8; 16];
     // sender 0x0102, msg id 0x0304, MTU 16 (6 payload bytes): the second fragment.
     let n = fragment(&frame, 0x0102, 0x0304, 16, 1, &mut out).unwrap();
-    // Header 02 01 | 04 03 | index 01 | count 08 | frame_len 2f 00 | check (CRC-16/IBM-SDLC of
-    // the 8 bytes before it and the payload), then frame bytes 6..12.
+    // Header 02 01 | 04 03 | index 01 | count 08 | frame_len 2f 00, then frame bytes 6..12, then
+    // the check (CRC-16/IBM-SDLC of all before it), last. Computed independently in Python.
     assert_eq!(frame.len(), 47);
-    assert_eq!(hex(&out[..n]), "0201040301082f00bd39020006000080");
+    assert_eq!(hex(&out[..n]), "0201040301082f00020006000080bd39");
     let mut r = Reassembler::<1, { max_encoded_len(N) }>::new();
     let count = dss_core::msg::fragment_count(frame.len(), 16).unwrap();
     assert_eq!(count, 8);
@@ -168,7 +168,7 @@ fn golden_fragment() {
 #[test]
 fn golden_fragment_check_is_crc16_ibm_sdlc() {
     // The check of a one-fragment frame of bytes "123456789" (the CRC catalogue's check input)
-    // with an all-zero header: CRC-16/IBM-SDLC over 00 x 8 then the payload.
+    // with an all-zero header: CRC-16/IBM-SDLC over the header then the payload, at the end.
     let mut out = [0u8; 32];
     let n = fragment(b"123456789", 0, 0, 32, 0, &mut out).unwrap();
     assert_eq!(n, 19);
@@ -177,8 +177,8 @@ fn golden_fragment_check_is_crc16_ibm_sdlc() {
     let mut d = crc.digest();
     d.update(&[0, 0, 0, 0, 0, 1, 9, 0]);
     d.update(b"123456789");
-    assert_eq!(out[8..10], d.finalize().to_le_bytes());
-    assert_eq!(hex(&out[..n]), "0000000000010900fb85313233343536373839");
+    assert_eq!(out[n - 2..n], d.finalize().to_le_bytes());
+    assert_eq!(hex(&out[..n]), "0000000000010900313233343536373839fb85");
 }
 
 /// The authenticated frame (feature `auth`): message bytes, the key id (0), the first 16 bytes

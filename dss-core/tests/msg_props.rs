@@ -88,15 +88,13 @@ fn fragments(frame: &[u8], sender: u16, id: u16, mtu: usize) -> Vec<Vec<u8>> {
     all
 }
 
-/// Writes the CRC-16/IBM-SDLC fragment check of `f` (header bytes 0..8 and the payload) into
-/// bytes 8..10, as `fragment` does.
+/// Writes the CRC-16/IBM-SDLC fragment check of `f` (everything before its last 2 bytes) into
+/// its last 2 bytes, as `fragment` does.
 fn seal_fragment(f: &mut [u8]) {
     let crc = crc::Crc::<u16>::new(&crc::CRC_16_IBM_SDLC);
-    let mut d = crc.digest();
-    d.update(&f[..8]);
-    d.update(&f[FRAGMENT_HEADER_LEN..]);
-    let check = d.finalize();
-    f[8..10].copy_from_slice(&check.to_le_bytes());
+    let end = f.len() - 2;
+    let check = crc.checksum(&f[..end]);
+    f[end..].copy_from_slice(&check.to_le_bytes());
 }
 
 fn reseal(body: &[u8]) -> Vec<u8> {
@@ -309,8 +307,8 @@ proptest! {
             f.push(index);
             f.push(count);
             f.extend_from_slice(&len.to_le_bytes());
-            f.extend_from_slice(&[0, 0]);
             f.extend_from_slice(&payload);
+            f.extend_from_slice(&[0, 0]);
             seal_fragment(&mut f);
             if let Ok(Some(frame)) = r.push(&f) {
                 prop_assert_eq!(frame.len(), len as usize);
@@ -583,9 +581,10 @@ fn fragment_errors() {
     assert_eq!(r.push(&out[..n]), Ok(None));
     assert_eq!(r.push(&out[..n]), Ok(None));
     // Well-formed on its own (count 3: 14-byte fragments), but the slot has count 2.
-    let mut conflicting = out[..FRAGMENT_HEADER_LEN].to_vec();
+    let mut conflicting = out[..8].to_vec();
     conflicting[5] = 3;
     conflicting.extend_from_slice(&[2u8; 14]);
+    conflicting.extend_from_slice(&[0, 0]);
     seal_fragment(&mut conflicting);
     assert_eq!(r.push(&conflicting), Err(FragmentError::Conflict));
     // One byte short: the CRC no longer matches; resealed, the length is wrong.

@@ -3,8 +3,8 @@
 //! - **raw** (`[m] ([len] [len bytes])*`, `m` even): arbitrary fragments pushed into a 4-slot
 //!   reassembler sized for any `Message<64>` and into a 1-slot one of 40 bytes (eviction and
 //!   `TooLarge`); every completed frame is decoded. With bit 1 of `m` clear, the CRC-16 of
-//!   every fragment of at least a header is fixed up first (bytes 8..10, over bytes 0..8 and
-//!   the payload), so that the input reaches the header checks and the slots; with it set,
+//!   every fragment of at least a header and a check is fixed up first (its last 2 bytes, over
+//!   all before them), so that the input reaches the header checks and the slots; with it set,
 //!   the fragments go in as they are (the CRC check itself). Never a panic; a completed frame
 //!   has the announced length, at most the capacity.
 //! - **round trip** (`[1] [mtu] [seed: 8 bytes] [flags] [frame...]`): the frame (any bytes;
@@ -28,14 +28,13 @@ const MAX: usize = max_encoded_len(N);
 /// The fragments' CRC-16 (`dss-core/src/msg/fragment.rs`).
 const CRC16: crc::Crc<u16> = crc::Crc::<u16>::new(&crc::CRC_16_IBM_SDLC);
 
-/// `frag` with its check field set to the CRC-16 of its first 8 bytes and its payload.
+/// `frag` with its check field (its last 2 bytes) set to the CRC-16 of everything before it.
 fn fix_crc(frag: &[u8]) -> Vec<u8> {
     let mut out = frag.to_vec();
     if out.len() >= FRAGMENT_HEADER_LEN {
-        let mut digest = CRC16.digest();
-        digest.update(&out[..8]);
-        digest.update(&out[FRAGMENT_HEADER_LEN..]);
-        out[8..10].copy_from_slice(&digest.finalize().to_le_bytes());
+        let end = out.len() - 2;
+        let check = CRC16.checksum(&out[..end]);
+        out[end..].copy_from_slice(&check.to_le_bytes());
     }
     out
 }

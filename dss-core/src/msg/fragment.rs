@@ -2,8 +2,9 @@
 //!
 //! # Fragment layout
 //!
-//! Every fragment is a 10-byte header followed by a slice of the frame (the
-//! [`encode`](super::encode) output, CRC included):
+//! Every fragment is an 8-byte header, a slice of the frame (the [`encode`](super::encode)
+//! output, CRC included) and a 2-byte check that ends it, 10 bytes
+//! ([`FRAGMENT_HEADER_LEN`]) on top of the payload:
 //!
 //! ```text
 //! offset  size  field
@@ -12,8 +13,8 @@
 //! 4       1     index       u8: 0..count
 //! 5       1     count       u8: fragments of this frame, 1..=255
 //! 6       2     frame_len   u16 little-endian: length of the whole frame, 1..=65535
-//! 8       2     check       u16 little-endian: CRC-16/IBM-SDLC of bytes 0..8 and the payload
-//! 10      ..    payload     frame[index * chunk .. min((index + 1) * chunk, frame_len)]
+//! 8       ..    payload     frame[index * chunk .. min((index + 1) * chunk, frame_len)]
+//! end - 2 2     check       u16 little-endian: CRC-16/IBM-SDLC of everything before it
 //! ```
 //!
 //! with `chunk = ceil(frame_len / count)`. The sender picks the smallest `count` whose fragments
@@ -21,8 +22,11 @@
 //! receiver can place and check every fragment from its header alone, in any order.
 //!
 //! **Every fragment is checked on arrival.** The `check` field is the CRC-16/IBM-SDLC (X.25,
-//! HDLC: polynomial 0x1021 reflected, init and final XOR 0xFFFF) over the first 8 header bytes
-//! followed by the payload. [`Reassembler::push`] verifies it before it reads any other field,
+//! HDLC: polynomial 0x1021 reflected, init and final XOR 0xFFFF) over the header and the
+//! payload, and it comes last, as in HDLC: the fragment on the air is then one codeword, so a
+//! burst anywhere in it, check field included, is a burst of the codeword (a check in the
+//! middle, between header and payload, lets bursts that straddle it through).
+//! [`Reassembler::push`] verifies it before it reads any other field,
 //! so a corrupted fragment is refused at once with [`FragmentError::BadCrc`], whether or not
 //! its frame would ever have completed, and never enters a slot. The CRC detects every error of
 //! up to 3 bits and every burst of up to 16 bits in fragments of up to 4 KiB (Hamming distance 4
@@ -35,22 +39,22 @@ use super::codec::CheckTable;
 use super::FragmentError;
 use crc::{Crc, CRC_16_IBM_SDLC};
 
-/// Bytes of the fragment header (check field included).
-pub const FRAGMENT_HEADER_LEN: usize = 10;
+/// Bytes a fragment adds to its payload: the 8-byte header and the 2-byte check that ends it.
+pub const FRAGMENT_HEADER_LEN: usize = HEADER_LEN + CHECK_LEN;
 
-/// Bytes of the header covered by the check (all but the check field itself).
-const CHECKED_HEADER_LEN: usize = 8;
+/// Bytes of the header before the payload.
+const HEADER_LEN: usize = 8;
+
+/// Bytes of the check at the end of a fragment.
+const CHECK_LEN: usize = 2;
 
 /// The CRC-16/IBM-SDLC (X.25) of every fragment (computed by sender and receiver alike, so it
 /// takes the check tables).
 const CRC16: Crc<u16, CheckTable> = Crc::<u16, CheckTable>::new(&CRC_16_IBM_SDLC);
 
-/// The check of a fragment: CRC-16 over the first 8 header bytes and the payload.
-fn check_of(header: &[u8], payload: &[u8]) -> u16 {
-    let mut digest = CRC16.digest();
-    digest.update(&header[..CHECKED_HEADER_LEN]);
-    digest.update(payload);
-    digest.finalize()
+/// The check of a fragment: CRC-16 over its header and payload (all but the check).
+fn check_of(covered: &[u8]) -> u16 {
+    CRC16.checksum(covered)
 }
 
 /// At most this many fragments per frame (the count is a `u8`).
@@ -123,9 +127,9 @@ pub fn fragment(
     out[4] = index as u8;
     out[5] = count as u8;
     out[6..8].copy_from_slice(&(frame.len() as u16).to_le_bytes());
-    out[FRAGMENT_HEADER_LEN..].copy_from_slice(&frame[start..end]);
-    let check = check_of(out, &frame[start..end]);
-    out[CHECKED_HEADER_LEN..FRAGMENT_HEADER_LEN].copy_from_slice(&check.to_le_bytes());
+    out[HEADER_LEN..n - CHECK_LEN].copy_from_slice(&frame[start..end]);
+    let check = check_of(&out[..n - CHECK_LEN]);
+    out[n - CHECK_LEN..].copy_from_slice(&check.to_le_bytes());
     Ok(n)
 }
 
@@ -189,10 +193,11 @@ fn parse_header(fragment: &[u8]) -> Result<(FragHeader, &[u8]), FragmentError> {
     if fragment.len() < FRAGMENT_HEADER_LEN {
         return Err(FragmentError::Malformed);
     }
-    let (h, payload) = fragment.split_at(FRAGMENT_HEADER_LEN);
-    if check_of(h, payload) != u16::from_le_bytes([h[8], h[9]]) {
+    let (covered, check) = fragment.split_at(fragment.len() - CHECK_LEN);
+    if check_of(covered) != u16::from_le_bytes([check[0], check[1]]) {
         return Err(FragmentError::BadCrc);
     }
+    let (h, payload) = covered.split_at(HEADER_LEN);
     let header = FragHeader {
         sender: u16::from_le_bytes([h[0], h[1]]),
         msg_id: u16::from_le_bytes([h[2], h[3]]),
@@ -555,6 +560,50 @@ impl<const SLOTS: usize, const MAX: usize, B: FrameStore> Reassembler<SLOTS, MAX
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_burst_of_up_to_16_bits_anywhere_in_a_fragment_is_refused() {
+        // A burst of b bits flips its first and last bit and any of those between. With the
+        // check last the fragment on the air is one codeword, so the CRC-16 catches every burst
+        // up to 16 bits, also across the boundaries of header, payload and check: every pattern
+        // at every start within the first 12 bytes (where a check between header and payload
+        // let some through), three patterns at every other start.
+        let frame: [u8; 30] = core::array::from_fn(|i| (i as u8).wrapping_mul(29) ^ 0xA5);
+        let mut out = [0u8; 64];
+        let n = fragment(&frame, 7, 3, 64, 0, &mut out).unwrap();
+        let mut r = Reassembler::<1, 64>::new();
+        let mut refused = |start: usize, pattern: u32| {
+            let mut f = out;
+            for k in 0..32 {
+                if pattern >> k & 1 == 1 {
+                    let bit = start + k;
+                    f[bit / 8] ^= 1 << (bit % 8);
+                }
+            }
+            assert_eq!(
+                r.push(&f[..n]),
+                Err(FragmentError::BadCrc),
+                "pattern {pattern:#x} at bit {start}"
+            );
+        };
+        // Under Miri, which interprets every CRC: no exhaustive window, every 17th start.
+        let (window, stride) = if cfg!(miri) { (0, 17) } else { (12 * 8, 1) };
+        for b in 1..=16usize {
+            let ends = if b == 1 { 1 } else { 1 | 1 << (b - 1) };
+            let inner = if b > 2 { (1u32 << (b - 2)) - 1 } else { 0 };
+            for start in (0..=n * 8 - b).step_by(stride) {
+                if start < window {
+                    for middle in 0..=inner {
+                        refused(start, ends | middle << 1);
+                    }
+                } else {
+                    for fill in [0, u32::MAX, 0x5555_5555] {
+                        refused(start, ends | (fill & inner) << 1);
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn even_split_covers_the_frame() {
