@@ -69,6 +69,11 @@ type SwarmAgent<D, const NX: usize, const NU: usize> =
 type CentralizedPlanner<D, const NX: usize, const NU: usize> =
     JointMpc<f32, D, NX, NU, MAX_OBSTACLES, MAX_AGENTS_CENTRALIZED, H, MAX_SAMPLES>;
 
+/// The most worker threads a run takes (`RunOptions::threads`, `--threads`): each reserves a
+/// 16 MiB stack, and past the machine's cores more threads only add overhead (results do not
+/// depend on the count).
+pub const MAX_THREADS: usize = 256;
+
 /// Called after each tick with (ticks done, ticks in all).
 pub type Progress<'a> = &'a (dyn Fn(u32, u32) + Sync);
 

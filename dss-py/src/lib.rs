@@ -55,9 +55,10 @@ fn run(py: Python<'_>, request: RunRequest) -> PyResult<RunOutput> {
     }
     let mode = mode_of(&mode)?;
     dss_host::swarm::runnable(&scn, mode).map_err(PyValueError::new_err)?;
-    if !(1..=256).contains(&threads) {
+    let max = dss_host::swarm::MAX_THREADS;
+    if !(1..=max).contains(&threads) {
         return Err(PyValueError::new_err(format!(
-            "threads: {threads}, expected 1 to 256"
+            "threads: {threads}, expected 1 to {max}"
         )));
     }
     let options = RunOptions {
@@ -112,14 +113,13 @@ fn override_of(key: &str, json: &str) -> PyResult<Override> {
     Ok(Override::set(key, value))
 }
 
+/// The mode of its name, as scenario files and `results.json` write it.
 fn mode_of(mode: &str) -> PyResult<Mode> {
-    match mode {
-        "distributed" => Ok(Mode::Distributed),
-        "centralized" | "centralised" => Ok(Mode::Centralized),
-        other => Err(PyValueError::new_err(format!(
-            "mode: `{other}`, expected distributed or centralized"
-        ))),
-    }
+    serde_json::from_value(serde_json::Value::from(mode)).map_err(|_| {
+        PyValueError::new_err(format!(
+            "mode: `{mode}`, expected distributed or centralized"
+        ))
+    })
 }
 
 /// The extension module.

@@ -23,6 +23,7 @@ pub use single::SingleArgs;
 pub use table::TableArgs;
 
 use crate::scenario::{Override, Scenario, ShapeKind};
+use crate::swarm::MAX_THREADS;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 use std::path::Path;
@@ -146,10 +147,6 @@ fn loss_overrides(loss: Option<f64>) -> Result<Vec<Override>, Failure> {
 fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
-
-/// The most worker threads `--threads` takes: each reserves a 16 MiB stack, and past the
-/// machine's cores more threads only add overhead (results do not depend on the count).
-const MAX_THREADS: usize = 256;
 
 /// A `--threads` value: a whole number from 1 to [`MAX_THREADS`].
 fn threads_arg(s: &str) -> Result<usize, String> {
