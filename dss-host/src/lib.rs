@@ -24,6 +24,8 @@ pub mod cli;
 pub mod config;
 pub mod faults;
 pub mod firmware;
+#[cfg(feature = "ipopt")]
+pub mod ipopt;
 pub mod metrics;
 pub mod outputs;
 pub mod plot;
