@@ -301,6 +301,11 @@ pub struct RunResult {
     /// Stochastic search over the run: every agent's local updates summed (distributed), or
     /// the one joint search (centralised); `None` for the firmware swarm.
     pub ss: Option<SsCounters>,
+    /// The IPOPT solves of an IPOPT baseline run (feature `ipopt`, docs/ipopt.md); absent
+    /// otherwise.
+    #[cfg(feature = "ipopt")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ipopt: Option<crate::ipopt::IpoptCounters>,
     /// The unit of every quantity of this file, by dotted key (`per_agent[].final_error`):
     /// [`crate::units::RESULT_UNITS`].
     pub units: std::collections::BTreeMap<&'static str, &'static str>,
@@ -580,6 +585,8 @@ impl Metrics {
             per_agent,
             faults: scenario.faults.clone(),
             ss: None,
+            #[cfg(feature = "ipopt")]
+            ipopt: None,
             units: crate::units::RESULT_UNITS.iter().copied().collect(),
             trajectories: self.trajectories,
             series: self.series,

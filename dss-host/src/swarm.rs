@@ -26,7 +26,7 @@ use crate::metrics::{HeardBy, InboxCounters, Metrics, RunResult, SsCounters};
 use crate::radio::{check_frame, Delivered, Radio, RadioCounters, Transport};
 pub use crate::scenario::RunOptions;
 use crate::scenario::{
-    FaultKind, Mode, Scenario, ShapeKind, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
+    FaultKind, Mode, Scenario, ShapeKind, Solver, System, MAX_AGENTS_CENTRALIZED, MAX_OBSTACLES,
     MAX_SAMPLES,
 };
 use crate::series::{AgentTick, Plan, RoundResidual, TickSs};
@@ -80,6 +80,24 @@ pub type Progress<'a> = &'a (dyn Fn(u32, u32) + Sync);
 /// Whether `scn` can run in `mode`, and why not: the centralised mode has no agent faults (they
 /// crash per-agent cores) and a bounded agent count ([`crate::table::unsupported`]).
 pub fn runnable(scn: &Scenario, mode: Mode) -> Result<(), String> {
+    if scn.solver == Solver::Ipopt {
+        if mode == Mode::Distributed {
+            return Err(format!(
+                "{}: the IPOPT baseline runs in the centralized mode only (--mode centralized): the distributed one needs dss-core's ADMM local update to take another solver (docs/ipopt.md)",
+                scn.name
+            ));
+        }
+        if scn.interaction != Default::default()
+            || scn.approach_radius.is_some()
+            || scn.avoid_globals
+            || scn.escape_contacts
+        {
+            return Err(format!(
+                "{}: the IPOPT baseline plans the paper's problem: run it with --paper, or without [interaction], approach_radius, avoid_globals and escape_contacts",
+                scn.name
+            ));
+        }
+    }
     if mode == Mode::Centralized && !scn.faults.is_empty() {
         return Err(format!(
             "{} has agent faults, which need the distributed mode (a centralized planner has no per-agent cores to crash)",
@@ -192,9 +210,24 @@ struct Job<'a> {
     progress: Progress<'a>,
 }
 
+/// A model the run can plan for: with the feature `ipopt`, one the IPOPT baseline plans with
+/// too (every model of [`System`]).
+#[cfg(feature = "ipopt")]
+pub(crate) trait Planned<const NX: usize, const NU: usize>:
+    crate::ipopt::Model<NX, NU>
+{
+}
+#[cfg(feature = "ipopt")]
+impl<T: crate::ipopt::Model<NX, NU>, const NX: usize, const NU: usize> Planned<NX, NU> for T {}
+/// A model the run can plan for.
+#[cfg(not(feature = "ipopt"))]
+pub(crate) trait Planned<const NX: usize, const NU: usize> {}
+#[cfg(not(feature = "ipopt"))]
+impl<T, const NX: usize, const NU: usize> Planned<NX, NU> for T {}
+
 fn run_system<D, const NX: usize, const NU: usize>(dynamics: D, job: Job) -> RunResult
 where
-    D: Dynamics<f32, NX, NU> + Clone + Send + Sync,
+    D: Dynamics<f32, NX, NU> + Planned<NX, NU> + Clone + Send + Sync,
 {
     let Job {
         scenario,
@@ -218,16 +251,23 @@ where
         plan_ticks,
         progress,
     };
+    #[cfg(feature = "ipopt")]
+    let mut ipopt = None;
     let (radio_counters, inbox, stations, ss) = match options.mode {
         Mode::Distributed => {
             let (radio, inbox, stations) = run_distributed(&world, &mut states, &mut metrics);
             let mut ss = SsCounters::default();
             stations.iter().for_each(|s| ss.merge(&s.ss));
-            (radio, Some(inbox), stations, ss)
+            (radio, Some(inbox), stations, Some(ss))
+        }
+        #[cfg(feature = "ipopt")]
+        Mode::Centralized if scenario.solver == Solver::Ipopt => {
+            ipopt = Some(run_centralized_ipopt(&world, &mut states, &mut metrics));
+            (RadioCounters::default(), None, Vec::new(), None)
         }
         Mode::Centralized => {
             let ss = run_centralized(&world, &mut states, &mut metrics);
-            (RadioCounters::default(), None, Vec::new(), ss)
+            (RadioCounters::default(), None, Vec::new(), Some(ss))
         }
     };
     let terminal: f64 = states
@@ -244,7 +284,13 @@ where
         terminal,
     );
     result.inbox = inbox;
-    result.ss = Some(ss);
+    result.ss = ss;
+    #[cfg(feature = "ipopt")]
+    if ipopt.is_some() {
+        result.optimizer = scenario.optimizer_name().to_string();
+        result.settings.optimizer = result.optimizer.clone();
+        result.ipopt = ipopt;
+    }
     for (a, s) in result.per_agent.iter_mut().zip(stations) {
         a.ss = Some(s.ss);
         a.dropped_copies = Some(s.dropped_copies);
@@ -797,6 +843,63 @@ where
         (world.progress)(tick + 1, scenario.ticks);
     }
     ss
+}
+
+/// The centralised IPOPT baseline (docs/ipopt.md): one program over the joint controls of all
+/// agents per tick, solved by IPOPT. Returns what the solves did.
+#[cfg(feature = "ipopt")]
+fn run_centralized_ipopt<D, const NX: usize, const NU: usize>(
+    world: &World<D>,
+    states: &mut [[f32; NX]],
+    metrics: &mut Metrics,
+) -> crate::ipopt::IpoptCounters
+where
+    D: Dynamics<f32, NX, NU> + crate::ipopt::Model<NX, NU> + Clone,
+{
+    use crate::ipopt::{limits, settings, IpoptCounters, Planner};
+    let (dynamics, scenario) = (world.dynamics, world.scenario);
+    let goals = scenario.agents.iter().map(|a| arr64(&a.goal)).collect();
+    let mut planner = Planner::new(
+        dynamics.clone(),
+        settings(scenario),
+        limits(scenario),
+        goals,
+    );
+    let mut counters = IpoptCounters::default();
+    let no_ss = vec![None; states.len()];
+    for tick in 0..scenario.ticks {
+        let x0: Vec<[f64; NX]> = states.iter().map(|x| x.map(f64::from)).collect();
+        counters.add_tick(&[planner.tick(&x0, &[])]);
+        let controls: Vec<Option<[f32; NU]>> = (0..states.len())
+            .map(|a| Some(planner.control(a).map(|v| v as f32)))
+            .collect();
+        let plans: Vec<Vec<[f32; NU]>> = (0..states.len())
+            .map(|a| {
+                planner
+                    .plan(a)
+                    .iter()
+                    .map(|u| u.map(|v| v as f32))
+                    .collect()
+            })
+            .collect();
+        let agents = states.iter().zip(&plans).map(|(x, p)| Some((x, &p[..])));
+        if let Some(plan) = world.plan(tick, agents) {
+            metrics.series_mut().plans.push(plan);
+        }
+        // The applied step is dropped when it completes a planning step, as for the SS planner.
+        if tick % scenario.ticks_per_step == scenario.ticks_per_step - 1 {
+            planner.shift();
+        }
+        step_all(dynamics, scenario, states, &controls, &no_ss, metrics);
+        (world.progress)(tick + 1, scenario.ticks);
+    }
+    counters
+}
+
+/// The first `N` values of `v` (zeros past its end).
+#[cfg(feature = "ipopt")]
+pub(crate) fn arr64<const N: usize>(v: &[f64]) -> [f64; N] {
+    core::array::from_fn(|k| v.get(k).copied().unwrap_or(0.0))
 }
 
 /// `f(index, agent)` for every running agent, in parallel; `T::default()` for the others.

@@ -2,7 +2,7 @@
 
 use super::report::{check_writable, print_summary, run_with_bar, write_outputs};
 use super::seeds::{parse_seeds, spread_lines, SeedList};
-use super::{default_threads, load, loss_overrides, shape_kind, threads_arg, Failure, QUICK};
+use super::{default_threads, load, loss_overrides, threads_arg, Failure, QUICK};
 use crate::metrics::RunResult;
 use crate::scenario::{Mode, Override, RunOptions, Scenario, ShapeKind};
 use std::io::Write;
@@ -18,9 +18,11 @@ use std::path::PathBuf;
 pub struct RunArgs {
     /// Scenario file (TOML); omitted: the built-in quick default.
     pub scenario: Option<PathBuf>,
-    /// Shape function (default: the scenario's; sets `search.optimizer`).
-    #[arg(long, value_parser = shape_kind())]
-    pub optimizer: Option<ShapeKind>,
+    /// Shape function (default: the scenario's; sets `search.optimizer`), or `ipopt`: the
+    /// IPOPT baseline, centralised mode, with the feature `ipopt` (sets `search.solver`,
+    /// docs/ipopt.md).
+    #[arg(long, value_parser = optimizer_choice())]
+    pub optimizer: Option<Choice>,
     /// Distributed (ADMM between neighbours) or centralized (one search over all agents).
     #[arg(long, value_enum, default_value_t = Mode::Distributed)]
     pub mode: Mode,
@@ -80,10 +82,10 @@ impl RunArgs {
         if self.auth {
             o.push(Override::set("radio.auth", true));
         }
-        o.extend(
-            self.optimizer
-                .map(|k| Override::set("search.optimizer", k.name())),
-        );
+        o.extend(self.optimizer.map(|c| match c {
+            Choice::Shape(k) => Override::set("search.optimizer", k.name()),
+            Choice::Ipopt => Override::set("search.solver", "ipopt"),
+        }));
         Ok(o)
     }
 
@@ -131,7 +133,7 @@ impl RunArgs {
             scn.agents.len(),
             scn.system.name(),
             self.mode.name(),
-            scn.optimizer.name(),
+            scn.optimizer_name(),
             scn.ticks,
         )
     }
@@ -165,6 +167,29 @@ impl RunArgs {
         write_outputs(&result, scn, dir, say)?;
         Ok(result)
     }
+}
+
+/// What `--optimizer` names: a shape function of the stochastic search, or the IPOPT baseline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Choice {
+    /// Stochastic search with this shape function.
+    Shape(ShapeKind),
+    /// The IPOPT baseline.
+    Ipopt,
+}
+
+/// Parses `--optimizer`: a shape name or `ipopt`, listing them in `--help`.
+fn optimizer_choice() -> impl clap::builder::TypedValueParser<Value = Choice> {
+    use clap::builder::TypedValueParser;
+    let names: Vec<&'static str> = ShapeKind::ALL
+        .map(ShapeKind::name)
+        .into_iter()
+        .chain(["ipopt"])
+        .collect();
+    clap::builder::PossibleValuesParser::new(names).map(|name| match name.as_str() {
+        "ipopt" => Choice::Ipopt,
+        name => Choice::Shape(name.parse::<ShapeKind>().expect("one of the listed names")),
+    })
 }
 
 /// Whether `scn` can run in `mode` ([`crate::swarm::runnable`]), as an input error.
@@ -208,7 +233,9 @@ mod tests {
             "{line} --seed 7 --paper --threads 1 --out o --plan-ticks 0,50,100"
         ));
         assert_eq!(a.scenario, Some(PathBuf::from("s.toml")));
-        assert_eq!(a.optimizer, Some(ShapeKind::CemSoft));
+        assert_eq!(a.optimizer, Some(Choice::Shape(ShapeKind::CemSoft)));
+        let b: RunArgs = parse("dss run --optimizer ipopt --mode centralized");
+        assert_eq!(b.optimizer, Some(Choice::Ipopt));
         assert_eq!(a.mode, Mode::Centralized);
         assert_eq!((a.loss, a.auth, a.paper), (Some(0.5), true, true));
         assert_eq!((a.seed, a.threads), (7, 1));

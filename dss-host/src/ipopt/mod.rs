@@ -22,6 +22,8 @@ pub mod nlp;
 pub use model::Model;
 pub use nlp::{Disc, Predicted, Settings, Weights};
 
+use crate::scenario::Scenario;
+use crate::swarm::arr64;
 use ipopt::{Ipopt, SolveStatus};
 use nlp::Program;
 use serde::Serialize;
@@ -125,6 +127,46 @@ impl IpoptCounters {
     /// Whether any solve hit the time limit: the run's row reads "time limit".
     pub fn hit_time_limit(&self) -> bool {
         self.time_limit > 0
+    }
+}
+
+/// The program settings of `scenario`: its horizon and planning step, the paper's cost weights,
+/// control bounds, agent radius, safety margin and obstacles (a cylinder by its footprint: the
+/// baseline keeps clear of it at every height, a smooth constraint where the height band is
+/// not).
+pub fn settings<const NX: usize, const NU: usize>(scenario: &Scenario) -> Settings<NX, NU> {
+    Settings {
+        horizon: scenario.horizon,
+        dt: scenario.plan_dt(),
+        weights: Weights {
+            q: arr64(&scenario.q),
+            qf: arr64(&scenario.qf),
+            r: arr64(&scenario.r),
+            u_ref: arr64(&scenario.u_ref),
+        },
+        bounds: dss_core::ControlBounds {
+            lower: arr64(&scenario.lower),
+            upper: arr64(&scenario.upper),
+        },
+        agent_radius: scenario.agent_radius,
+        margin: scenario.safety_margin,
+        discs: scenario
+            .obstacles
+            .iter()
+            .map(|o| Disc {
+                center: o.center,
+                radius: o.radius,
+            })
+            .collect(),
+    }
+}
+
+/// The per-tick limits of `scenario` (`[ipopt]`).
+pub fn limits(scenario: &Scenario) -> Limits {
+    Limits {
+        time_limit: scenario.ipopt.time_limit,
+        max_iterations: scenario.ipopt.max_iterations,
+        ..Limits::default()
     }
 }
 

@@ -60,6 +60,36 @@ impl Mode {
     }
 }
 
+/// What solves each MPC tick (key `search.solver`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solver {
+    /// Stochastic search with the shape function `search.optimizer` (the method).
+    #[default]
+    Ss,
+    /// The IPOPT baseline (feature `ipopt`, docs/ipopt.md), with the `[ipopt]` settings.
+    Ipopt,
+}
+
+/// The IPOPT baseline's settings (table `[ipopt]`, docs/ipopt.md).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct IpoptSpec {
+    /// Wall time per tick in seconds (key `time_limit`, default none): past it the solve
+    /// stops, the agents hold their plans, and the run reads "time limit".
+    pub time_limit: Option<f64>,
+    /// IPOPT iterations per tick (key `max_iterations`, default 200).
+    pub max_iterations: u32,
+}
+
+impl Default for IpoptSpec {
+    fn default() -> Self {
+        IpoptSpec {
+            time_limit: None,
+            max_iterations: 200,
+        }
+    }
+}
+
 /// What goes wrong with an agent.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -160,6 +190,10 @@ pub struct Scenario {
     pub u_ref: Vec<f64>,
     /// Shape function.
     pub optimizer: ShapeKind,
+    /// What solves each tick (`search.solver`, default stochastic search).
+    pub solver: Solver,
+    /// The IPOPT baseline's settings (`[ipopt]`).
+    pub ipopt: IpoptSpec,
     /// Sampling std.
     pub sigma: Vec<f64>,
     /// SS iterations per ADMM round.
@@ -324,6 +358,14 @@ impl Scenario {
             || self.approach_radius.is_some()
             || self.avoid_globals
             || self.escape_contacts
+    }
+
+    /// The optimizer's name in outputs: `ipopt` for the IPOPT baseline, else the shape's.
+    pub fn optimizer_name(&self) -> &'static str {
+        match self.solver {
+            Solver::Ss => self.optimizer.name(),
+            Solver::Ipopt => "ipopt",
+        }
     }
 
     /// The planner's Euler step in seconds: `dt * ticks_per_step`.

@@ -1,7 +1,7 @@
 //! The file as read: the serde layout of a scenario file, every number with its span, so
 //! that `validation` can name the line of a bad value.
 
-use super::{FaultKind, ShapeKind, System};
+use super::{FaultKind, ShapeKind, Solver, System};
 use serde::de::{self, IntoDeserializer, Visitor};
 use serde::Deserialize;
 use toml::Spanned;
@@ -45,6 +45,17 @@ pub(super) struct File {
     pub(super) escape_contacts: bool,
     #[serde(default)]
     pub(super) interaction: Option<InteractionFile>,
+    #[serde(default)]
+    pub(super) ipopt: Option<IpoptFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct IpoptFile {
+    #[serde(default)]
+    pub(super) time_limit: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub(super) max_iterations: Option<Spanned<i64>>,
 }
 
 #[derive(Deserialize)]
@@ -83,6 +94,8 @@ pub(super) struct CostFile {
 #[serde(deny_unknown_fields)]
 pub(super) struct SearchFile {
     pub(super) optimizer: ShapeKind,
+    #[serde(default)]
+    pub(super) solver: Solver,
     pub(super) sigma: Spanned<Vec<f64>>,
     pub(super) ss_iterations: Spanned<i64>,
     pub(super) admm_rounds: Spanned<ByOptimizer<i64>>,

@@ -4,12 +4,13 @@
 
 use super::diagnostics::{line_at, toml_error, ScenarioError};
 use super::schema::{
-    AgentFile, BoundsFile, ByOptimizer, CostFile, FaultFile, File, InteractionFile, ObstacleFile,
-    RadioFile, SearchFile,
+    AgentFile, BoundsFile, ByOptimizer, CostFile, FaultFile, File, InteractionFile, IpoptFile,
+    ObstacleFile, RadioFile, SearchFile,
 };
 use super::{
-    goal_position, AgentSpec, Fault, FaultKind, InteractionSpec, ObstacleSpec, PerOptimizer,
-    Scenario, MAX_HORIZON, MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_ROUNDS, MAX_SAMPLES,
+    goal_position, AgentSpec, Fault, FaultKind, InteractionSpec, IpoptSpec, ObstacleSpec,
+    PerOptimizer, Scenario, Solver, MAX_HORIZON, MAX_NEIGHBOURS, MAX_OBSTACLES, MAX_ROUNDS,
+    MAX_SAMPLES,
 };
 use crate::config::{Attack, CorruptionMode, GilbertElliott, RadioConfig, MSG_CAPACITY};
 use dss_core::msg::{
@@ -65,6 +66,14 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         None => None,
     };
     let interaction = c.interaction(&raw.interaction)?;
+    let ipopt = c.ipopt(&raw.ipopt)?;
+    if raw.search.solver == Solver::Ipopt && !cfg!(feature = "ipopt") {
+        return Err(c.err(
+            "search.solver",
+            0..0,
+            "ipopt needs dss-host built with the feature ipopt (cargo build --features ipopt, docs/ipopt.md)",
+        ));
+    }
     let scenario = Scenario {
         name: raw.name,
         description: raw.description,
@@ -83,6 +92,8 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         r: cost.r,
         u_ref: cost.u_ref,
         optimizer: raw.search.optimizer,
+        solver: raw.search.solver,
+        ipopt,
         sigma: search.sigma,
         ss_iterations: search.ss_iterations,
         admm_rounds: search.admm_rounds,
@@ -229,6 +240,20 @@ impl Checker<'_> {
                 None => vec![0.0; nu],
             },
         })
+    }
+
+    /// The checked `[ipopt]` table (its defaults if there is none).
+    fn ipopt(&self, f: &Option<IpoptFile>) -> Result<IpoptSpec, ScenarioError> {
+        let mut spec = IpoptSpec::default();
+        if let Some(f) = f {
+            if let Some(t) = &f.time_limit {
+                spec.time_limit = Some(self.number("ipopt.time_limit", t, 0.0, 86_400.0, true)?);
+            }
+            if let Some(n) = &f.max_iterations {
+                spec.max_iterations = self.count("ipopt.max_iterations", n, 1, 100_000)? as u32;
+            }
+        }
+        Ok(spec)
     }
 
     fn search(&self, s: &SearchFile, nu: usize) -> Result<Search, ScenarioError> {
