@@ -23,6 +23,7 @@
 
 pub use crate::config::MSG_CAPACITY;
 use crate::metrics::{HeardBy, InboxCounters, Metrics, RunResult, SsCounters};
+use crate::radio::ranks::{block, gather, Group, Ranked, Reader, Writer};
 use crate::radio::{check_frame, Delivered, Radio, RadioCounters, Transport};
 pub use crate::scenario::RunOptions;
 use crate::scenario::{
@@ -120,6 +121,44 @@ pub fn run_with_plans(
     plan_ticks: &[u32],
     progress: Progress,
 ) -> RunResult {
+    run_job(Job {
+        scenario,
+        options,
+        plan_ticks,
+        progress,
+        group: None,
+    })
+}
+
+/// Runs a scenario in the distributed mode split over the ranks of `group`, this process
+/// stepping its block of agents ([`crate::radio::ranks`]); every rank calls it with the same
+/// arguments and gets the whole run's result, the same as [`run_with_plans`] gives (timing
+/// aside) whatever the number of ranks.
+pub fn run_ranked(
+    scenario: &Scenario,
+    options: &RunOptions,
+    plan_ticks: &[u32],
+    progress: Progress,
+    group: &dyn Group,
+) -> RunResult {
+    assert_eq!(
+        options.mode,
+        Mode::Distributed,
+        "only the distributed mode has per-agent cores to split over ranks"
+    );
+    run_job(Job {
+        scenario,
+        options,
+        plan_ticks,
+        progress,
+        group: Some(group),
+    })
+}
+
+fn run_job(job: Job) -> RunResult {
+    let Job {
+        scenario, options, ..
+    } = job;
     // The run executes on the pool's threads, whose default stack (2 MiB) the centralised
     // joint rollout of 64 quadcopters nearly fills (its lane state alone is 49 KB per copy, and
     // an address-sanitised build overflowed it); 16 MiB is reserved, not committed.
@@ -128,12 +167,6 @@ pub fn run_with_plans(
         .stack_size(16 << 20)
         .build()
         .expect("a thread pool");
-    let job = Job {
-        scenario,
-        options,
-        plan_ticks,
-        progress,
-    };
     pool.install(|| match scenario.system {
         System::Unicycle => run_system::<Unicycle, 3, 2>(Unicycle, job),
         System::Dubins => run_system::<Dubins, 4, 2>(Dubins, job),
@@ -200,14 +233,15 @@ fn ss_config<const NU: usize>(
     ss
 }
 
-/// What to run: the scenario, the run's settings, the ticks whose plans are recorded, and the
-/// progress callback.
+/// What to run: the scenario, the run's settings, the ticks whose plans are recorded, the
+/// progress callback, and the ranks the run is split over (`None`: this process alone).
 #[derive(Clone, Copy)]
 struct Job<'a> {
     scenario: &'a Scenario,
     options: &'a RunOptions,
     plan_ticks: &'a [u32],
     progress: Progress<'a>,
+    group: Option<&'a dyn Group>,
 }
 
 /// A model the run can plan for: with the feature `ipopt`, one the IPOPT baseline plans with
@@ -234,6 +268,7 @@ where
         options,
         plan_ticks,
         progress,
+        group,
     } = job;
     let started = Instant::now();
     let mut states: Vec<[f32; NX]> = scenario.agents.iter().map(|a| arr(&a.start)).collect();
@@ -250,6 +285,7 @@ where
         options,
         plan_ticks,
         progress,
+        group,
     };
     #[cfg(feature = "ipopt")]
     let mut ipopt = None;
@@ -307,6 +343,8 @@ struct World<'a, D> {
     /// The ticks at which every agent's planned trajectory is recorded.
     plan_ticks: &'a [u32],
     progress: Progress<'a>,
+    /// The ranks the run is split over (`None`: this process alone).
+    group: Option<&'a dyn Group>,
 }
 
 impl<D> World<'_, D> {
@@ -602,12 +640,17 @@ where
     } else {
         Encoding::Plain
     };
-    let mut stations: Vec<Station<D, NX, NU>> = (0..scenario.agents.len())
-        .map(|i| Station::new(world, i))
-        .collect();
+    let agents = scenario.agents.len();
+    // The agents whose cores this process steps: all, or its rank's block.
+    let mine = world
+        .group
+        .map_or(0..agents, |g| block(agents, g.rank(), g.size()));
+    let lo = mine.start;
+    let mut stations: Vec<Station<D, NX, NU>> =
+        mine.clone().map(|i| Station::new(world, i)).collect();
     // Per agent: None while it runs, Some(tick it comes back) while down (u32::MAX: crashed
     // for good).
-    let mut down: Vec<Option<u32>> = vec![None; stations.len()];
+    let mut down: Vec<Option<u32>> = vec![None; agents];
     let key = scenario
         .radio
         .auth
@@ -616,7 +659,11 @@ where
         encoding,
         key: key.as_ref(),
     };
-    let mut radio = Radio::new(scenario.radio, stations.len(), world.options.seed);
+    let radio = Radio::new(scenario.radio, agents, world.options.seed);
+    let mut radio: Box<dyn Transport + '_> = match world.group {
+        None => Box::new(radio),
+        Some(g) => Box::new(Ranked::new(radio, g, mine.clone(), agents)),
+    };
     let nothing = Delivered::default();
     // Every tick has the same exchanges, whether or not an agent runs: the radio's clock
     // (latency) counts them.
@@ -630,30 +677,39 @@ where
             });
             states[f.agent] = dynamics.stopped(&states[f.agent]);
         }
-        for (i, s) in stations.iter_mut().enumerate() {
+        for i in 0..agents {
             if down[i] == Some(tick) {
-                s.reboot(world, i);
+                if mine.contains(&i) {
+                    stations[i - lo].reboot(world, i);
+                }
                 down[i] = None;
             }
         }
         // Up: not down (it hears); running: up with its clock synced (it runs the tick).
         let up: Vec<bool> = down.iter().map(Option::is_none).collect();
-        let running: Vec<bool> = stations
+        let synced = share(
+            world.group,
+            stations.iter().map(|s| s.clock.is_synced()).collect(),
+            |w, &b| w.u32(b as u32),
+            |r| r.u32() != 0,
+        );
+        let running: Vec<bool> = synced
             .iter()
             .zip(&up)
-            .map(|(s, &up)| up && s.clock.is_synced())
+            .map(|(&synced, &up)| up && synced)
             .collect();
         let positions: Vec<[f64; 3]> = states.iter().map(|x| position(dynamics, x)).collect();
-        on_running(&mut stations, &running, |i, s| {
-            s.begin(rounds, &states[i], air)
+        radio.at_positions(&positions);
+        on_running(&mut stations, &running[mine.clone()], |k, s| {
+            s.begin(rounds, &states[lo + k], air)
         });
         for k in 0..=exchanges {
             let phases = if k == 0 {
-                on_running(&mut stations, &running, |_, s| {
+                on_running(&mut stations, &running[mine.clone()], |_, s| {
                     Some(s.advance(&nothing, air))
                 })
             } else {
-                hear(&mut radio, &mut stations, &up, air)
+                hear(&mut *radio, &mut stations, lo, &up[mine.clone()], air)
             };
             debug_assert!(phases
                 .iter()
@@ -662,46 +718,244 @@ where
             if k == exchanges {
                 break;
             }
-            for (from, s) in stations.iter_mut().enumerate() {
+            for (k, s) in stations.iter_mut().enumerate() {
                 for f in s.outbox.drain(..) {
-                    radio.send(from, &f, &positions);
+                    radio.send(lo + k, &f, &positions);
                 }
             }
             radio.end_phase();
         }
-        let controls: Vec<Option<[f32; NU]>> = stations
+        let plan_tick = world.plan_ticks.contains(&tick);
+        let local = stations
             .iter()
-            .zip(&running)
-            .map(|(s, &run)| run.then(|| s.agent.control()))
+            .zip(&running[mine.clone()])
+            .map(|(s, &run)| AgentRecord {
+                control: run.then(|| s.agent.control()),
+                solve: run.then_some(s.tick_ss),
+                residuals: s.residuals.clone(),
+                plan: (run && plan_tick).then(|| s.agent.plan().to_vec()),
+            })
             .collect();
-        let solves: Vec<Option<TickSs>> = stations
-            .iter()
-            .zip(&running)
-            .map(|(s, &run)| run.then_some(s.tick_ss))
-            .collect();
-        record_tick(world, tick, &stations, &running, states, metrics);
+        let records = share(world.group, local, AgentRecord::write, AgentRecord::read);
+        let controls: Vec<Option<[f32; NU]>> = records.iter().map(|r| r.control).collect();
+        let solves: Vec<Option<TickSs>> = records.iter().map(|r| r.solve).collect();
+        record_tick(world, tick, &records, &running, states, metrics);
         step_all(dynamics, scenario, states, &controls, &solves, metrics);
-        on_running(&mut stations, &up, |_, s| s.end_tick());
+        on_running(&mut stations, &up[mine.clone()], |_, s| s.end_tick());
         (world.progress)(tick + 1, scenario.ticks);
     }
+    let local = stations
+        .iter()
+        .map(|s| StationEnd {
+            summary: s.summary(),
+            counters: s.counters,
+            accepted_from: s.accepted_from.iter().map(|(&k, &a)| (k, a)).collect(),
+        })
+        .collect();
+    let ends = share(world.group, local, StationEnd::write, StationEnd::read);
     let mut inbox = InboxCounters::default();
-    for s in &stations {
-        inbox.add(&s.counters);
+    for e in &ends {
+        inbox.add(&e.counters);
     }
-    (radio.counters(), inbox, summaries(&stations))
+    (radio.counters(), inbox, summaries(ends))
+}
+
+/// `local` (this process's agents, in order) alone, or with `group` every rank's, in agent
+/// order: what each rank must know of the agents the others step.
+fn share<T>(
+    group: Option<&dyn Group>,
+    local: Vec<T>,
+    write: impl Fn(&mut Writer, &T),
+    read: impl Fn(&mut Reader) -> T,
+) -> Vec<T> {
+    match group {
+        None => local,
+        Some(g) => gather(g, &local, write, read),
+    }
+}
+
+/// What one agent did in a tick, for the swarm's records: its control and solver status
+/// (`None`: it did not run), its ADMM residuals, and at a plan tick its plan.
+struct AgentRecord<const NU: usize> {
+    control: Option<[f32; NU]>,
+    solve: Option<TickSs>,
+    residuals: Vec<RoundResidual>,
+    plan: Option<Vec<[f32; NU]>>,
+}
+
+impl<const NU: usize> AgentRecord<NU> {
+    fn write(w: &mut Writer, r: &Self) {
+        write_option(w, &r.control, |w, u| u.iter().for_each(|&v| w.f32(v)));
+        write_option(w, &r.solve, |w, s| {
+            write_option(w, &s.best_cost, |w, &c| w.f32(c));
+            w.u32(s.rejected_samples);
+            w.u32(s.skipped_iterations);
+        });
+        w.u32(r.residuals.len() as u32);
+        for x in &r.residuals {
+            w.f64(x.primal_states_sq);
+            w.f64(x.primal_controls_sq);
+            w.f64(x.dual_states_sq);
+            w.f64(x.dual_controls_sq);
+        }
+        write_option(w, &r.plan, |w, p| {
+            w.u32(p.len() as u32);
+            p.iter().flatten().for_each(|&v| w.f32(v));
+        });
+    }
+
+    fn read(r: &mut Reader) -> Self {
+        let control = read_option(r, |r| core::array::from_fn(|_| r.f32()));
+        let solve = read_option(r, |r| TickSs {
+            best_cost: read_option(r, |r| r.f32()),
+            rejected_samples: r.u32(),
+            skipped_iterations: r.u32(),
+        });
+        let residuals = (0..r.u32())
+            .map(|_| RoundResidual {
+                primal_states_sq: r.f64(),
+                primal_controls_sq: r.f64(),
+                dual_states_sq: r.f64(),
+                dual_controls_sq: r.f64(),
+            })
+            .collect();
+        let plan = read_option(r, |r| {
+            (0..r.u32())
+                .map(|_| core::array::from_fn(|_| r.f32()))
+                .collect()
+        });
+        AgentRecord {
+            control,
+            solve,
+            residuals,
+            plan,
+        }
+    }
+}
+
+/// What one station did over the run: its summary, its inbox counters, and per sender what it
+/// accepted.
+struct StationEnd {
+    summary: StationSummary,
+    counters: InboxCounters,
+    accepted_from: Vec<(u16, Accepted)>,
+}
+
+impl StationEnd {
+    fn write(w: &mut Writer, e: &Self) {
+        let ss = &e.summary.ss;
+        for v in [
+            ss.solves,
+            ss.failed_solves,
+            ss.iterations,
+            ss.skipped_iterations,
+            ss.rejected_samples,
+            ss.best_in_collision,
+        ] {
+            w.u64(v);
+        }
+        w.u32(e.summary.dropped_copies);
+        let rejoined = &e.summary.heard.rejoined_at;
+        w.u32(rejoined.len() as u32);
+        rejoined.iter().for_each(|&t| w.u32(t));
+        let c = &e.counters;
+        for v in [
+            c.accepted,
+            c.not_for_me,
+            c.stale,
+            c.rejected_auth,
+            c.rejected_replay,
+            c.rejected_duplicate,
+            c.guard_full,
+            c.rejected_crc,
+            c.rejected_malformed,
+            c.rejected_inbox,
+            c.listened,
+            c.while_down,
+        ] {
+            w.u64(v);
+        }
+        w.u32(e.accepted_from.len() as u32);
+        for (sender, a) in &e.accepted_from {
+            w.u32(*sender as u32);
+            w.u64(a.messages);
+            w.u32(a.last_tick);
+        }
+    }
+
+    fn read(r: &mut Reader) -> Self {
+        let ss = SsCounters {
+            solves: r.u64(),
+            failed_solves: r.u64(),
+            iterations: r.u64(),
+            skipped_iterations: r.u64(),
+            rejected_samples: r.u64(),
+            best_in_collision: r.u64(),
+        };
+        let dropped_copies = r.u32();
+        let rejoined_at = (0..r.u32()).map(|_| r.u32()).collect();
+        let counters = InboxCounters {
+            accepted: r.u64(),
+            not_for_me: r.u64(),
+            stale: r.u64(),
+            rejected_auth: r.u64(),
+            rejected_replay: r.u64(),
+            rejected_duplicate: r.u64(),
+            guard_full: r.u64(),
+            rejected_crc: r.u64(),
+            rejected_malformed: r.u64(),
+            rejected_inbox: r.u64(),
+            listened: r.u64(),
+            while_down: r.u64(),
+        };
+        let accepted_from = (0..r.u32())
+            .map(|_| {
+                let sender = r.u32() as u16;
+                let messages = r.u64();
+                (
+                    sender,
+                    Accepted {
+                        messages,
+                        last_tick: r.u32(),
+                    },
+                )
+            })
+            .collect();
+        StationEnd {
+            summary: StationSummary {
+                ss,
+                dropped_copies,
+                heard: HeardBy {
+                    rejoined_at,
+                    ..HeardBy::default()
+                },
+            },
+            counters,
+            accepted_from,
+        }
+    }
+}
+
+fn write_option<T>(w: &mut Writer, v: &Option<T>, f: impl Fn(&mut Writer, &T)) {
+    w.u32(v.is_some() as u32);
+    if let Some(v) = v {
+        f(w, v);
+    }
+}
+
+fn read_option<T>(r: &mut Reader, f: impl Fn(&mut Reader) -> T) -> Option<T> {
+    (r.u32() != 0).then(|| f(r))
 }
 
 /// Every station's summary, with how the others heard it.
-fn summaries<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
-    stations: &[Station<D, NX, NU>],
-) -> Vec<StationSummary> {
-    let mut all: Vec<StationSummary> = stations.iter().map(Station::summary).collect();
-    for s in stations {
-        for (&sender, a) in &s.accepted_from {
-            if let Some(heard) = all.get_mut(sender as usize).map(|x| &mut x.heard) {
-                heard.accepted_by_others += a.messages;
-                heard.last_accepted_tick = heard.last_accepted_tick.max(Some(a.last_tick));
-            }
+fn summaries(ends: Vec<StationEnd>) -> Vec<StationSummary> {
+    let accepted: Vec<Vec<(u16, Accepted)>> =
+        ends.iter().map(|e| e.accepted_from.clone()).collect();
+    let mut all: Vec<StationSummary> = ends.into_iter().map(|e| e.summary).collect();
+    for (sender, a) in accepted.iter().flatten() {
+        if let Some(heard) = all.get_mut(*sender as usize).map(|x| &mut x.heard) {
+            heard.accepted_by_others += a.messages;
+            heard.last_accepted_tick = heard.last_accepted_tick.max(Some(a.last_tick));
         }
     }
     all
@@ -712,34 +966,29 @@ fn summaries<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize>(
 fn record_tick<D, const NX: usize, const NU: usize>(
     world: &World<D>,
     tick: u32,
-    stations: &[Station<D, NX, NU>],
+    records: &[AgentRecord<NU>],
     running: &[bool],
     states: &[[f32; NX]],
     metrics: &mut Metrics,
 ) where
     D: Dynamics<f32, NX, NU>,
 {
-    let rounds = stations
-        .iter()
-        .map(|s| s.residuals.len())
-        .max()
-        .unwrap_or(0);
+    let rounds = records.iter().map(|r| r.residuals.len()).max().unwrap_or(0);
     let mut swarm = vec![RoundResidual::default(); rounds];
-    for s in stations
+    for r in records
         .iter()
         .zip(running)
         .filter(|(_, &run)| run)
-        .map(|(s, _)| s)
+        .map(|(r, _)| r)
     {
-        for (sum, r) in swarm.iter_mut().zip(&s.residuals) {
-            sum.add(r);
+        for (sum, x) in swarm.iter_mut().zip(&r.residuals) {
+            sum.add(x);
         }
     }
-    let agents = stations
+    let agents = records
         .iter()
-        .zip(running)
         .zip(states)
-        .map(|((s, &run), x)| run.then(|| (x, s.agent.plan())));
+        .map(|(r, x)| r.plan.as_deref().map(|p| (x, p)));
     let plan = world.plan(tick, agents);
     let series = metrics.series_mut();
     series.residuals.push(swarm);
@@ -749,12 +998,14 @@ fn record_tick<D, const NX: usize, const NU: usize>(
 /// Receivers the radio reassembles (and whose messages it holds) at a time.
 const HEARING_BATCH: usize = 64;
 
-/// Every agent's next phase after the exchange that ended: the radio's receivers are read a
+/// The next phase of every agent of this process (the first is agent `lo`) after the exchange
+/// that ended: the radio's receivers are read a
 /// batch at a time, and each batch's running agents advance in parallel on what they heard, so
 /// the messages of one batch only are held at once.
 fn hear<D: Dynamics<f32, NX, NU> + Send, const NX: usize, const NU: usize>(
-    radio: &mut Radio,
+    radio: &mut dyn Transport,
     stations: &mut [Station<D, NX, NU>],
+    lo: usize,
     up: &[bool],
     air: Air,
 ) -> Vec<Option<Phase>> {
@@ -763,7 +1014,7 @@ fn hear<D: Dynamics<f32, NX, NU> + Send, const NX: usize, const NU: usize>(
         .chunks_mut(HEARING_BATCH)
         .zip(up.chunks(HEARING_BATCH));
     for (b, (batch, up)) in batches.enumerate() {
-        let first = b * HEARING_BATCH;
+        let first = lo + b * HEARING_BATCH;
         let delivered = radio.receive(first..first + batch.len());
         for ((s, _), heard) in batch
             .iter_mut()

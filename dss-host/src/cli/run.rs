@@ -1,9 +1,10 @@
 //! `dss run`: one swarm run of a scenario, with its summary and output files.
 
-use super::report::{check_writable, print_summary, run_with_bar, write_outputs};
+use super::report::{check_writable, print_summary, run_with_bar, tick_bar, write_outputs};
 use super::seeds::{parse_seeds, spread_lines, SeedList};
 use super::{default_threads, load, loss_overrides, threads_arg, Failure, QUICK};
 use crate::metrics::RunResult;
+use crate::radio::ranks::Group;
 use crate::scenario::{Mode, Override, RunOptions, Scenario, ShapeKind};
 use std::io::Write;
 use std::path::PathBuf;
@@ -70,6 +71,12 @@ pub struct RunArgs {
     /// Output directory (checked writable before the run).
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
+    /// Runs as one rank of an MPI job (`mpirun -np N dss run --mpi ...`, or `srun`): the agents
+    /// are split over the ranks, the result is the one-process result, and rank 0 prints the
+    /// summary and writes the outputs, with mpi-ranks.json (docs/mpi.md). Distributed mode
+    /// only; needs a dss built with `--features mpi`.
+    #[arg(long)]
+    pub mpi: bool,
 }
 
 impl RunArgs {
@@ -97,21 +104,53 @@ impl RunArgs {
             scn.as_published();
         }
         check_mode(&scn, self.mode)?;
-        check_writable(&self.out)?;
-        if let Some(warning) = demo_key_warning(&scn) {
-            eprintln!("{warning}");
+        if self.mpi && self.mode != Mode::Distributed {
+            return Err(Failure::Input(
+                "--mpi splits the agents' cores over ranks: it needs --mode distributed".into(),
+            ));
+        }
+        if !self.mpi {
+            return self.execute_on(&scn, None);
+        }
+        #[cfg(feature = "mpi")]
+        {
+            let group = crate::radio::mpi::MpiGroup::init().map_err(Failure::Run)?;
+            let started = std::time::Instant::now();
+            self.execute_on(&scn, Some(&group))?;
+            ranks::report(&group, &scn, started.elapsed().as_secs_f64(), &self.out)
+        }
+        #[cfg(not(feature = "mpi"))]
+        Err(Failure::Input(
+            "--mpi needs a dss built with the mpi feature (cargo build -p dss-host --release --features mpi, with an MPI library installed; docs/mpi.md)".into(),
+        ))
+    }
+
+    /// [`RunArgs::execute`] on this process alone, or as one rank of `group` (only rank 0
+    /// prints and writes).
+    fn execute_on(&self, scn: &Scenario, group: Option<&dyn Group>) -> Result<(), Failure> {
+        let lead = group.is_none_or(|g| g.rank() == 0);
+        if lead {
+            check_writable(&self.out)?;
+            if let Some(warning) = demo_key_warning(scn) {
+                eprintln!("{warning}");
+            }
         }
         let seeds = self.seeds.clone().map_or_else(|| vec![self.seed], |s| s.0);
-        let (mut stdout, mut stderr) = (std::io::stdout(), std::io::stderr());
-        let say: &mut dyn Write = if self.jsonl { &mut stderr } else { &mut stdout };
+        let (mut stdout, mut stderr, mut quiet) =
+            (std::io::stdout(), std::io::stderr(), std::io::sink());
+        let say: &mut dyn Write = match (lead, self.jsonl) {
+            (false, _) => &mut quiet,
+            (true, true) => &mut stderr,
+            (true, false) => &mut stdout,
+        };
         let mut results = Vec::new();
         for &seed in &seeds {
-            let _ = writeln!(say, "{}", self.headline(&scn, seed));
+            let _ = writeln!(say, "{}", self.headline(scn, seed));
             let dir = match self.seeds {
                 Some(_) => self.out.join(format!("seed-{seed}")),
                 None => self.out.clone(),
             };
-            let mut result = self.run_one(&scn, seed, &dir, say)?;
+            let mut result = self.run_one(scn, seed, &dir, say, group)?;
             // Only the outcome is kept for the spread.
             result.series = Default::default();
             result.trajectories = Vec::new();
@@ -146,6 +185,7 @@ impl RunArgs {
         seed: u64,
         dir: &std::path::Path,
         say: &mut dyn Write,
+        group: Option<&dyn Group>,
     ) -> Result<RunResult, Failure> {
         let options = RunOptions {
             mode: self.mode,
@@ -153,7 +193,21 @@ impl RunArgs {
             seed,
             threads: self.threads.max(1),
         };
-        let result = run_with_bar(scn, &options, &self.plan_ticks);
+        let result = match group {
+            None => run_with_bar(scn, &options, &self.plan_ticks),
+            Some(g) if g.rank() == 0 => {
+                let bar = tick_bar(scn.ticks);
+                let progress = |done, _| bar.set_position(done as u64);
+                let result =
+                    crate::swarm::run_ranked(scn, &options, &self.plan_ticks, &progress, g);
+                bar.finish_and_clear();
+                result
+            }
+            Some(g) => crate::swarm::run_ranked(scn, &options, &self.plan_ticks, &|_, _| {}, g),
+        };
+        if group.is_some_and(|g| g.rank() != 0) {
+            return Ok(result);
+        }
         print_summary(&result, say);
         if self.jsonl {
             let mut out = std::io::BufWriter::new(std::io::stdout().lock());
@@ -190,6 +244,83 @@ fn optimizer_choice() -> impl clap::builder::TypedValueParser<Value = Choice> {
         "ipopt" => Choice::Ipopt,
         name => Choice::Shape(name.parse::<ShapeKind>().expect("one of the listed names")),
     })
+}
+
+/// What each rank of an MPI run did (`dss run --mpi`).
+#[cfg(feature = "mpi")]
+mod ranks {
+    use super::Failure;
+    use crate::radio::mpi::MpiGroup;
+    use crate::radio::ranks::{block, Group};
+    use crate::scenario::Scenario;
+    use std::path::Path;
+
+    /// The peak resident memory of this process (`VmHWM` of /proc/self/status), in KiB; `None`
+    /// where the kernel has no such file.
+    fn peak_rss_kib() -> Option<u64> {
+        let status = std::fs::read_to_string("/proc/self/status").ok()?;
+        let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+        line.split_whitespace().nth(1)?.parse().ok()
+    }
+
+    /// Gathers every rank's share of the run (collective); rank 0 prints a line per rank on
+    /// stderr and writes them to `out`/mpi-ranks.json: its agents, the collective exchanges it
+    /// took part in and the bytes it contributed to them, its peak resident memory, and its
+    /// wall time for the command (`wall_s`).
+    pub(super) fn report(
+        group: &MpiGroup,
+        scn: &Scenario,
+        wall_s: f64,
+        out: &Path,
+    ) -> Result<(), Failure> {
+        let (gathers, bytes) = group.traffic();
+        let gathers = group.all_gather_u64(gathers);
+        let bytes = group.all_gather_u64(bytes);
+        let rss = group.all_gather_u64(peak_rss_kib().unwrap_or(0));
+        let wall = group.all_gather_u64(wall_s.to_bits());
+        let hosts = group.all_gather(group.processor().as_bytes());
+        if group.rank() != 0 {
+            return Ok(());
+        }
+        let size = group.size();
+        let agents = scn.agents.len();
+        let per_rank: Vec<serde_json::Value> = (0..size)
+            .map(|r| {
+                let mine = block(agents, r, size);
+                let host = String::from_utf8_lossy(&hosts[r]).into_owned();
+                let wall_s = f64::from_bits(wall[r]);
+                eprintln!(
+                    "rank {r}/{size} on {host}: agents {}..{}, {} exchanges, {} bytes sent, peak RSS {:.1} MiB, {wall_s:.2} s",
+                    mine.start,
+                    mine.end,
+                    gathers[r],
+                    bytes[r],
+                    rss[r] as f64 / 1024.0
+                );
+                serde_json::json!({
+                    "rank": r,
+                    "host": host,
+                    "agents": [mine.start, mine.end],
+                    "exchanges": gathers[r],
+                    "bytes_sent": bytes[r],
+                    "peak_rss_kib": rss[r],
+                    "wall_s": wall_s,
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "ranks": size,
+            "agents": agents,
+            "ticks": scn.ticks,
+            "per_rank": per_rank,
+        });
+        let path = out.join("mpi-ranks.json");
+        std::fs::write(
+            &path,
+            serde_json::to_string_pretty(&doc).expect("JSON of numbers and strings"),
+        )
+        .map_err(|e| Failure::Input(format!("writing {}: {e}", path.display())))
+    }
 }
 
 /// Whether `scn` can run in `mode` ([`crate::swarm::runnable`]), as an input error.

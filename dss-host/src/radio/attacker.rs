@@ -283,6 +283,10 @@ impl<T: Air> Transport for Attacker<T> {
         self.inner.receive(receivers)
     }
 
+    fn skip(&mut self, receivers: Range<usize>) {
+        self.inner.skip(receivers);
+    }
+
     fn counters(&self) -> RadioCounters {
         RadioCounters {
             injected_forged: self.injected_forged,

@@ -216,6 +216,14 @@ impl Transport for Channel {
         &self.delivered[..receivers.len()]
     }
 
+    fn skip(&mut self, receivers: Range<usize>) {
+        let ended = self.phase.wrapping_sub(1);
+        for queue in &mut self.queues[receivers] {
+            let due = queue.partition_point(|f| f.due <= ended);
+            queue.drain(..due);
+        }
+    }
+
     fn counters(&self) -> RadioCounters {
         self.counters
     }

@@ -36,6 +36,9 @@
 
 mod attacker;
 mod channel;
+#[cfg(feature = "mpi")]
+pub mod mpi;
+pub mod ranks;
 mod reassembly;
 mod storage;
 
@@ -127,6 +130,13 @@ pub trait Transport {
     /// one entry per receiver, each in delivery order. Receivers are reassembled when they are
     /// read, so the messages of only one range are held at a time.
     fn receive(&mut self, receivers: Range<usize>) -> &[Delivered];
+    /// Drops what arrives at the agents `receivers` in the phase that ended, unread and
+    /// uncounted: the receivers another rank reads ([`ranks::Ranked`]).
+    fn skip(&mut self, receivers: Range<usize>);
+    /// The agents' true positions for the sends of this tick, told once per tick before its
+    /// first exchange. A transport that puts other ranks' frames on the air needs them
+    /// ([`ranks::Ranked`]); the others take the positions with each send and ignore this.
+    fn at_positions(&mut self, _positions: &[[f64; 3]]) {}
     /// Counters so far.
     fn counters(&self) -> RadioCounters;
 }
@@ -182,6 +192,10 @@ impl Transport for Radio {
 
     fn receive(&mut self, receivers: Range<usize>) -> &[Delivered] {
         self.inner.receive(receivers)
+    }
+
+    fn skip(&mut self, receivers: Range<usize>) {
+        self.inner.skip(receivers);
     }
 
     fn counters(&self) -> RadioCounters {
