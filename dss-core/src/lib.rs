@@ -76,7 +76,7 @@ pub use interaction::Interaction;
 pub use isa::Isa;
 pub use mpc::{Mpc, SingleAgent, Solution};
 pub use noise::{NoiseKey, NoiseStream};
-pub use replay::ReplayGuard;
+pub use replay::{Proximity, ReplayGuard};
 pub use scalar::Scalar;
 pub use shape::{Shape, ShapeKind, ShapeParams};
 pub use ss::{LaneScores, Rollout, Solver, SsConfig, SsStatus, Workspace, LANES};

@@ -155,7 +155,8 @@ pub trait Inbox {
     /// Feeds a message into the inbox of its phase (see [`Agent::receive`]).
     fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError>;
 
-    /// [`Inbox::admit`], then [`Inbox::receive`] (see [`Agent::receive_guarded`]).
+    /// [`Inbox::admit`] (by the header alone), then [`Inbox::receive`]. [`Agent`] overrides it
+    /// with [`Agent::receive_guarded`], which also tells the guard how near a state's sender is.
     fn receive_guarded<const N: usize, const SENDERS: usize>(
         &mut self,
         msg: &Message<N>,

@@ -21,7 +21,7 @@ use crate::admm::{Consensus, Trajectory};
 use crate::dynamics::Dynamics;
 use crate::error::InboxError;
 use crate::msg::{Body, CapacityError, Header, Message, QuantiseError, Values};
-use crate::replay::ReplayGuard;
+use crate::replay::{Proximity, ReplayGuard};
 use crate::scalar::Scalar;
 use crate::ss::Solver;
 use core::fmt;
@@ -197,25 +197,30 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
         guard: &mut ReplayGuard<SENDERS>,
     ) -> Result<(), InboxError> {
         self.check_header(header)?;
-        guard.admit_as(header, self.knows(header.sender))
+        guard.admit_at(header, self.known_proximity(header.sender))
     }
 
-    /// [`Agent::concerns`], with the robot model that places a state.
-    pub(crate) fn concerns<D: Dynamics<S, NX, NU>, const N: usize>(
+    /// [`Agent::proximity`], with the robot model that places a state.
+    pub(crate) fn proximity<D: Dynamics<S, NX, NU>, const N: usize>(
         &self,
         dynamics: &D,
         msg: &Message<N>,
-    ) -> bool {
-        if self.knows(msg.header.sender) {
-            return true;
-        }
-        match &msg.body {
-            Body::State { state } => {
-                let mut x = [S::ZERO; NX];
-                read_block(state, &mut x).is_err() || self.within_radius(dynamics, &x)
-            }
-            Body::Copy { .. } | Body::Global { .. } => false,
-        }
+    ) -> Proximity {
+        let known = self.known_proximity(msg.header.sender);
+        let Body::State { state } = &msg.body else {
+            return known;
+        };
+        let mut x = [S::ZERO; NX];
+        let heard = match read_block(state, &mut x) {
+            Ok(()) => self
+                .distance_sq_within(dynamics, &x)
+                .map_or(Proximity::STRANGER, |d| {
+                    Proximity::at_distance_sq(d.to_f64())
+                }),
+            // The inbox refuses it; the guard still records it, as the first to give way.
+            Err(_) => Proximity::FARTHEST,
+        };
+        known.min(heard)
     }
 
     /// Not this agent's own id ([`InboxError::OwnId`]), this tick ([`InboxError::Stale`]).

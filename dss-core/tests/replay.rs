@@ -166,6 +166,48 @@ fn receiver_and_three_senders(x: f32) -> (SmallAgent, ReplayGuard<2>, Vec<SmallA
     (b, ReplayGuard::new(), senders)
 }
 
+/// Agent `id` in tick 3 at `(x, 0)`, its goal.
+fn sender_at(id: u16, x: f32) -> SmallAgent {
+    let mut s = agent(id, [x, 0.0]);
+    s.begin_tick(3, &[x, 0.0, 0.0]).unwrap();
+    s
+}
+
+#[test]
+fn a_full_guard_gives_up_the_farthest_never_the_nearest() {
+    let (mut b, mut gb, _) = receiver_and_three_senders(1.0);
+    let state = |s: &mut SmallAgent| s.state_message::<N>(Encoding::Plain).unwrap();
+    let (mut far, mut near) = (sender_at(0, 1.8), sender_at(1, 0.5));
+    assert_eq!(b.receive_guarded(&state(&mut far), &mut gb), Ok(()));
+    assert_eq!(b.receive_guarded(&state(&mut near), &mut gb), Ok(()));
+    // A crowd farther away than both (forged states 1.9 m out, say) takes no room.
+    for id in 20..30 {
+        let m = state(&mut sender_at(id, 1.9));
+        assert_eq!(
+            b.receive_guarded(&m, &mut gb),
+            Err(InboxError::GuardFull { sender: id })
+        );
+    }
+    assert_eq!(gb.evictions(), 0);
+    // A sender nearer than the farthest takes its entry; the nearest keeps its own.
+    let mut mid = sender_at(2, 1.0);
+    assert_eq!(b.receive_guarded(&state(&mut mid), &mut gb), Ok(()));
+    assert_eq!(gb.newest(far.id()), None);
+    assert!(gb.newest(near.id()).is_some());
+    // The sender given up is refused for the rest of the tick (its window is lost, so its
+    // frames of the tick cannot be told from replays); the others are still heard.
+    assert_eq!(
+        b.receive_guarded(&state(&mut far), &mut gb),
+        Err(InboxError::GuardFull { sender: 0 })
+    );
+    assert_eq!(b.receive_guarded(&state(&mut near), &mut gb), Ok(()));
+    assert_eq!(b.receive_guarded(&state(&mut mid), &mut gb), Ok(()));
+    // Next tick it is heard again.
+    b.begin_tick(4, &[0.0, 0.0, 0.0]).unwrap();
+    far.begin_tick(4, &[1.8, 0.0, 0.0]).unwrap();
+    assert_eq!(b.receive_guarded(&state(&mut far), &mut gb), Ok(()));
+}
+
 #[test]
 fn guard_full_refuses_newcomers_of_the_same_tick_only() {
     let (mut b, mut gb, mut senders) = receiver_and_three_senders(1.0);
@@ -201,10 +243,10 @@ fn distant_strangers_do_not_fill_the_guard() {
     let (mut b, mut gb, mut far) = receiver_and_three_senders(30.0);
     for s in far.iter_mut() {
         let m = s.state_message::<N>(Encoding::Plain).unwrap();
-        assert!(!b.concerns(&m), "a state from 30 m away");
+        assert!(b.proximity(&m).is_stranger(), "a state from 30 m away");
         assert_eq!(b.receive_guarded(&m, &mut gb), Ok(()), "heard, ignored");
         let g = s.global_message::<N>(Encoding::Plain).unwrap();
-        assert!(!b.concerns(&g), "a stranger's global");
+        assert!(b.proximity(&g).is_stranger(), "a stranger's global");
         assert_eq!(b.receive_guarded(&g, &mut gb), Ok(()));
     }
     // The first two strangers hold the table (their replays are refused while they do); the
@@ -215,7 +257,7 @@ fn distant_strangers_do_not_fill_the_guard() {
     for s in near.iter_mut() {
         s.begin_tick(3, &[0.5, 0.0, 0.0]).unwrap();
         let m = s.state_message::<N>(Encoding::Plain).unwrap();
-        assert!(b.concerns(&m));
+        assert!(!b.proximity(&m).is_stranger());
         assert_eq!(b.receive_guarded(&m, &mut gb), Ok(()));
         // A replay of a near sender's frame is still refused.
         assert_eq!(
@@ -240,7 +282,7 @@ fn distant_strangers_do_not_fill_the_guard() {
             controls: dss_core::msg::Values::Plain(heapless::Vec::new()),
         },
     };
-    assert!(b.concerns(&stranger_copy));
+    assert!(!b.proximity(&stranger_copy).is_stranger());
     assert_eq!(
         b.receive_guarded(&stranger_copy, &mut gb),
         Err(InboxError::NotForMe { subject: 6 })

@@ -76,6 +76,9 @@ pub struct HeardBy {
     pub accepted_by_others: u64,
     /// The last tick in which another agent accepted a message of it; `None`: never.
     pub last_accepted_tick: Option<u32>,
+    /// Its messages that another agent's replay guard refused for want of room
+    /// (`InboxError::GuardFull`: the guard full of nearer senders of the tick).
+    pub guard_full_by_others: u64,
     /// The ticks at which it rejoined the swarm after a reboot: the first tick it ran once its
     /// clock had adopted the swarm's tick (`dss_core::TickSync`).
     pub rejoined_at: Vec<u32>,

@@ -448,17 +448,19 @@ struct Station<D, const NX: usize, const NU: usize> {
     clock: Clock,
     /// The quorum its clock resynchronises with after a reboot.
     quorum: u8,
-    /// Per sender: the messages of it this agent accepted, and the last tick it did.
+    /// Per sender: the messages of it this agent accepted, the last tick it did, and those its
+    /// replay guard refused for want of room.
     accepted_from: HashMap<u16, Accepted>,
     /// The ticks it rejoined at after a reboot.
     rejoined_at: Vec<u32>,
 }
 
-/// The messages of one sender that one receiver accepted.
+/// The messages of one sender that one receiver accepted, and those its full guard refused.
 #[derive(Clone, Copy, Debug, Default)]
 struct Accepted {
     messages: u64,
     last_tick: u32,
+    guard_full: u64,
 }
 
 /// What one station did over a run, for its `per_agent` entry.
@@ -880,6 +882,7 @@ impl StationEnd {
             w.u32(*sender as u32);
             w.u64(a.messages);
             w.u32(a.last_tick);
+            w.u64(a.guard_full);
         }
     }
 
@@ -917,6 +920,7 @@ impl StationEnd {
                     Accepted {
                         messages,
                         last_tick: r.u32(),
+                        guard_full: r.u64(),
                     },
                 )
             })
@@ -955,7 +959,10 @@ fn summaries(ends: Vec<StationEnd>) -> Vec<StationSummary> {
     for (sender, a) in accepted.iter().flatten() {
         if let Some(heard) = all.get_mut(*sender as usize).map(|x| &mut x.heard) {
             heard.accepted_by_others += a.messages;
-            heard.last_accepted_tick = heard.last_accepted_tick.max(Some(a.last_tick));
+            heard.guard_full_by_others += a.guard_full;
+            if a.messages > 0 {
+                heard.last_accepted_tick = heard.last_accepted_tick.max(Some(a.last_tick));
+            }
         }
     }
     all
@@ -1263,8 +1270,12 @@ impl Link<MSG_CAPACITY> for RadioLink<'_> {
             match heard {
                 Ok((header, taken)) => {
                     self.clock.hear(&header);
-                    if taken.is_ok() {
-                        self.accepted(&header);
+                    match taken {
+                        Ok(()) => self.accepted(&header),
+                        Err(InboxError::GuardFull { sender }) => {
+                            self.accepted_from.entry(sender).or_default().guard_full += 1;
+                        }
+                        Err(_) => {}
                     }
                     self.counters.taken(taken);
                 }

@@ -101,6 +101,7 @@ pub const RESULT_UNITS: &[(&str, &str)] = &[
     ("per_agent[].dropped_copies", "count"),
     ("per_agent[].heard.accepted_by_others", "count"),
     ("per_agent[].heard.last_accepted_tick", "tick"),
+    ("per_agent[].heard.guard_full_by_others", "count"),
     ("per_agent[].heard.rejoined_at[]", "tick"),
     ("faults[].agent", "1"),
     ("faults[].tick", "tick"),

@@ -116,21 +116,26 @@ fn impersonation_states_are_refused_as_implausible() {
 fn a_guard_flood_does_not_shut_out_the_genuine_senders() {
     let row = checked(INSIDERS[1]);
     let i = row.inbox();
-    let clean = run_with(None);
-    // 160 fake ids, all 1.9 m from one victim. The host's receivers admit by the header
-    // (`Inbox::receive_guarded`: a sender concerns the agent when it is a neighbour or a
-    // candidate already), so a new fake id is a stranger to the guard: recorded while there is
-    // room, passed unrecorded when the table is full, never taking a genuine sender's entry.
-    // Nothing is refused for a full guard, and the genuine messages are all still heard (the
-    // fakes' states come on top).
-    assert_eq!(i.guard_full, 0, "{i:?}");
-    assert_eq!(i.rejected_replay + i.rejected_duplicate, 0, "{i:?}");
+    // 160 fake ids, all 1.9 m from one victim: within its neighbour radius, so they concern
+    // it and fill its 128-sender guard. A full guard gives up its farthest sender for a
+    // nearer one and never the reverse: the fakes take room only from each other and from
+    // genuine senders farther than 1.9 m; the rest is refused as `GuardFull`.
+    let refused: Vec<u64> = row
+        .result
+        .per_agent
+        .iter()
+        .map(|a| a.heard.as_ref().expect("distributed").guard_full_by_others)
+        .collect();
+    eprintln!("genuine messages refused by a full guard, per agent: {refused:?}");
     assert!(
-        i.accepted >= clean.inbox().accepted,
-        "{} accepted, {} without the flood",
-        i.accepted,
-        clean.inbox().accepted
+        i.guard_full > 0,
+        "the flood fills the victim's guard: {i:?}"
     );
+    assert!(
+        refused.iter().all(|&r| r == 0),
+        "a genuine sender refused for a fake one: {refused:?}"
+    );
+    assert_eq!(i.rejected_replay + i.rejected_duplicate, 0, "{i:?}");
 }
 
 #[test]

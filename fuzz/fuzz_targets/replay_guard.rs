@@ -5,17 +5,20 @@
 //! it and the *set* of seqs admitted in `T` within the window `S - 63 ..= S` (the guard keeps a
 //! bitmap), in a table of at most 4 senders with the documented eviction (the entry whose
 //! newest tick is the oldest, lowest index among ties, if older than the frame's tick) and
-//! floor, the jump cap (`MAX_SEQ_JUMP` per tick elapsed) and strangers (`Agent::admit` of an
-//! agent with no neighbours: every sender is a stranger, recorded while there is room, passed
-//! unrecorded when the table is full of this tick's senders; a stranger's entry gives way to a
-//! frame through `ReplayGuard::admit`). Every answer of the guard (admitted, `Replayed`,
-//! `Duplicate`, `SeqJump`, `GuardFull`), its `newest`, `len` and `evictions` must be the
-//! model's.
+//! floor, then the farthest entry (the lowest index among ties) for a strictly nearer sender,
+//! the displaced senders of the newest tick of a displacement (refused at that tick or earlier;
+//! an exact set here: senders 0 to 5 fall on different bits of the guard's filter, so the filter
+//! is exact for them), the jump cap (`MAX_SEQ_JUMP` per tick elapsed) and strangers
+//! (`Agent::admit` of an agent with no neighbours: every sender is a stranger, recorded while
+//! there is room, passed unrecorded when the table is full of this tick's senders). Every answer
+//! of the guard (admitted, `Replayed`, `Duplicate`, `SeqJump`, `GuardFull`), its `newest`, `len`
+//! and `evictions` must be the model's.
 //!
 //! The input is a list of records, an op byte then its operands:
 //! `o % 8 < 6`: a frame to the guard: sender `(o >> 3) % 6`, tick offset (`i8`, from the last
 //! tick), seq: with `o % 8 < 3` a small step (`i8`) from the sender's last seq, otherwise a raw
-//! `u32` (wrap-around); `o % 8 == 6`: `clear`; `o % 8 == 7`: the same frame through
+//! `u32` (wrap-around), then the sender's proximity (a byte `p`: 255 a stranger, 254
+//! `FARTHEST`, else at a squared distance of `p / 16`); `o % 8 == 6`: `clear`; `o % 8 == 7`: the same frame through
 //! `Agent::admit` of agent 0 at the tick of the last frame (its own id is `OwnId`, another tick
 //! `Stale`, both before the guard).
 //!
@@ -24,7 +27,7 @@
 #![no_main]
 
 use dss_core::msg::Header;
-use dss_core::replay::{ReplayGuard, MAX_SEQ_JUMP, REPLAY_WINDOW};
+use dss_core::replay::{Proximity, ReplayGuard, MAX_SEQ_JUMP, REPLAY_WINDOW};
 use dss_core::{Agent, AgentConfig, InboxError, SsConfig, TrackingCost, Unicycle};
 use libfuzzer_sys::fuzz_target;
 use std::collections::BTreeSet;
@@ -38,63 +41,95 @@ struct Entry {
     seq: u32,
     /// Seqs admitted in `tick` within the window below `seq`.
     seen: BTreeSet<u32>,
-    /// Admitted only as a stranger so far.
-    stranger: bool,
+    /// The nearest it stood in `tick`.
+    proximity: Proximity,
 }
 
 #[derive(Default)]
 struct Model {
     entries: Vec<Entry>,
     floor: Option<u32>,
+    /// The tick of the newest displacement and the senders displaced at it.
+    displaced: Option<(u32, BTreeSet<u16>)>,
     evictions: u32,
 }
 
 impl Model {
-    fn admit(&mut self, h: &Header, concerns: bool) -> Result<(), InboxError> {
+    fn admit(&mut self, h: &Header, proximity: Proximity) -> Result<(), InboxError> {
         let (sender, tick, seq) = (h.sender, h.tick, h.seq);
-        let replayed = Err(InboxError::Replayed { sender, tick, seq });
         let fresh = Entry {
             sender,
             tick,
             seq,
             seen: BTreeSet::from([seq]),
-            stranger: !concerns,
+            proximity,
         };
         let Some(e) = self.entries.iter_mut().find(|e| e.sender == sender) else {
-            if self.floor.is_some_and(|f| tick <= f) {
-                return replayed;
-            }
-            if self.entries.len() < SENDERS {
-                self.entries.push(fresh);
-                return Ok(());
-            }
-            let oldest_tick = self.entries.iter().map(|e| e.tick).min().unwrap();
-            if oldest_tick >= tick {
-                if !concerns {
-                    return Ok(());
-                }
-                let Some(k) = self.entries.iter().position(|e| e.stranger) else {
-                    return Err(InboxError::GuardFull { sender });
-                };
-                self.evictions = self.evictions.wrapping_add(1);
-                self.entries[k] = fresh;
-                return Ok(());
-            }
-            let k = self
-                .entries
-                .iter()
-                .position(|e| e.tick == oldest_tick)
-                .unwrap();
-            self.floor = Some(self.floor.map_or(oldest_tick, |f| f.max(oldest_tick)));
-            self.evictions = self.evictions.wrapping_add(1);
-            self.entries[k] = fresh;
-            return Ok(());
+            return self.insert(fresh);
         };
+        let newest = e.tick;
         let result = Self::check(e, tick, seq, fresh);
         if result.is_ok() {
-            e.stranger &= !concerns;
+            e.proximity = if e.tick > newest {
+                proximity
+            } else {
+                e.proximity.min(proximity)
+            };
         }
         result
+    }
+
+    /// A sender not in the table.
+    fn insert(&mut self, fresh: Entry) -> Result<(), InboxError> {
+        let (sender, tick, seq) = (fresh.sender, fresh.tick, fresh.seq);
+        if self.floor.is_some_and(|f| tick <= f) {
+            return Err(InboxError::Replayed { sender, tick, seq });
+        }
+        if let Some((t, set)) = &self.displaced {
+            if tick <= *t && set.contains(&sender) {
+                return Err(InboxError::GuardFull { sender });
+            }
+        }
+        if self.entries.len() < SENDERS {
+            self.entries.push(fresh);
+            return Ok(());
+        }
+        let oldest_tick = self.entries.iter().map(|e| e.tick).min().unwrap();
+        let k = if oldest_tick < tick {
+            self.floor = Some(self.floor.map_or(oldest_tick, |f| f.max(oldest_tick)));
+            self.entries.iter().position(|e| e.tick == oldest_tick).unwrap()
+        } else {
+            let far = self.entries.iter().map(|e| e.proximity).max().unwrap();
+            if fresh.proximity >= far {
+                return if fresh.proximity.is_stranger() {
+                    Ok(())
+                } else {
+                    Err(InboxError::GuardFull { sender })
+                };
+            }
+            let k = self.entries.iter().position(|e| e.proximity == far).unwrap();
+            if !far.is_stranger() {
+                self.displace(self.entries[k].sender, self.entries[k].tick);
+            }
+            k
+        };
+        self.evictions = self.evictions.wrapping_add(1);
+        self.entries[k] = fresh;
+        Ok(())
+    }
+
+    fn displace(&mut self, sender: u16, tick: u32) {
+        match &mut self.displaced {
+            Some((t, set)) if tick <= *t => {
+                set.insert(sender);
+            }
+            Some((t, _)) => {
+                let old = *t;
+                self.floor = Some(self.floor.map_or(old, |f| f.max(old)));
+                self.displaced = Some((tick, BTreeSet::from([sender])));
+            }
+            None => self.displaced = Some((tick, BTreeSet::from([sender]))),
+        }
     }
 
     /// The rule for a sender in the table.
@@ -114,7 +149,7 @@ impl Model {
         }
         if tick > e.tick {
             *e = Entry {
-                stranger: e.stranger,
+                proximity: e.proximity,
                 ..fresh
             };
             return Ok(());
@@ -181,6 +216,11 @@ fuzz_target!(|data: &[u8]| {
         };
         last_seq[sender as usize] = seq;
         let header = Header::new(sender, tick, 0, seq);
+        let proximity = match byte() {
+            255 => Proximity::STRANGER,
+            254 => Proximity::FARTHEST,
+            p => Proximity::at_distance_sq(f64::from(p) / 16.0),
+        };
         let (got, want) = if op % 8 == 7 {
             let _ = agent.begin_tick(tick, &[0.0; 3]);
             let got = agent.admit(&header, &mut guard);
@@ -189,11 +229,14 @@ fuzz_target!(|data: &[u8]| {
             } else if tick != agent.tick() {
                 Err(InboxError::Stale { tick })
             } else {
-                model.admit(&header, false)
+                model.admit(&header, Proximity::STRANGER)
             };
             (got, want)
         } else {
-            (guard.admit(&header), model.admit(&header, true))
+            (
+                guard.admit_at(&header, proximity),
+                model.admit(&header, proximity),
+            )
         };
         assert_eq!(got, want, "{header:?}");
         assert_eq!(guard.len(), model.entries.len());

@@ -16,7 +16,7 @@ use crate::cost::TrackingCost;
 use crate::dynamics::Dynamics;
 use crate::error::{ConfigError, InboxError, SolveError};
 use crate::msg::{Header, Message};
-use crate::replay::{ReplayGuard, MAX_SEQ_JUMP};
+use crate::replay::{Proximity, ReplayGuard, MAX_SEQ_JUMP};
 use crate::scalar::Scalar;
 use crate::ss::{Solver, SsStatus};
 use crate::tick::{Inbox, Participant};
@@ -492,25 +492,28 @@ where
     /// refuses it (a copy meant for another agent, say): the guard tracks frames heard, not
     /// their use, so a replay of it is still a replay.
     ///
-    /// A stranger (a sender that does not concern this agent, [`Agent::concerns`]) never takes
-    /// room in the guard from one that does ([`ReplayGuard::admit_as`]): a crowd of distant
-    /// senders cannot fill the guard and make this agent deaf to the agents near it. Call it
-    /// with messages that passed their CRC (and MAC, when the swarm authenticates frames).
+    /// The guard is told how near the sender stands ([`Agent::proximity`]): when it is full,
+    /// the farthest sender gives way to a nearer one and a stranger never takes room from a
+    /// sender that concerns this agent ([`ReplayGuard::admit_at`]), so neither a crowd of
+    /// distant senders nor a crowd farther away than its neighbours can make this agent deaf
+    /// to the agents near it. Call it with messages that passed their CRC (and MAC, when the
+    /// swarm authenticates frames).
     pub fn receive_guarded<const N: usize, const SENDERS: usize>(
         &mut self,
         msg: &Message<N>,
         guard: &mut ReplayGuard<SENDERS>,
     ) -> Result<(), InboxError> {
         self.consensus.check_header(&msg.header)?;
-        guard.admit_as(&msg.header, self.concerns(msg))?;
+        guard.admit_at(&msg.header, self.proximity(msg))?;
         self.receive(msg)
     }
 
-    /// Whether `msg` is from a sender that concerns this agent (the others are strangers to its
-    /// replay guard): a state from within the neighbour radius (or one that does not decode: the
-    /// inbox refuses it), or any message of a neighbour or candidate of this tick.
-    pub fn concerns<const N: usize>(&self, msg: &Message<N>) -> bool {
-        self.consensus.concerns(&self.dynamics, msg)
+    /// How near the sender of `msg` stands, for the replay guard: a neighbour of this tick is
+    /// [`Proximity::NEAREST`]; a state from within the neighbour radius, or a candidate heard
+    /// there this tick, stands at its distance; a state that does not decode (the inbox refuses
+    /// it) is [`Proximity::FARTHEST`]; anyone else is a [`Proximity::STRANGER`].
+    pub fn proximity<const N: usize>(&self, msg: &Message<N>) -> Proximity {
+        self.consensus.proximity(&self.dynamics, msg)
     }
 
     /// The header checks of [`Agent::receive_guarded`], before it reads the body: not our own
@@ -562,6 +565,14 @@ where
 
     fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
         Agent::receive(self, msg)
+    }
+
+    fn receive_guarded<const N: usize, const SENDERS: usize>(
+        &mut self,
+        msg: &Message<N>,
+        guard: &mut ReplayGuard<SENDERS>,
+    ) -> Result<(), InboxError> {
+        Agent::receive_guarded(self, msg, guard)
     }
 }
 

@@ -9,6 +9,7 @@ use super::trajectory::Trajectory;
 use crate::cost::closest_approach_sq;
 use crate::dynamics::Dynamics;
 use crate::error::InboxError;
+use crate::replay::Proximity;
 use crate::scalar::Scalar;
 use crate::ss::Solver;
 use core::cmp::Ordering;
@@ -170,18 +171,29 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
         }
     }
 
-    /// Whether a robot at `state` is within the neighbour radius of this agent.
-    pub(crate) fn within_radius<D: Dynamics<S, NX, NU>>(
+    /// The squared distance to a robot at `state`, if within the neighbour radius of this agent.
+    pub(crate) fn distance_sq_within<D: Dynamics<S, NX, NU>>(
         &self,
         dynamics: &D,
         state: &[S; NX],
-    ) -> bool {
-        self.candidate(dynamics, 0, state, self.tick).is_some()
+    ) -> Option<S> {
+        self.candidate(dynamics, 0, state, self.tick)
+            .map(|h| h.distance_sq)
     }
 
-    /// Whether `id` is a neighbour of this tick or a candidate heard within the radius in it.
-    pub(crate) fn knows(&self, id: u16) -> bool {
-        self.neighbours.iter().any(|n| n.id == id) || self.heard.iter().any(|h| h.id == id)
+    /// How near `id` stands for the replay guard, from what this tick knows of it: a neighbour
+    /// is [`Proximity::NEAREST`] (its copies and globals are the consensus), a candidate heard
+    /// within the radius stands at its distance, anyone else is a stranger.
+    pub(crate) fn known_proximity(&self, id: u16) -> Proximity {
+        if self.neighbours.iter().any(|n| n.id == id) {
+            return Proximity::NEAREST;
+        }
+        self.heard
+            .iter()
+            .find(|h| h.id == id)
+            .map_or(Proximity::STRANGER, |h| {
+                Proximity::at_distance_sq(h.distance_sq.to_f64())
+            })
     }
 
     /// A neighbour candidate at `state`, if within the neighbour radius.
