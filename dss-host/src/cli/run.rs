@@ -263,10 +263,22 @@ mod ranks {
         line.split_whitespace().nth(1)?.parse().ok()
     }
 
+    /// The processor time of this process so far, user and system, in seconds (fields 14 and 15
+    /// of /proc/self/stat, in the kernel's 100 Hz user ticks); `None` where there is no such
+    /// file.
+    fn cpu_s() -> Option<f64> {
+        let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+        // The fields after the command name, which is in parentheses and may hold spaces.
+        let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+        let ticks: u64 =
+            fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+        Some(ticks as f64 / 100.0)
+    }
+
     /// Gathers every rank's share of the run (collective); rank 0 prints a line per rank on
     /// stderr and writes them to `out`/mpi-ranks.json: its agents, the collective exchanges it
     /// took part in and the bytes it contributed to them, its peak resident memory, and its
-    /// wall time for the command (`wall_s`).
+    /// wall and processor time for the command (`wall_s`, `cpu_s`).
     pub(super) fn report(
         group: &MpiGroup,
         scn: &Scenario,
@@ -278,6 +290,7 @@ mod ranks {
         let bytes = group.all_gather_u64(bytes);
         let rss = group.all_gather_u64(peak_rss_kib().unwrap_or(0));
         let wall = group.all_gather_u64(wall_s.to_bits());
+        let cpu = group.all_gather_u64(cpu_s().unwrap_or(0.0).to_bits());
         let hosts = group.all_gather(group.processor().as_bytes());
         if group.rank() != 0 {
             return Ok(());
@@ -289,8 +302,9 @@ mod ranks {
                 let mine = block(agents, r, size);
                 let host = String::from_utf8_lossy(&hosts[r]).into_owned();
                 let wall_s = f64::from_bits(wall[r]);
+                let cpu_s = f64::from_bits(cpu[r]);
                 eprintln!(
-                    "rank {r}/{size} on {host}: agents {}..{}, {} exchanges, {} bytes sent, peak RSS {:.1} MiB, {wall_s:.2} s",
+                    "rank {r}/{size} on {host}: agents {}..{}, {} exchanges, {} bytes sent, peak RSS {:.1} MiB, {wall_s:.2} s wall, {cpu_s:.2} s CPU",
                     mine.start,
                     mine.end,
                     gathers[r],
@@ -305,6 +319,7 @@ mod ranks {
                     "bytes_sent": bytes[r],
                     "peak_rss_kib": rss[r],
                     "wall_s": wall_s,
+                    "cpu_s": cpu_s,
                 })
             })
             .collect();
