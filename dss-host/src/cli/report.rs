@@ -97,4 +97,8 @@ pub(super) fn print_summary(r: &RunResult, say: &mut dyn Write) {
             );
         }
     }
+    #[cfg(feature = "ipopt")]
+    if let Some(c) = &r.ipopt {
+        let _ = writeln!(say, "{}", crate::ipopt::summary_line(c));
+    }
 }

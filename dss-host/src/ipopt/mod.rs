@@ -130,6 +130,22 @@ impl IpoptCounters {
     }
 }
 
+/// The run summary's line of `c`: "time limit" first when a solve hit it, as the paper's rows.
+pub fn summary_line(c: &IpoptCounters) -> String {
+    let failed: Vec<String> = c.failed.iter().map(|(s, n)| format!("{n} {s}")).collect();
+    format!(
+        "ipopt: {}{} solves, {} converged, {} stopped by the time limit, {} failed{}; {} iterations, longest solve {:.3} s",
+        if c.hit_time_limit() { "time limit; " } else { "" },
+        c.solves,
+        c.solved,
+        c.time_limit,
+        c.failed.values().sum::<u64>(),
+        if failed.is_empty() { String::new() } else { format!(" ({})", failed.join(", ")) },
+        c.iterations,
+        c.max_solve_s,
+    )
+}
+
 /// The program settings of `scenario`: its horizon and planning step, the paper's cost weights,
 /// control bounds, agent radius, safety margin and obstacles (a cylinder by its footprint: the
 /// baseline keeps clear of it at every height, a smooth constraint where the height band is
@@ -437,6 +453,28 @@ mod tests {
         c.add_tick(&[s]);
         assert!(c.hit_time_limit());
         assert_eq!((c.solves, c.solved, c.ticks_not_solved), (1, 0, 1));
+    }
+
+    #[test]
+    fn the_summary_line_leads_with_the_time_limit() {
+        let mut c = IpoptCounters::default();
+        c.add_tick(&[Solve {
+            outcome: Outcome::Failed(SolveStatus::RestorationFailed),
+            iterations: 7,
+            wall_s: 0.5,
+        }]);
+        let line = summary_line(&c);
+        assert!(line.starts_with("ipopt: 1 solves, 0 converged, 0 stopped by the time limit, 1 failed (1 RestorationFailed)"), "{line}");
+        c.add_tick(&[Solve {
+            outcome: Outcome::TimeLimit,
+            iterations: 3,
+            wall_s: 1.0,
+        }]);
+        assert!(
+            summary_line(&c).starts_with("ipopt: time limit; 2 solves"),
+            "{}",
+            summary_line(&c)
+        );
     }
 
     #[test]
