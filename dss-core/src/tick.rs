@@ -440,12 +440,7 @@ impl<S: Scalar> TickDriver<S> {
             // `begin` runs it; a driver never has it as its next phase.
             Phase::Begin => {}
             Phase::StateOut => {
-                apart(|| {
-                    let m = agent
-                        .state_message::<N>(encoding)
-                        .map_err(TickError::Outbox)?;
-                    link.send(&m).map_err(TickError::Link)
-                })?;
+                build_and_send(link, || agent.state_message::<N>(encoding))?;
                 report.sent += 1;
             }
             Phase::HearStates | Phase::HearCopies { .. } | Phase::HearGlobals { .. } => {
@@ -475,12 +470,7 @@ impl<S: Scalar> TickDriver<S> {
                 report.copies = apart(|| agent.global_update());
             }
             Phase::GlobalOut { .. } => {
-                apart(|| {
-                    let m = agent
-                        .global_message::<N>(encoding)
-                        .map_err(TickError::Outbox)?;
-                    link.send(&m).map_err(TickError::Link)
-                })?;
+                build_and_send(link, || agent.global_message::<N>(encoding))?;
                 report.sent += 1;
             }
             Phase::Dual { .. } => {
@@ -520,6 +510,18 @@ impl<S: Scalar> TickDriver<S> {
         while self.step(agent, link)? != Phase::Control {}
         Ok(agent.control())
     }
+}
+
+/// Builds one outgoing message with `build` and sends it on `link`, in a frame of its own
+/// ([`apart`]): the message's room is taken only while it is built and sent.
+fn build_and_send<L: Link<N>, const N: usize>(
+    link: &mut L,
+    build: impl FnOnce() -> Result<Message<N>, OutboxError>,
+) -> Result<(), TickError<L::Error>> {
+    apart(|| {
+        let m = build().map_err(TickError::Outbox)?;
+        link.send(&m).map_err(TickError::Link)
+    })
 }
 
 /// Runs `f` in a stack frame of its own: every closure is its own instance of `apart`, never

@@ -40,13 +40,8 @@ pub enum Encoding {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum OutboxError {
-    /// A block has more values than the message capacity `N`.
-    Capacity {
-        /// Values needed.
-        needed: usize,
-        /// The capacity `N`.
-        capacity: usize,
-    },
+    /// A block has more values than the message capacity `N` (the error's `capacity`).
+    Capacity(CapacityError),
     /// A value to send is NaN or infinite, or beyond the `f32` range. The agent keeps its
     /// numbers finite whatever it receives; this happens only when the state given to
     /// [`Agent::begin_tick`] is itself so large that rolling it out overflows.
@@ -56,7 +51,7 @@ pub enum OutboxError {
 impl fmt::Display for OutboxError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            OutboxError::Capacity { needed, capacity } => {
+            OutboxError::Capacity(CapacityError { needed, capacity }) => {
                 write!(
                     f,
                     "{needed} values do not fit a message block of {capacity}"
@@ -71,10 +66,7 @@ impl core::error::Error for OutboxError {}
 
 impl From<CapacityError> for OutboxError {
     fn from(e: CapacityError) -> Self {
-        OutboxError::Capacity {
-            needed: e.needed,
-            capacity: e.capacity,
-        }
+        OutboxError::Capacity(e)
     }
 }
 
@@ -100,7 +92,7 @@ fn block<S: Scalar, const N: usize>(
         if !v.is_finite() {
             return Err(OutboxError::NonFinite);
         }
-        buf.push(v).map_err(|_| OutboxError::Capacity {
+        buf.push(v).map_err(|_| CapacityError {
             needed,
             capacity: N,
         })?;
@@ -320,10 +312,10 @@ mod tests {
             let r: Result<Values<1>, _> = block([1.0f32, 2.0].into_iter(), encoding);
             assert_eq!(
                 r,
-                Err(OutboxError::Capacity {
+                Err(OutboxError::Capacity(CapacityError {
                     needed: 2,
                     capacity: 1
-                })
+                }))
             );
         }
     }

@@ -279,15 +279,6 @@ where
         &self.dynamics
     }
 
-    /// The control period: the planning step over the control ticks it spans.
-    fn control_dt(&self) -> S {
-        match self.consensus.config.ticks_per_step {
-            _ if !cfg!(feature = "interaction") => self.consensus.config.dt,
-            0 | 1 => self.consensus.config.dt,
-            k => self.consensus.config.dt / S::from_u32(k),
-        }
-    }
-
     /// Starts a tick from the measured state: shifts the plans, globals and duals by one step
     /// (warm start) unless this is the first tick, and forgets the states heard last tick.
     /// Returns the state to broadcast for discovery.
@@ -305,6 +296,7 @@ where
             // Each neighbour's predicted state for this tick, in case its state message is lost:
             // the first step of its global if fresh, else its copy's first step (one control
             // tick of it when a planning step spans several).
+            let period = self.consensus.config.control_period();
             for k in 0..self.consensus.neighbours.len() {
                 let n = self.consensus.neighbours[k];
                 let fresh = n.global.filter(|g| {
@@ -312,12 +304,10 @@ where
                 });
                 self.consensus.neighbours[k].x0 = match fresh {
                     Some(g) if per_step == 1 => g.value.x[0],
-                    Some(g) => self.dynamics.step(&n.x0, &g.value.u[0], self.control_dt()),
-                    None => self.dynamics.step(
-                        &n.x0,
-                        &self.solver.first_control(k + 1),
-                        self.control_dt(),
-                    ),
+                    Some(g) => self.dynamics.step(&n.x0, &g.value.u[0], period),
+                    None => self
+                        .dynamics
+                        .step(&n.x0, &self.solver.first_control(k + 1), period),
                 };
             }
         }

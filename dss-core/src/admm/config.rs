@@ -125,6 +125,16 @@ impl<S: Scalar, const NU: usize> AgentConfig<S, NU> {
         }
     }
 
+    /// The control period in seconds: the planning step `dt` over the control ticks it spans
+    /// ([`AgentConfig::ticks_per_step`]; always `dt` without the `interaction` feature).
+    pub(super) fn control_period(&self) -> S {
+        match self.ticks_per_step {
+            _ if !cfg!(feature = "interaction") => self.dt,
+            0 | 1 => self.dt,
+            k => self.dt / S::from_u32(k),
+        }
+    }
+
     pub(super) fn validate(&self) -> Result<(), ConfigError> {
         if self.rounds == 0 {
             return Err(ConfigError::NotPositive { field: "rounds" });

@@ -148,7 +148,7 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
         let Some((x, heard_tick)) = last else {
             return true;
         };
-        let t = S::from_u32(self.tick.wrapping_sub(heard_tick)) * self.tick_period();
+        let t = S::from_u32(self.tick.wrapping_sub(heard_tick)) * self.config.control_period();
         let Some(reach) = dynamics.reach(&x, bounds, t) else {
             return true;
         };
@@ -160,15 +160,6 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
             distance_sq += d * d;
         }
         distance_sq <= allowed * allowed
-    }
-
-    /// The control period in seconds: the planning step over the control ticks it spans.
-    fn tick_period(&self) -> S {
-        match self.config.ticks_per_step {
-            _ if !cfg!(feature = "interaction") => self.config.dt,
-            0 | 1 => self.config.dt,
-            k => self.config.dt / S::from_u32(k),
-        }
     }
 
     /// The squared distance to a robot at `state`, if within the neighbour radius of this agent.
