@@ -9,6 +9,7 @@
 //! | shape | weight `w(dj)` |
 //! |---|---|
 //! | MPPI | `exp(-dj / eta)` |
+//! | MPPI, ESS temperature (`interaction`) | `exp(-dj / eta)` with `eta` solved each iteration so that the weights' effective sample size is a set fraction of the samples ([`ess_temperature`]) |
 //! | Tsallis | `(1 - dj / gamma)^(1 / (1 - q))` for `dj < gamma`, else 0, computed as `exp(ln(1 - dj/gamma) / (1 - q))` |
 //! | CEM, hard | 1 for `dj <= gamma`, else 0: exactly the elite set when costs are distinct |
 //! | CEM, soft | `1 / (1 + exp(k (dj - gamma) / gamma))`: the logistic with midpoint at the elite threshold |
@@ -99,6 +100,16 @@ pub enum Shape<S> {
         /// update follows one noisy sample, too large and it averages everything.
         eta: S,
     },
+    /// MPPI with its temperature set each iteration from the costs: `exp(-dj / eta)` with `eta`
+    /// such that the weights' effective sample size `(sum w)^2 / sum w^2` is `ess` times the
+    /// number of samples at the best collision count (the others weigh 0); see
+    /// [`ess_temperature`]. One `ess` works across cost scales, where an absolute `eta` must
+    /// match each task's (the same reason the elite shapes set `gamma` by a fraction).
+    #[cfg(feature = "interaction")]
+    MppiEss {
+        /// Effective sample size as a fraction of the candidates, in `(0, 1]`.
+        ess: S,
+    },
     /// Tsallis MPPI (q-exponential with an elite threshold).
     Tsallis {
         /// Entropic index, `q < 1` (0.5 gives weights `(1 - dj/gamma)^2`).
@@ -143,6 +154,8 @@ impl<S: Scalar> Shape<S> {
     pub fn kind(&self) -> ShapeKind {
         match self {
             Shape::Mppi { .. } => ShapeKind::Mppi,
+            #[cfg(feature = "interaction")]
+            Shape::MppiEss { .. } => ShapeKind::Mppi,
             Shape::Tsallis { .. } => ShapeKind::Tsallis,
             Shape::CemHard { .. } => ShapeKind::Cem,
             Shape::CemSoft { .. } => ShapeKind::CemSoft,
@@ -170,6 +183,15 @@ impl<S: Scalar> Shape<S> {
         match *self {
             Shape::Mppi { eta } => {
                 require_positive("mppi.eta", eta)?;
+            }
+            #[cfg(feature = "interaction")]
+            Shape::MppiEss { ess } => {
+                if !elite_ok(ess) {
+                    return Err(ConfigError::OutOfRange {
+                        field: "mppi.ess",
+                        valid: "(0, 1]",
+                    });
+                }
             }
             Shape::Tsallis { q, elite } => {
                 if !q.is_finite() || q >= S::ONE {
@@ -210,6 +232,8 @@ impl<S: Scalar> Shape<S> {
     pub fn elite(&self) -> Option<S> {
         match *self {
             Shape::Mppi { .. } => None,
+            #[cfg(feature = "interaction")]
+            Shape::MppiEss { .. } => None,
             Shape::Tsallis { elite, .. }
             | Shape::CemHard { elite }
             | Shape::CemSoft { elite, .. } => Some(elite),
@@ -217,11 +241,21 @@ impl<S: Scalar> Shape<S> {
     }
 
     /// The weight of a sample with shifted cost `dj >= 0` under threshold `gamma`
-    /// (ignored by MPPI). Always in `[0, 1]`, and finite for any non-negative `dj`.
+    /// (ignored by MPPI; the solved temperature for [`Shape::MppiEss`]). Always in `[0, 1]`,
+    /// and finite for any non-negative `dj`.
     #[inline]
     pub fn weight(&self, dj: S, gamma: S) -> S {
         match *self {
             Shape::Mppi { eta } => (-dj / eta).exp(),
+            #[cfg(feature = "interaction")]
+            Shape::MppiEss { .. } => {
+                if gamma <= S::ZERO {
+                    tie_weight(dj)
+                } else {
+                    // Saturated as for soft CEM: beyond 80 the weight is below 1e-34.
+                    (-(dj / gamma).min(S::from_f64(80.0))).exp()
+                }
+            }
             Shape::Tsallis { q, .. } => {
                 if gamma <= S::ZERO {
                     tie_weight(dj)
@@ -250,6 +284,58 @@ impl<S: Scalar> Shape<S> {
             }
         }
     }
+}
+
+/// Bisection steps of [`ess_temperature`] on `ln eta`: over the 12 decades of costs that
+/// differ by a factor of 1e6, the temperature to a relative 4e-4, far below the noise of the
+/// samples it weighs.
+#[cfg(feature = "interaction")]
+const ESS_STEPS: usize = 16;
+
+/// The temperature of [`Shape::MppiEss`]: the `eta` at which the weights `exp(-dj / eta)` of
+/// the entries of `dj` (each `>= 0`; an entry equal to `S::MAX` is left out) have the Kish
+/// effective sample size `(sum w)^2 / sum w^2` of `ess` times their count, found by bisection
+/// on `ln eta` between `1e-3` times the smallest positive entry and `1e3` times the largest
+/// (the effective size grows with the temperature, from the count of entries at 0 to all of
+/// them). Zero when every entry is 0 or left out: the weights are then the ties' (1 at
+/// `dj = 0`).
+#[cfg(feature = "interaction")]
+pub fn ess_temperature<S: Scalar>(dj: &[S], ess: S) -> S {
+    let mut count = 0u32;
+    let (mut smallest, mut largest) = (S::MAX, S::ZERO);
+    for &d in dj.iter().filter(|&&d| d != S::MAX) {
+        count += 1;
+        largest = largest.max(d);
+        if d > S::ZERO {
+            smallest = smallest.min(d);
+        }
+    }
+    if largest <= S::ZERO {
+        return S::ZERO;
+    }
+    let target = ess * S::from_u32(count);
+    let reaches = |eta: S| {
+        let (mut sum, mut squares) = (S::ZERO, S::ZERO);
+        for &d in dj.iter().filter(|&&d| d != S::MAX) {
+            let w = (-(d / eta).min(S::from_f64(80.0))).exp();
+            sum += w;
+            squares += w * w;
+        }
+        sum * sum >= target * squares
+    };
+    let (mut lo, mut hi) = (smallest * S::from_f64(1e-3), largest * S::from_f64(1e3));
+    if reaches(lo) {
+        return lo;
+    }
+    for _ in 0..ESS_STEPS {
+        let mid = lo.sqrt() * hi.sqrt();
+        if reaches(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
 }
 
 #[inline]
@@ -359,5 +445,48 @@ mod tests {
         .validate()
         .is_err());
         assert!(Shape::<f32>::tsallis_default().validate().is_ok());
+    }
+
+    /// Kish's effective sample size of the weights `exp(-dj / eta)`, in f64.
+    #[cfg(feature = "interaction")]
+    fn ess(dj: &[f64], eta: f64) -> f64 {
+        let w: Vec<f64> = dj.iter().map(|d| (-d / eta).exp()).collect();
+        w.iter().sum::<f64>().powi(2) / w.iter().map(|w| w * w).sum::<f64>()
+    }
+
+    #[cfg(feature = "interaction")]
+    #[test]
+    fn the_ess_temperature_weighs_the_fraction_asked_for() {
+        // Costs over four decades, as a swarm's shifted costs spread.
+        let dj: Vec<f64> = (0..1000).map(|k| (k as f64 * 0.013).exp() - 1.0).collect();
+        let dj32: Vec<f32> = dj.iter().map(|&d| d as f32).collect();
+        for fraction in [0.01, 0.1, 0.5] {
+            let eta = ess_temperature(&dj32, fraction as f32) as f64;
+            let size = ess(&dj, eta) / dj.len() as f64;
+            assert!((size / fraction - 1.0).abs() < 0.01, "{fraction}: {size}");
+            // Scaling every cost scales the temperature: no cost unit enters.
+            let scaled: Vec<f32> = dj32.iter().map(|d| d * 1000.0).collect();
+            let ratio = ess_temperature(&scaled, fraction as f32) as f64 / eta;
+            assert!((ratio / 1000.0 - 1.0).abs() < 1e-3, "{ratio}");
+        }
+    }
+
+    #[cfg(feature = "interaction")]
+    #[test]
+    fn the_ess_temperature_leaves_out_excluded_samples_and_handles_ties() {
+        let mut dj = [0.0f32, 1.0, 2.0, 3.0, f32::MAX, f32::MAX];
+        let eta = ess_temperature(&dj, 0.5) as f64;
+        assert!((ess(&[0.0, 1.0, 2.0, 3.0], eta) / 4.0 - 0.5).abs() < 0.01);
+        dj[1..4].fill(0.0);
+        assert_eq!(ess_temperature(&dj, 0.5), 0.0);
+        assert_eq!(Shape::MppiEss { ess: 0.5f32 }.weight(0.0, 0.0), 1.0);
+        assert_eq!(Shape::MppiEss { ess: 0.5f32 }.weight(1.0, 0.0), 0.0);
+        assert_eq!(ess_temperature::<f32>(&[f32::MAX; 3], 0.5), 0.0);
+        assert!(Shape::MppiEss { ess: 0.0f32 }.validate().is_err());
+        assert!(Shape::MppiEss { ess: 1.5f32 }.validate().is_err());
+        assert!(Shape::MppiEss { ess: 1.0f32 }.validate().is_ok());
+        // One sample left: every temperature gives it the whole weight.
+        let eta = ess_temperature(&[0.0f32, 5.0], 0.5);
+        assert!(eta > 0.0 && Shape::MppiEss { ess: 0.5f32 }.weight(0.0, eta) == 1.0);
     }
 }

@@ -721,6 +721,12 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         let (best_n, best_c) = best?;
         status.best_cost = best_c;
         status.best_collisions = best_n as u32;
+        #[cfg(feature = "interaction")]
+        if let Shape::MppiEss { ess } = self.config.shape {
+            let (weight_sum, weighted) = self.weigh_by_ess(ess, best_c, best_n);
+            status.weighted_samples = weighted;
+            return Some((weight_sum, best_n));
+        }
 
         // Threshold at the elite quantile of the shifted costs (invalid samples sort last).
         let penalty = self.config.collision_penalty;
@@ -759,6 +765,37 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
         }
         status.weighted_samples = weighted;
         Some((weight_sum, best_n))
+    }
+
+    /// [`Shape::MppiEss`]'s weights, into the selection buffer: the samples at the best
+    /// collision count weigh `exp(-dj / eta)` at the temperature of
+    /// [`crate::shape::ess_temperature`], the others 0. The weight sum and the count weighted.
+    #[cfg(feature = "interaction")]
+    #[cfg_attr(feature = "host", inline(always))]
+    fn weigh_by_ess(&mut self, ess: S, best_cost: S, best_collisions: u16) -> (S, u32) {
+        let samples = self.config.samples;
+        for m in 0..samples {
+            let c = self.ws.costs[m];
+            self.ws.shifted[m] = if c.is_finite() && self.ws.collisions[m] == best_collisions {
+                (c - best_cost).max(S::ZERO)
+            } else {
+                S::MAX
+            };
+        }
+        let eta = crate::shape::ess_temperature(&self.ws.shifted[..samples], ess);
+        let (mut weight_sum, mut weighted) = (S::ZERO, 0u32);
+        for w in self.ws.shifted[..samples].iter_mut() {
+            *w = if *w == S::MAX {
+                S::ZERO
+            } else {
+                self.config.shape.weight(*w, eta)
+            };
+            if *w > S::ZERO {
+                weight_sum += *w;
+                weighted += 1;
+            }
+        }
+        (weight_sum, weighted)
     }
 
     /// Pass 2: regenerates the weighted samples' noise into the step sums `sum w (u - zeta)`.

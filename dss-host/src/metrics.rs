@@ -148,7 +148,7 @@ pub struct RunSettings {
     /// `paper` (the method as published, `--paper`) or `method` (the scenario as written).
     pub preset: &'static str,
     /// The scenario sets method keys (`plan_dt`, `[interaction]`, `approach_radius`, `avoid_globals`,
-    /// `escape_contacts`); without them the two presets are the same run.
+    /// `escape_contacts`, `search.mppi_ess`); without them the two presets are the same run.
     pub method_keys: bool,
     /// distributed or centralized.
     pub mode: String,
@@ -176,6 +176,10 @@ pub struct RunSettings {
     pub centralized_iterations: usize,
     /// MPPI temperature.
     pub mppi_eta: f64,
+    /// MPPI's temperature by effective sample size, a fraction of the samples (absent: the
+    /// fixed `mppi_eta`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mppi_ess: Option<f64>,
     /// Elite fraction.
     pub elite: f64,
     /// Tsallis q.
@@ -229,6 +233,7 @@ impl RunSettings {
             mu: scenario.mu.get(o),
             centralized_iterations: scenario.centralized_iterations.get(o),
             mppi_eta: scenario.mppi_eta,
+            mppi_ess: scenario.mppi_ess,
             elite: scenario.elite,
             tsallis_q: scenario.tsallis_q,
             sigma: scenario.sigma.clone(),

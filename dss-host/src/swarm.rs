@@ -179,8 +179,12 @@ pub(crate) fn arr<const N: usize>(v: &[f64]) -> [f32; N] {
     core::array::from_fn(|k| v.get(k).copied().unwrap_or(0.0) as f32)
 }
 
-/// The shape function of `optimizer` with the scenario's parameters.
+/// The shape function of `optimizer` with the scenario's parameters: MPPI's temperature by
+/// effective sample size when the scenario sets `search.mppi_ess`.
 pub fn shape(scenario: &Scenario, optimizer: ShapeKind) -> Shape<f32> {
+    if let (ShapeKind::Mppi, Some(ess)) = (optimizer, scenario.mppi_ess) {
+        return Shape::MppiEss { ess: ess as f32 };
+    }
     let params = ShapeParams {
         q: scenario.tsallis_q as f32,
         elite: scenario.elite as f32,

@@ -17,6 +17,7 @@ pub const RESULT_UNITS: &[(&str, &str)] = &[
     ("settings.mu", "1"),
     ("settings.centralized_iterations", "count"),
     ("settings.mppi_eta", "1"),
+    ("settings.mppi_ess", "1"),
     ("settings.elite", "1"),
     ("settings.tsallis_q", "1"),
     ("settings.sigma[]", "control units"),

@@ -318,6 +318,12 @@ fn a_value_out_of_range() {
             "approach_radius = ",
             "approach_radius",
         ),
+        (
+            "ess.toml",
+            edit("mppi_eta = 2.0", "mppi_eta = 2.0\nmppi_ess = 1.5"),
+            "mppi_ess = ",
+            "search.mppi_ess",
+        ),
     ] {
         check(&d, name, &text, prefix, key);
     }

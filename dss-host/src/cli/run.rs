@@ -52,9 +52,9 @@ pub struct RunArgs {
     #[arg(long, value_parser = parse_seeds)]
     pub seeds: Option<SeedList>,
     /// Run the method as published: planning at the control period, no interaction terms,
-    /// no check against announced globals, every contact counted (the scenario's
-    /// `plan_dt`, `[interaction]`, `approach_radius`, `avoid_globals` and `escape_contacts` are
-    /// ignored).
+    /// no check against announced globals, every contact counted, MPPI at its fixed
+    /// temperature (the scenario's `plan_dt`, `[interaction]`, `approach_radius`,
+    /// `avoid_globals`, `escape_contacts` and `search.mppi_ess` are ignored).
     #[arg(long)]
     pub paper: bool,
     /// Ticks at which every agent's planned trajectory is recorded and drawn dashed in the

@@ -206,6 +206,9 @@ pub struct Scenario {
     pub mu: PerOptimizer<f64>,
     /// MPPI temperature.
     pub mppi_eta: f64,
+    /// MPPI's temperature set per iteration by an effective sample size, as a fraction of the
+    /// samples (`dss_core::Shape::MppiEss`; default none: the fixed `mppi_eta`, the paper).
+    pub mppi_ess: Option<f64>,
     /// Elite fraction (Tsallis, CEM).
     pub elite: f64,
     /// Tsallis q.
@@ -340,12 +343,13 @@ impl Scenario {
         self.approach_radius = None;
         self.avoid_globals = false;
         self.escape_contacts = false;
+        self.mppi_ess = None;
         self.paper = true;
     }
 
     /// Whether the scenario as written differs from the method as published: it sets one of
     /// the method keys (`plan_dt`, `[interaction]`, `approach_radius`, `avoid_globals`,
-    /// `escape_contacts`). If not,
+    /// `escape_contacts`, `search.mppi_ess`). If not,
     /// the paper and the method presets are the same run.
     pub fn has_method_keys(&self) -> bool {
         self.paper_reset_method || self.method_on()
@@ -358,6 +362,7 @@ impl Scenario {
             || self.approach_radius.is_some()
             || self.avoid_globals
             || self.escape_contacts
+            || self.mppi_ess.is_some()
     }
 
     /// The optimizer's name in outputs: `ipopt` for the IPOPT baseline, else the shape's.

@@ -103,6 +103,8 @@ pub(super) struct SearchFile {
     #[serde(default)]
     pub(super) mu: Option<Spanned<f64>>,
     pub(super) mppi_eta: Spanned<f64>,
+    #[serde(default)]
+    pub(super) mppi_ess: Option<Spanned<f64>>,
     pub(super) elite: Spanned<f64>,
     pub(super) tsallis_q: Spanned<f64>,
     pub(super) centralized_iterations: Spanned<ByOptimizer<i64>>,

@@ -100,6 +100,7 @@ pub(super) fn validate(file: &str, src: &str) -> Result<Scenario, ScenarioError>
         rho: search.rho,
         mu: search.mu,
         mppi_eta: search.mppi_eta,
+        mppi_ess: search.mppi_ess,
         elite: search.elite,
         tsallis_q: search.tsallis_q,
         centralized_iterations: search.centralized_iterations,
@@ -141,6 +142,7 @@ struct Search {
     rho: PerOptimizer<f64>,
     mu: PerOptimizer<f64>,
     mppi_eta: f64,
+    mppi_ess: Option<f64>,
     elite: f64,
     tsallis_q: f64,
     centralized_iterations: PerOptimizer<usize>,
@@ -273,6 +275,10 @@ impl Checker<'_> {
             None => rho,
         };
         let mppi_eta = self.number("search.mppi_eta", &s.mppi_eta, 0.0, 1e12, true)?;
+        let mppi_ess = match &s.mppi_ess {
+            Some(e) => Some(self.number("search.mppi_ess", e, 0.0, 1.0, true)?),
+            None => None,
+        };
         let elite = self.number("search.elite", &s.elite, 0.0, 1.0, true)?;
         let tsallis_q = self.number("search.tsallis_q", &s.tsallis_q, -1e6, 0.999_999, false)?;
         let centralized_iterations = self.per_optimizer(
@@ -287,6 +293,7 @@ impl Checker<'_> {
             rho,
             mu,
             mppi_eta,
+            mppi_ess,
             elite,
             tsallis_q,
             centralized_iterations,
