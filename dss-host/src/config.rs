@@ -75,6 +75,18 @@ pub struct GilbertElliott {
 }
 
 impl GilbertElliott {
+    /// Every frame lost in the bad state and none in the good one, with the long-run loss rate
+    /// `mean` (below 1) in bad runs of `run` frames on average (`bad_to_good = 1 / run`).
+    pub fn bursts(mean: f64, run: f64) -> Self {
+        let bad_to_good = 1.0 / run;
+        GilbertElliott {
+            good_to_bad: bad_to_good * mean / (1.0 - mean),
+            bad_to_good,
+            loss_good: 0.0,
+            loss_bad: 1.0,
+        }
+    }
+
     /// Long-run loss rate.
     pub fn mean_loss(&self) -> f64 {
         let p_bad = self.good_to_bad / (self.good_to_bad + self.bad_to_good);

@@ -102,13 +102,7 @@ impl Fault {
 /// Gilbert-Elliott loss with mean `mean`: no loss in the good state, all lost in the bad one,
 /// bad runs of 4 frames on average.
 pub fn bursty(mean: f64) -> GilbertElliott {
-    let bad_to_good = 0.25;
-    GilbertElliott {
-        good_to_bad: bad_to_good * mean / (1.0 - mean),
-        bad_to_good,
-        loss_good: 0.0,
-        loss_bad: 1.0,
-    }
+    GilbertElliott::bursts(mean, 4.0)
 }
 
 /// The campaign's faults on top of `base` (the scenario's radio, with its faults cleared), for

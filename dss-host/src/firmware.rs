@@ -14,7 +14,7 @@
 //! (`dss firmware --compare` checks it).
 
 use crate::metrics::{Metrics, RunResult};
-use crate::radio::{Radio, Transport};
+use crate::radio::Radio;
 use crate::scenario::{Mode, Scenario, System};
 use crate::series::AgentTick;
 use crate::swarm::{arr, paper_cost, shape, RunOptions};

@@ -667,8 +667,8 @@ where
     };
     let radio = Radio::new(scenario.radio, agents, world.options.seed);
     let mut radio: Box<dyn Transport + '_> = match world.group {
-        None => Box::new(radio),
-        Some(g) => Box::new(Ranked::new(radio, g, mine.clone(), agents)),
+        None => radio.into_transport(),
+        Some(g) => Box::new(Ranked::new(radio.into_transport(), g, mine.clone(), agents)),
     };
     let nothing = Delivered::default();
     // Every tick has the same exchanges, whether or not an agent runs: the radio's clock

@@ -10,6 +10,7 @@ pub mod trajectories;
 
 use crate::metrics::RunResult;
 use crate::scenario::Scenario;
+use plotters::chart::MeshStyle;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -79,4 +80,20 @@ fn both<P: Picture>(picture: &P, dir: &Path) -> Result<(), String> {
 /// The text style of `size` pixels in the embedded font.
 pub(crate) fn text(size: f64) -> TextStyle<'static> {
     (font::FAMILY, size).into_font().color(&BLACK)
+}
+
+/// The style every chart's mesh shares: axes named `x` and `y`, tick labels of `labels` and
+/// axis names of `names` pixels, faint light lines. The caller adds the rest and draws it.
+pub(crate) fn mesh<'m, 'a, 'b, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+    mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
+    x: &str,
+    y: &str,
+    labels: f64,
+    names: f64,
+) -> &'m mut MeshStyle<'a, 'b, X, Y, DB> {
+    mesh.x_desc(x)
+        .y_desc(y)
+        .label_style(text(labels))
+        .axis_desc_style(text(names))
+        .light_line_style(BLACK.mix(0.04))
 }

@@ -2,7 +2,7 @@
 //! contact distance, the completion and the swarm's stage cost; the ADMM residuals per round
 //! (mean over the ticks, log scale); the compute time per tick; and the run's settings.
 
-use super::{err, text, Picture, Run};
+use super::{err, mesh, text, Picture, Run};
 use crate::series::Series;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -108,13 +108,7 @@ fn panel<DB: DrawingBackend>(
         .y_label_area_size(62)
         .build_cartesian_2d(0.0..x_max, 0.0..y_max)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc(y_desc)
-        .label_style(text(12.0))
-        .axis_desc_style(text(13.0))
-        .light_line_style(BLACK.mix(0.04))
+    mesh(&mut chart.configure_mesh(), "time (s)", y_desc, 12.0, 13.0)
         .draw()
         .map_err(err)?;
     for (name, colour, p) in lines {
@@ -188,17 +182,17 @@ fn residuals<DB: DrawingBackend>(
         .y_label_area_size(62)
         .build_cartesian_2d(0.0..rounds, (lo / 2.0..hi * 8.0).log_scale())
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("ADMM round")
-        .y_desc("residual (norm)")
-        .label_style(text(12.0))
-        .axis_desc_style(text(13.0))
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_label_formatter(&|y| format!("{y:.0e}"))
-        .light_line_style(BLACK.mix(0.04))
-        .draw()
-        .map_err(err)?;
+    mesh(
+        &mut chart.configure_mesh(),
+        "ADMM round",
+        "residual (norm)",
+        12.0,
+        13.0,
+    )
+    .x_label_formatter(&|x| format!("{x:.0}"))
+    .y_label_formatter(&|y| format!("{y:.0e}"))
+    .draw()
+    .map_err(err)?;
     for (name, colour, points) in lines {
         chart
             .draw_series(LineSeries::new(points, colour.stroke_width(2)))

@@ -9,7 +9,7 @@
 //! footprint) labelled with its height range, which is what tells whether a path across it went
 //! over or through it; a side view would hide the agents behind each other.
 
-use super::{err, palette, text, Picture, Run};
+use super::{err, mesh, palette, text, Picture, Run};
 use crate::scenario::goal_position;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -73,13 +73,7 @@ impl Trajectories<'_> {
                 mid[1] - half(1)..mid[1] + half(1),
             )
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("x (m)")
-            .y_desc("y (m)")
-            .label_style(text(13.0))
-            .axis_desc_style(text(15.0))
-            .light_line_style(BLACK.mix(0.04))
+        mesh(&mut chart.configure_mesh(), "x (m)", "y (m)", 13.0, 15.0)
             .bold_line_style(BLACK.mix(0.12))
             .draw()
             .map_err(err)?;

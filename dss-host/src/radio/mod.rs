@@ -49,7 +49,7 @@ pub use storage::Delivered;
 
 use dss_core::msg::{check_auth, CheckedFrame, DecodeError, SwarmKey};
 use serde::Serialize;
-use std::ops::Range;
+use std::ops::{Deref, DerefMut, Range};
 
 /// Checks a reassembled frame as its receiver does: the CRC-32, and the MAC under `key` when
 /// the swarm authenticates its frames.
@@ -171,35 +171,33 @@ impl Radio {
     /// Ends the exchange phase and reads every receiver: `(receiver, frame)` pairs, receiver
     /// by receiver, each in delivery order.
     pub fn deliver_frames(&mut self) -> Vec<(usize, Vec<u8>)> {
-        self.end_phase();
-        let delivered = self.receive(0..self.agents);
+        self.inner.end_phase();
+        let delivered = self.inner.receive(0..self.agents);
         let mut out = Vec::new();
         for (to, frames) in delivered.iter().enumerate() {
             out.extend(frames.iter().map(|f| (to, f.to_vec())));
         }
         out
     }
+
+    /// The transport alone, for a run that wraps it again ([`ranks::Ranked`]).
+    pub fn into_transport(self) -> Box<dyn Transport + Send> {
+        self.inner
+    }
 }
 
-impl Transport for Radio {
-    fn send(&mut self, from: usize, frame: &[u8], positions: &[[f64; 3]]) {
-        self.inner.send(from, frame, positions);
-    }
+/// A radio is its transport: every [`Transport`] call goes to it.
+impl Deref for Radio {
+    type Target = dyn Transport + Send;
 
-    fn end_phase(&mut self) {
-        self.inner.end_phase();
+    fn deref(&self) -> &Self::Target {
+        &*self.inner
     }
+}
 
-    fn receive(&mut self, receivers: Range<usize>) -> &[Delivered] {
-        self.inner.receive(receivers)
-    }
-
-    fn skip(&mut self, receivers: Range<usize>) {
-        self.inner.skip(receivers);
-    }
-
-    fn counters(&self) -> RadioCounters {
-        self.inner.counters()
+impl DerefMut for Radio {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut *self.inner
     }
 }
 
@@ -223,10 +221,21 @@ mod tests {
         buf[..n].to_vec()
     }
 
-    /// Agent 0 of two side by side sends [`frame`]; what the radio delivers.
-    fn send_to_neighbour(radio: &mut Radio) -> Vec<(usize, Vec<u8>)> {
-        radio.send(0, &frame(), &[[0.0; 3]; 2]);
-        radio.deliver_frames()
+    /// Agent 0 of two side by side sends [`frame`] `sends` times on a radio of `config` and
+    /// `seed`, each time delivered at once and handed to `each` with the radio; the radio.
+    fn to_neighbour(
+        config: RadioConfig,
+        seed: u64,
+        sends: usize,
+        mut each: impl FnMut(&Radio, Vec<(usize, Vec<u8>)>),
+    ) -> Radio {
+        let mut radio = Radio::new(config, 2, seed);
+        for _ in 0..sends {
+            radio.send(0, &frame(), &[[0.0; 3]; 2]);
+            let got = radio.deliver_frames();
+            each(&radio, got);
+        }
+        radio
     }
 
     #[test]
@@ -244,37 +253,26 @@ mod tests {
     fn iid_loss_rate_is_close_to_the_setting() {
         let config = RadioConfig {
             loss: 0.2,
-            mtu: 251,
             ..RadioConfig::default()
         };
-        let mut radio = Radio::new(config, 2, 9);
-        for _ in 0..5000 {
-            send_to_neighbour(&mut radio);
-        }
-        let c = radio.counters();
+        let c = to_neighbour(config, 9, 5000, |_, _| {}).counters();
         let rate = c.lost as f64 / (c.lost + c.delivered) as f64;
         assert!((rate - 0.2).abs() < 0.02, "{rate}");
     }
 
     #[test]
     fn bursty_loss_has_its_mean_and_comes_in_runs() {
-        let ge = GilbertElliott {
-            good_to_bad: 0.05,
-            bad_to_good: 0.2,
-            loss_good: 0.0,
-            loss_bad: 1.0,
-        };
+        let ge = GilbertElliott::bursts(0.2, 5.0);
         let config = RadioConfig {
             burst: Some(ge),
             ..RadioConfig::default()
         };
-        let mut radio = Radio::new(config, 2, 3);
         let mut outcomes = Vec::new();
-        for _ in 0..20000 {
-            let before = radio.counters().lost;
-            send_to_neighbour(&mut radio);
-            outcomes.push(radio.counters().lost > before);
-        }
+        let mut lost = 0;
+        to_neighbour(config, 3, 20000, |radio, _| {
+            let before = std::mem::replace(&mut lost, radio.counters().lost);
+            outcomes.push(lost > before);
+        });
         let rate = outcomes.iter().filter(|l| **l).count() as f64 / outcomes.len() as f64;
         assert!(
             (rate - ge.mean_loss()).abs() < 0.03,
@@ -294,12 +292,11 @@ mod tests {
             mtu: 32,
             ..RadioConfig::default()
         };
-        let mut radio = Radio::new(config, 2, 5);
-        for _ in 0..200 {
-            for (_, f) in send_to_neighbour(&mut radio) {
+        let radio = to_neighbour(config, 5, 200, |_, got| {
+            for (_, f) in got {
                 assert!(decode::<64>(&f).is_err(), "a corrupted frame decoded");
             }
-        }
+        });
         assert!(radio.counters().corrupted > 0);
     }
 

@@ -140,8 +140,8 @@ fn reception_fields(c: &RadioCounters) -> [u64; 7] {
 /// A transport on every rank of a [`Group`]: it sends the frames of this rank's agents
 /// (`mine`) to every rank at the end of each exchange phase, puts every rank's frames on its
 /// copy of the radio `inner` in agent order, and reads only this rank's receivers.
-pub struct Ranked<'g, T> {
-    inner: T,
+pub struct Ranked<'g> {
+    inner: Box<dyn Transport + Send>,
     group: &'g dyn Group,
     mine: Range<usize>,
     agents: usize,
@@ -156,9 +156,14 @@ pub struct Ranked<'g, T> {
     bytes_out: u64,
 }
 
-impl<'g, T: Transport> Ranked<'g, T> {
+impl<'g> Ranked<'g> {
     /// The transport of this rank's agents `mine` (of `agents`) over `inner`.
-    pub fn new(inner: T, group: &'g dyn Group, mine: Range<usize>, agents: usize) -> Self {
+    pub fn new(
+        inner: Box<dyn Transport + Send>,
+        group: &'g dyn Group,
+        mine: Range<usize>,
+        agents: usize,
+    ) -> Self {
         Ranked {
             inner,
             group,
@@ -177,7 +182,7 @@ impl<'g, T: Transport> Ranked<'g, T> {
     }
 }
 
-impl<T: Transport> Transport for Ranked<'_, T> {
+impl Transport for Ranked<'_> {
     /// Holds the frame for the end of the phase, when every rank's frames go on the air with
     /// the positions of [`Transport::at_positions`].
     fn send(&mut self, from: usize, frame: &[u8], _positions: &[[f64; 3]]) {
