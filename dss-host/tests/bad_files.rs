@@ -44,12 +44,18 @@ fn edit(from: &str, to: &str) -> String {
     QUICK_DEFAULT.replacen(from, to, 1)
 }
 
-/// Writes `text` as `name` in `d`, runs it, and checks that the error names the file, the line
-/// of the first line starting with `line_prefix` and the key; returns the error.
-fn check(d: &std::path::Path, name: &str, text: &str, line_prefix: &str, key: &str) -> String {
+/// Writes `text` as `name` in `d` and [`run`]s it; returns the file's path and the error.
+fn write_and_run(d: &std::path::Path, name: &str, text: &str) -> (PathBuf, String) {
     let path = d.join(name);
     std::fs::write(&path, text).unwrap();
     let err = run(&path);
+    (path, err)
+}
+
+/// Writes `text` as `name` in `d`, runs it, and checks that the error names the file, the line
+/// of the first line starting with `line_prefix` and the key; returns the error.
+fn check(d: &std::path::Path, name: &str, text: &str, line_prefix: &str, key: &str) -> String {
+    let (path, err) = write_and_run(d, name, text);
     let line = line_of(text, line_prefix);
     let at = format!("{}:{line}: `{key}`: ", path.display());
     assert!(err.contains(&at), "expected {at:?} in {err:?}");
@@ -57,43 +63,17 @@ fn check(d: &std::path::Path, name: &str, text: &str, line_prefix: &str, key: &s
     err
 }
 
-/// Per case `(name, from, to, line_prefix, key)`: [`check`] of the quick default with `from`
-/// replaced by `to` ([`edit`]), whose error must also contain `reason`.
-fn check_edits(d: &std::path::Path, cases: &[(&str, &str, &str, &str, &str)], reason: &str) {
-    for &(name, from, to, prefix, key) in cases {
+/// Per case `(name, from, to, line_prefix, key, reason)`: [`check`] of the quick default with
+/// `from` replaced by `to` ([`edit`]), whose error must also contain `reason`.
+fn check_edits(d: &std::path::Path, cases: &[(&str, &str, &str, &str, &str, &str)]) {
+    for &(name, from, to, prefix, key, reason) in cases {
         let e = check(d, name, &edit(from, to), prefix, key);
         assert!(e.contains(reason), "{name}: {e}");
     }
 }
 
 #[test]
-fn a_missing_required_key() {
-    let d = dir("missing");
-    let e = check(
-        &d,
-        "no-rho.toml",
-        &edit("rho = 0.2\n", ""),
-        "[search]",
-        "search.rho",
-    );
-    assert!(e.contains("missing"), "{e}");
-    // A top-level key: the error points at the first line of the file.
-    let e = check(
-        &d,
-        "no-ticks.toml",
-        &edit("ticks = 300\n", ""),
-        "# ",
-        "ticks",
-    );
-    assert!(e.contains("missing"), "{e}");
-    // A key of an array-of-tables entry.
-    let text = edit("goal = [1.6, 0.6, 0]\n", "");
-    let e = check(&d, "no-goal.toml", &text, "[[agents]]", "agents[0].goal");
-    assert!(e.contains("missing"), "{e}");
-}
-
-#[test]
-fn a_wrong_type() {
+fn a_wrong_type_names_what_was_expected() {
     let d = dir("type");
     let e = check(
         &d,
@@ -103,27 +83,6 @@ fn a_wrong_type() {
         "samples",
     );
     assert!(e.contains("string") && e.contains("integer"), "{e}");
-    check(
-        &d,
-        "q-number.toml",
-        &edit("q = [0.8, 0.8, 0]", "q = 0.8"),
-        "q = ",
-        "cost.q",
-    );
-    check(
-        &d,
-        "optimizer-number.toml",
-        &edit("optimizer = \"tsallis\"", "optimizer = 3"),
-        "optimizer = ",
-        "search.optimizer",
-    );
-    check(
-        &d,
-        "ticks-float.toml",
-        &edit("ticks = 300", "ticks = 300.5"),
-        "ticks = ",
-        "ticks",
-    );
 }
 
 #[test]
@@ -164,73 +123,189 @@ fn a_negative_count() {
     }
     // No agents at all.
     let text = QUICK_DEFAULT.split("[[agents]]").next().unwrap();
-    let path = d.join("no-agents.toml");
-    std::fs::write(&path, text).unwrap();
-    let e = run(&path);
+    let e = write_and_run(&d, "no-agents.toml", text).1;
     assert!(
         e.contains("no-agents.toml") && e.contains("`agents`"),
         "{e}"
     );
 }
 
+/// A key left out, a value of the wrong type, not finite, an unknown key, malformed syntax:
+/// per case `(name, from, to, line_prefix, key, reason)`, see [`check_edits`].
 #[test]
-fn nan_and_inf_values() {
-    let cases = [
-        ("dt-nan.toml", "dt = 0.02", "dt = nan", "dt = ", "dt"),
-        ("dt-inf.toml", "dt = 0.02", "dt = inf", "dt = ", "dt"),
-        (
-            "radius-minus-inf.toml",
-            "agent_radius = 0.1",
-            "agent_radius = -inf",
-            "agent_radius = ",
-            "agent_radius",
-        ),
-        (
-            "q-nan.toml",
-            "q = [0.8, 0.8, 0]",
-            "q = [nan, 0.8, 0]",
-            "q = ",
-            "cost.q",
-        ),
-        (
-            "start-inf.toml",
-            "start = [-1.6, 0.6, 0]",
-            "start = [inf, 0.6, 0]",
-            "start = ",
-            "agents[0].start",
-        ),
-        (
-            "rho-nan.toml",
-            "rho = 0.2",
-            "rho = +nan",
-            "rho = ",
-            "search.rho",
-        ),
-    ];
-    check_edits(&dir("nan"), &cases, "finite");
-}
-
-#[test]
-fn an_unknown_key() {
-    let cases = [
-        ("top.toml", "ticks = 300", "tics = 300", "tics = ", "tics"),
-        (
-            "nested.toml",
-            "rho = 0.2",
-            "rhoo = 0.2",
-            "rhoo = ",
-            "search.rhoo",
-        ),
-        ("table.toml", "[bounds]", "[bound]", "[bound]", "bound"),
-        (
-            "agent.toml",
-            "goal = [1.6, 0.6, 0]",
-            "goal = [1.6, 0.6, 0]\ngaol = [0, 0, 0]",
-            "gaol = ",
-            "agents[0].gaol",
-        ),
-    ];
-    check_edits(&dir("unknown"), &cases, "unknown key");
+fn an_edited_line_is_named_with_its_key_and_reason() {
+    check_edits(
+        &dir("edits"),
+        &[
+            // A required key missing: in a table, at the top level (the error points at the
+            // first line of the file), in an array-of-tables entry.
+            (
+                "no-rho.toml",
+                "rho = 0.2\n",
+                "",
+                "[search]",
+                "search.rho",
+                "missing",
+            ),
+            (
+                "no-ticks.toml",
+                "ticks = 300\n",
+                "",
+                "# ",
+                "ticks",
+                "missing",
+            ),
+            (
+                "no-goal.toml",
+                "goal = [1.6, 0.6, 0]\n",
+                "",
+                "[[agents]]",
+                "agents[0].goal",
+                "missing",
+            ),
+            // The wrong type.
+            (
+                "q-number.toml",
+                "q = [0.8, 0.8, 0]",
+                "q = 0.8",
+                "q = ",
+                "cost.q",
+                "",
+            ),
+            (
+                "optimizer-number.toml",
+                "optimizer = \"tsallis\"",
+                "optimizer = 3",
+                "optimizer = ",
+                "search.optimizer",
+                "",
+            ),
+            (
+                "ticks-float.toml",
+                "ticks = 300",
+                "ticks = 300.5",
+                "ticks = ",
+                "ticks",
+                "",
+            ),
+            // NaN and infinities.
+            (
+                "dt-nan.toml",
+                "dt = 0.02",
+                "dt = nan",
+                "dt = ",
+                "dt",
+                "finite",
+            ),
+            (
+                "dt-inf.toml",
+                "dt = 0.02",
+                "dt = inf",
+                "dt = ",
+                "dt",
+                "finite",
+            ),
+            (
+                "radius-minus-inf.toml",
+                "agent_radius = 0.1",
+                "agent_radius = -inf",
+                "agent_radius = ",
+                "agent_radius",
+                "finite",
+            ),
+            (
+                "q-nan.toml",
+                "q = [0.8, 0.8, 0]",
+                "q = [nan, 0.8, 0]",
+                "q = ",
+                "cost.q",
+                "finite",
+            ),
+            (
+                "start-inf.toml",
+                "start = [-1.6, 0.6, 0]",
+                "start = [inf, 0.6, 0]",
+                "start = ",
+                "agents[0].start",
+                "finite",
+            ),
+            (
+                "rho-nan.toml",
+                "rho = 0.2",
+                "rho = +nan",
+                "rho = ",
+                "search.rho",
+                "finite",
+            ),
+            // Unknown keys.
+            (
+                "top.toml",
+                "ticks = 300",
+                "tics = 300",
+                "tics = ",
+                "tics",
+                "unknown key",
+            ),
+            (
+                "nested.toml",
+                "rho = 0.2",
+                "rhoo = 0.2",
+                "rhoo = ",
+                "search.rhoo",
+                "unknown key",
+            ),
+            (
+                "table.toml",
+                "[bounds]",
+                "[bound]",
+                "[bound]",
+                "bound",
+                "unknown key",
+            ),
+            (
+                "agent.toml",
+                "goal = [1.6, 0.6, 0]",
+                "goal = [1.6, 0.6, 0]\ngaol = [0, 0, 0]",
+                "gaol = ",
+                "agents[0].gaol",
+                "unknown key",
+            ),
+            // Malformed TOML.
+            (
+                "header.toml",
+                "[search]",
+                "[search",
+                "[search",
+                "search",
+                "",
+            ),
+            ("number.toml", "dt = 0.02", "dt = 0.02.5", "dt = ", "dt", ""),
+            (
+                "array.toml",
+                "r = [0.1, 0.05]",
+                "r = [0.1, 0.05",
+                "r = ",
+                "cost.r",
+                "",
+            ),
+            (
+                "string.toml",
+                "system = \"unicycle\"",
+                "system = \"unicycle",
+                "system = ",
+                "system",
+                "",
+            ),
+            (
+                "duplicate.toml",
+                "dt = 0.02",
+                "dt = 0.02\ndt = 0.03",
+                "dt = 0.03",
+                "dt",
+                "",
+            ),
+        ],
+    );
 }
 
 #[test]
@@ -330,42 +405,10 @@ fn a_value_out_of_range() {
 }
 
 #[test]
-fn malformed_toml_syntax() {
-    let cases = [
-        ("header.toml", "[search]", "[search", "[search", "search"),
-        ("number.toml", "dt = 0.02", "dt = 0.02.5", "dt = ", "dt"),
-        (
-            "array.toml",
-            "r = [0.1, 0.05]",
-            "r = [0.1, 0.05",
-            "r = ",
-            "cost.r",
-        ),
-        (
-            "string.toml",
-            "system = \"unicycle\"",
-            "system = \"unicycle",
-            "system = ",
-            "system",
-        ),
-        (
-            "duplicate.toml",
-            "dt = 0.02",
-            "dt = 0.02\ndt = 0.03",
-            "dt = 0.03",
-            "dt",
-        ),
-    ];
-    check_edits(&dir("syntax"), &cases, "");
-}
-
-#[test]
 fn an_empty_file() {
     let d = dir("empty");
     for (name, text) in [("empty.toml", ""), ("comments.toml", "# nothing here\n\n")] {
-        let path = d.join(name);
-        std::fs::write(&path, text).unwrap();
-        let e = run(&path);
+        let (path, e) = write_and_run(&d, name, text);
         let at = format!("{}:1: `name`: ", path.display());
         assert!(e.contains(&at) && e.contains("empty"), "{e}");
     }
@@ -490,9 +533,7 @@ fn too_many_agents() {
             "\n[[agents]]\nstart = [{x}, {y}, 0]\ngoal = [{x}, {y}, 0]\n"
         ));
     }
-    let path = d.join("many.toml");
-    std::fs::write(&path, text).unwrap();
-    let err = run(&path);
+    let err = write_and_run(&d, "many.toml", &text).1;
     assert!(
         err.contains("`agents`: ") && err.contains("at most 10000"),
         "{err}"

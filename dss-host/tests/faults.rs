@@ -23,6 +23,15 @@ fn options(scn: &Scenario, seed: u64) -> RunOptions {
     RunOptions::of(scn, Mode::Distributed, seed)
 }
 
+/// The quick default, shortened: 12 ticks, 32 samples, 3 ADMM rounds.
+fn short_quick_default() -> Scenario {
+    let mut scn = Scenario::quick_default();
+    scn.ticks = 12;
+    scn.samples = 32;
+    scn.admm_rounds = PerOptimizer::all(3);
+    scn
+}
+
 fn row<'a>(rows: &'a [FaultRow], name: &str) -> &'a FaultRow {
     rows.iter()
         .find(|r| r.fault.name == name)
@@ -110,10 +119,7 @@ fn the_quick_formation_passes_every_check_of_the_campaign() {
 
 #[test]
 fn corruption_sweep_every_corrupted_fragment_is_rejected_and_none_delivered() {
-    let mut scn = Scenario::quick_default();
-    scn.ticks = 12;
-    scn.samples = 32;
-    scn.admm_rounds = PerOptimizer::all(3);
+    let mut scn = short_quick_default();
     let mut checked = 0;
     for (k, corruption) in [0.01, 0.05, 0.2, 0.5].into_iter().enumerate() {
         for seed in 1..=2u64 {
@@ -149,10 +155,7 @@ fn corruption_sweep_every_corrupted_fragment_is_rejected_and_none_delivered() {
 fn replays_of_any_age_and_forgeries_are_refused_through_loss_and_reordering() {
     // With loss a replay may be the first copy a receiver hears of a genuine frame: then it is
     // admitted (it is genuine and fresh) and counted nowhere else. Everything else is refused.
-    let mut scn = Scenario::quick_default();
-    scn.ticks = 12;
-    scn.samples = 32;
-    scn.admm_rounds = PerOptimizer::all(3);
+    let mut scn = short_quick_default();
     scn.radio = RadioConfig {
         loss: 0.2,
         reorder: true,

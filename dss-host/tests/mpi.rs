@@ -109,27 +109,31 @@ fn one_to_four_ranks_give_the_one_process_run() {
     }
 }
 
-#[test]
-fn mpi_needs_the_distributed_mode() {
-    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
-        .args(["run", "--mpi", "--mode", "centralized", "--ticks", "1"])
+/// `dss run --mpi` with `args`, its outputs in `out`: asserts that it is refused (exit code 2)
+/// with an error that contains `reason`.
+fn refused(args: &[&str], out: &str, reason: &str) {
+    let run = Command::new(env!("CARGO_BIN_EXE_dss"))
+        .args(["run", "--mpi"])
+        .args(args)
         .arg("--out")
-        .arg(out_dir("mpi-centralized"))
+        .arg(out_dir(out))
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--mode distributed"));
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains(reason));
+}
+
+#[test]
+fn mpi_needs_the_distributed_mode() {
+    refused(
+        &["--mode", "centralized", "--ticks", "1"],
+        "mpi-centralized",
+        "--mode distributed",
+    );
 }
 
 #[cfg(not(feature = "mpi"))]
 #[test]
 fn without_the_feature_mpi_is_refused() {
-    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
-        .args(["run", "--mpi", "--ticks", "1"])
-        .arg("--out")
-        .arg(out_dir("mpi-refused"))
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--features mpi"));
+    refused(&["--ticks", "1"], "mpi-refused", "--features mpi");
 }

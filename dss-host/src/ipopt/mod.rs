@@ -335,26 +335,16 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> Planner<M, NX, NU> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dss_core::{ControlBounds, Unicycle};
+    use dss_core::Unicycle;
 
     fn settings(discs: Vec<Disc>) -> Settings<3, 2> {
-        Settings {
-            horizon: 20,
-            dt: 0.1,
-            weights: Weights {
-                q: [1.0, 1.0, 0.0],
-                qf: [10.0, 10.0, 0.0],
-                r: [0.01, 0.01],
-                u_ref: [0.0, 0.0],
-            },
-            bounds: ControlBounds {
-                lower: [-1.0, -2.0],
-                upper: [1.0, 2.0],
-            },
-            agent_radius: 0.1,
-            margin: 0.05,
-            discs,
-        }
+        let cost = ([1.0, 1.0, 0.0], [10.0, 10.0, 0.0], [0.01, 0.01]);
+        nlp::unicycle_settings(20, cost, 0.1, discs)
+    }
+
+    /// A planner of unicycles to `goals` on [`settings`] without discs.
+    fn planner(limits: Limits, goals: Vec<[f64; 3]>) -> Planner<Unicycle, 3, 2> {
+        Planner::new(Unicycle, settings(Vec::new()), limits, goals)
     }
 
     /// Runs `ticks` ticks of the receding-horizon loop; returns the states and every solve.
@@ -414,12 +404,8 @@ mod tests {
 
     #[test]
     fn two_agents_swap_jointly_without_touching() {
-        let mut planner = Planner::new(
-            Unicycle,
-            settings(Vec::new()),
-            Limits::default(),
-            vec![[2.0, 0.0, 0.0], [0.0, 0.0, std::f64::consts::PI]],
-        );
+        let goals = vec![[2.0, 0.0, 0.0], [0.0, 0.0, std::f64::consts::PI]];
+        let mut planner = planner(Limits::default(), goals);
         let mut x = vec![[0.0, 0.0, 0.0], [2.0, 0.0, std::f64::consts::PI]];
         let mut closest = f64::INFINITY;
         for _ in 0..100 {
@@ -436,15 +422,11 @@ mod tests {
 
     #[test]
     fn a_tick_past_its_time_limit_holds_the_previous_plan() {
-        let mut planner = Planner::new(
-            Unicycle,
-            settings(Vec::new()),
-            Limits {
-                time_limit: Some(0.0),
-                ..Limits::default()
-            },
-            vec![[3.0, 0.0, 0.0]],
-        );
+        let limits = Limits {
+            time_limit: Some(0.0),
+            ..Limits::default()
+        };
+        let mut planner = planner(limits, vec![[3.0, 0.0, 0.0]]);
         let before = planner.plan(0);
         let s = planner.tick(&[[0.0, 0.0, 0.0]], &[]);
         assert_eq!(s.outcome, Outcome::TimeLimit);

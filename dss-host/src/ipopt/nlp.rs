@@ -532,32 +532,47 @@ pub(super) fn check_deadline<M: Model<NX, NU>, const NX: usize, const NU: usize>
     true
 }
 
+/// Test settings of unicycles: `horizon` steps of 0.1 s, the weights `(q, qf, r)` about a
+/// zero control, controls within `[-1, 1] x [-2, 2]`, agents of `agent_radius` with a margin of
+/// 0.05 m, the `discs`.
+#[cfg(test)]
+pub(super) fn unicycle_settings(
+    horizon: usize,
+    (q, qf, r): ([f64; 3], [f64; 3], [f64; 2]),
+    agent_radius: f64,
+    discs: Vec<Disc>,
+) -> Settings<3, 2> {
+    Settings {
+        horizon,
+        dt: 0.1,
+        weights: Weights {
+            q,
+            qf,
+            r,
+            u_ref: [0.0, 0.0],
+        },
+        bounds: ControlBounds {
+            lower: [-1.0, -2.0],
+            upper: [1.0, 2.0],
+        },
+        agent_radius,
+        margin: 0.05,
+        discs,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use dss_core::Unicycle;
 
     fn settings() -> Settings<3, 2> {
-        Settings {
-            horizon: 6,
-            dt: 0.1,
-            weights: Weights {
-                q: [1.0, 2.0, 0.1],
-                qf: [5.0, 5.0, 0.5],
-                r: [0.1, 0.2],
-                u_ref: [0.0, 0.0],
-            },
-            bounds: ControlBounds {
-                lower: [-1.0, -2.0],
-                upper: [1.0, 2.0],
-            },
-            agent_radius: 0.2,
-            margin: 0.05,
-            discs: vec![Disc {
-                center: [0.6, 0.1],
-                radius: 0.2,
-            }],
-        }
+        let disc = Disc {
+            center: [0.6, 0.1],
+            radius: 0.2,
+        };
+        let cost = ([1.0, 2.0, 0.1], [5.0, 5.0, 0.5], [0.1, 0.2]);
+        unicycle_settings(6, cost, 0.2, vec![disc])
     }
 
     /// Central differences of `f` at `u`, each variable in turn.
