@@ -1,7 +1,10 @@
 //! MPPI with its temperature set by an effective sample size (`Shape::MppiEss`, feature
 //! `interaction`): one setting for every cost scale, where a fixed temperature is not.
 
-use dss_core::{LaneScores, NoiseKey, Rollout, Shape, SolveError, Solver, SsConfig, LANES};
+mod common;
+
+use common::{plan_error, PerStep};
+use dss_core::{NoiseKey, Shape, Solver, SsConfig};
 
 const H: usize = 5;
 const M: usize = 512;
@@ -13,26 +16,14 @@ struct Bowl {
     wall: f64,
 }
 
-impl Rollout<f64, 2, 1> for Bowl {
-    type State = ();
-    fn check_input(&self) -> Result<(), SolveError> {
-        Ok(())
+impl Bowl {
+    /// The bowl as a rollout.
+    fn rollout(&self) -> PerStep<impl Fn([f64; 2]) -> (f64, u32) + '_> {
+        PerStep(|u: [f64; 2]| {
+            let (d0, d1) = (u[0] - self.target[0], u[1] - self.target[1]);
+            (self.scale * (d0 * d0 + d1 * d1), (u[0] > self.wall) as u32)
+        })
     }
-    fn initial(&self) {}
-    fn step(
-        &self,
-        _t: usize,
-        _state: &mut (),
-        u: &[[[f64; LANES]; 2]; 1],
-        scores: &mut LaneScores<f64>,
-    ) {
-        for l in 0..LANES {
-            let (d0, d1) = (u[0][0][l] - self.target[0], u[0][1][l] - self.target[1]);
-            scores.cost[l] += self.scale * (d0 * d0 + d1 * d1);
-            scores.collisions[l] += (u[0][0][l] > self.wall) as u32;
-        }
-    }
-    fn terminal(&self, _state: &(), _scores: &mut LaneScores<f64>) {}
 }
 
 fn solve(shape: Shape<f64>, bowl: &Bowl, iterations: usize) -> Solver<f64, 2, 1, H, M> {
@@ -40,15 +31,8 @@ fn solve(shape: Shape<f64>, bowl: &Bowl, iterations: usize) -> Solver<f64, 2, 1,
     config.shape = shape;
     config.alpha = 0.2;
     let mut s = Solver::new(config).expect("valid");
-    s.solve(bowl, NoiseKey::new(3)).expect("finite");
+    s.solve(&bowl.rollout(), NoiseKey::new(3)).expect("finite");
     s
-}
-
-fn plan_error(s: &Solver<f64, 2, 1, H, M>, target: [f64; 2]) -> f64 {
-    s.plan(0)
-        .iter()
-        .map(|u| ((u[0] - target[0]).powi(2) + (u[1] - target[1]).powi(2)).sqrt())
-        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -102,7 +86,7 @@ fn samples_in_collision_weigh_nothing() {
     config.shape = Shape::MppiEss { ess: 0.5 };
     let mut s = Solver::<f64, 2, 1, H, M>::new(config).expect("valid");
     s.reset([-0.5, 0.0]);
-    let status = s.solve(&bowl, NoiseKey::new(1)).expect("finite");
+    let status = s.solve(&bowl.rollout(), NoiseKey::new(1)).expect("finite");
     assert_eq!(status.best_collisions, 0);
     assert!(status.weighted_samples > 0);
     for u in s.plan(0) {

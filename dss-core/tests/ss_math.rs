@@ -2,9 +2,9 @@
 
 mod common;
 
-use common::every_shape;
+use common::{every_shape, plan_error, PerStep};
 use dss_core::{
-    ConfigError, LaneScores, Mpc, NoiseKey, Rollout, Scalar, Shape, SolveError, Solver, SsConfig,
+    ConfigError, LaneScores, Mpc, NoiseKey, Rollout, Shape, SolveError, Solver, SsConfig,
     TrackingCost, Unicycle, LANES,
 };
 
@@ -42,32 +42,6 @@ impl Bowl {
     }
 }
 
-/// A stateless rollout that scores every step of a sample by its control alone: `(cost,
-/// collisions)`.
-struct PerStep<F>(F);
-
-impl<S: Scalar, const NU: usize, F: Fn([S; NU]) -> (S, u32)> Rollout<S, NU, 1> for PerStep<F> {
-    type State = ();
-    fn check_input(&self) -> Result<(), SolveError> {
-        Ok(())
-    }
-    fn initial(&self) {}
-    fn step(
-        &self,
-        _t: usize,
-        _state: &mut (),
-        u: &[[[S; LANES]; NU]; 1],
-        scores: &mut LaneScores<S>,
-    ) {
-        for l in 0..LANES {
-            let (cost, collisions) = (self.0)(core::array::from_fn(|j| u[0][j][l]));
-            scores.cost[l] += cost;
-            scores.collisions[l] += collisions;
-        }
-    }
-    fn terminal(&self, _state: &(), _scores: &mut LaneScores<S>) {}
-}
-
 const H: usize = 5;
 const M: usize = 512;
 
@@ -75,13 +49,6 @@ fn solver(shape: Shape<f64>, iterations: usize) -> Solver<f64, 2, 1, H, M> {
     let mut config = SsConfig::new(M, H, iterations, [0.5, 0.5]);
     config.shape = shape;
     Solver::new(config).expect("valid")
-}
-
-fn plan_error(s: &Solver<f64, 2, 1, H, M>, target: [f64; 2]) -> f64 {
-    s.plan(0)
-        .iter()
-        .map(|u| ((u[0] - target[0]).powi(2) + (u[1] - target[1]).powi(2)).sqrt())
-        .fold(0.0, f64::max)
 }
 
 #[test]

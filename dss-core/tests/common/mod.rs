@@ -2,7 +2,10 @@
 #![allow(dead_code)]
 
 use dss_core::cost::segment_enters_ball;
-use dss_core::{ControlBounds, Scalar, Shape, SsConfig, TrackingCost};
+use dss_core::{
+    ControlBounds, LaneScores, Rollout, Scalar, Shape, SolveError, Solver, SsConfig, TrackingCost,
+    LANES,
+};
 
 /// One shape of each kind: MPPI at temperature `eta`, Tsallis and hard CEM at their defaults,
 /// soft CEM with elite fraction `soft_elite` and steepness 10.
@@ -78,4 +81,41 @@ pub fn pair_collisions<S: Scalar>(before: &[[S; 3]], after: &[[S; 3]], radius: S
         }
     }
     hits
+}
+
+/// A stateless rollout that scores every step of a sample by its control alone: `(cost,
+/// collisions)`.
+pub struct PerStep<F>(pub F);
+
+impl<S: Scalar, const NU: usize, F: Fn([S; NU]) -> (S, u32)> Rollout<S, NU, 1> for PerStep<F> {
+    type State = ();
+    fn check_input(&self) -> Result<(), SolveError> {
+        Ok(())
+    }
+    fn initial(&self) {}
+    fn step(
+        &self,
+        _t: usize,
+        _state: &mut (),
+        u: &[[[S; LANES]; NU]; 1],
+        scores: &mut LaneScores<S>,
+    ) {
+        for l in 0..LANES {
+            let (cost, collisions) = (self.0)(core::array::from_fn(|j| u[0][j][l]));
+            scores.cost[l] += cost;
+            scores.collisions[l] += collisions;
+        }
+    }
+    fn terminal(&self, _state: &(), _scores: &mut LaneScores<S>) {}
+}
+
+/// The largest distance of a single-block plan's controls from `target`.
+pub fn plan_error<const H: usize, const M: usize>(
+    s: &Solver<f64, 2, 1, H, M>,
+    target: [f64; 2],
+) -> f64 {
+    s.plan(0)
+        .iter()
+        .map(|u| ((u[0] - target[0]).powi(2) + (u[1] - target[1]).powi(2)).sqrt())
+        .fold(0.0, f64::max)
 }
