@@ -9,6 +9,7 @@
 use super::approach::Watched;
 use super::config::AgentConfig;
 use super::copies::Received;
+use super::hook::{LocalSolver, Solving};
 use super::lagrangian::Residual;
 use super::neighbours::{Heard, Neighbour, Silent};
 use super::trajectory::{zero_trajectory, Trajectory};
@@ -402,6 +403,30 @@ where
             .local_update(dynamics, cost, &mut self.solver, round)
     }
 
+    /// Phase 1 of a round by another solver: the round's local problem, the same one
+    /// [`Agent::local_update`] searches, solved by `local` (see
+    /// [`LocalSolver`](super::LocalSolver)). It is the round's local update: the copies sent
+    /// after it are its copy blocks, the global and dual updates work on its plans. No noise
+    /// is drawn.
+    pub fn local_update_with<L: LocalSolver<S, NX, NU, H>>(
+        &mut self,
+        round: u16,
+        local: &mut L,
+    ) -> Result<SsStatus<S>, SolveError> {
+        let (dynamics, cost) = (&self.dynamics, &self.cost);
+        self.consensus
+            .local_update_with(dynamics, cost, &mut self.solver, round, local)
+    }
+
+    /// This agent as a [`Participant`] whose local update is [`Agent::local_update_with`]
+    /// `local`: every other phase is the agent's own.
+    pub fn solving_with<'a, L: LocalSolver<S, NX, NU, H>>(
+        &'a mut self,
+        local: &'a mut L,
+    ) -> Solving<'a, Self, L> {
+        Solving { agent: self, local }
+    }
+
     /// The copy this agent holds of neighbour `subject`: the state it was rolled out from and its
     /// controls over the horizon; `None` if `subject` is not a neighbour this tick.
     pub fn copy(&self, subject: u16) -> Option<([S; NX], &[[S; NU]])> {
@@ -527,118 +552,136 @@ where
     }
 }
 
-impl<
-        S,
-        D,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-    > Inbox for Agent<S, D, NX, NU, NO, B, H, M>
-where
-    S: Scalar,
-    D: Dynamics<S, NX, NU>,
-{
-    fn id(&self) -> u16 {
-        Agent::id(self)
-    }
+/// Implements [`Inbox`] and [`Participant`] for `$ty`, a type through which `$agent` (of the
+/// binding `$this`) reaches an [`Agent`], with `$local` (of `$this` and the round `$round`) as
+/// its local update: every other call is the agent's own. The one body of both traits, for an
+/// agent and for an agent with a [`LocalSolver`](super::LocalSolver)
+/// ([`Agent::solving_with`]).
+macro_rules! participant {
+    (
+        impl[$($generics:tt)*] $ty:ty where [$($bounds:tt)*],
+        |$this:ident| $agent:expr,
+        local_update: |$round:ident| $local:expr $(,)?
+    ) => {
+        impl<$($generics)*> Inbox for $ty
+        where
+            $($bounds)*
+        {
+            fn id(&self) -> u16 {
+                let $this = self;
+                $agent.id()
+            }
 
-    fn admit<const SENDERS: usize>(
-        &self,
-        header: &Header,
-        guard: &mut ReplayGuard<SENDERS>,
-    ) -> Result<(), InboxError> {
-        Agent::admit(self, header, guard)
-    }
+            fn admit<const SENDERS: usize>(
+                &self,
+                header: &Header,
+                guard: &mut ReplayGuard<SENDERS>,
+            ) -> Result<(), InboxError> {
+                let $this = self;
+                $agent.admit(header, guard)
+            }
 
-    fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
-        Agent::receive(self, msg)
-    }
+            fn receive<const N: usize>(&mut self, msg: &Message<N>) -> Result<(), InboxError> {
+                let $this = self;
+                $agent.receive(msg)
+            }
 
-    fn receive_guarded<const N: usize, const SENDERS: usize>(
-        &mut self,
-        msg: &Message<N>,
-        guard: &mut ReplayGuard<SENDERS>,
-    ) -> Result<(), InboxError> {
-        Agent::receive_guarded(self, msg, guard)
-    }
+            fn receive_guarded<const N: usize, const SENDERS: usize>(
+                &mut self,
+                msg: &Message<N>,
+                guard: &mut ReplayGuard<SENDERS>,
+            ) -> Result<(), InboxError> {
+                let $this = self;
+                $agent.receive_guarded(msg, guard)
+            }
+        }
+
+        impl<$($generics)*> Participant<S> for $ty
+        where
+            $($bounds)*
+        {
+            type State = [S; NX];
+            type Control = [S; NU];
+
+            fn begin_tick(&mut self, tick: u32, state: &[S; NX]) -> Result<(), SolveError> {
+                let $this = self;
+                $agent.begin_tick(tick, state).map(|_| ())
+            }
+
+            fn rounds(&self) -> usize {
+                let $this = self;
+                $agent.config().rounds
+            }
+
+            fn tick(&self) -> u32 {
+                let $this = self;
+                $agent.tick()
+            }
+
+            fn state_message<const N: usize>(
+                &mut self,
+                encoding: Encoding,
+            ) -> Result<Message<N>, OutboxError> {
+                let $this = self;
+                $agent.state_message(encoding)
+            }
+
+            fn select_neighbours(&mut self) -> usize {
+                let $this = self;
+                $agent.select_neighbours();
+                $agent.neighbours().count()
+            }
+
+            fn neighbour(&self, k: usize) -> Option<u16> {
+                let $this = self;
+                $agent.neighbours().nth(k)
+            }
+
+            fn local_update(&mut self, $round: u16) -> Result<SsStatus<S>, SolveError> {
+                let $this = self;
+                $local
+            }
+
+            fn copy_message<const N: usize>(
+                &mut self,
+                subject: u16,
+                encoding: Encoding,
+            ) -> Result<Option<Message<N>>, OutboxError> {
+                let $this = self;
+                $agent.copy_message(subject, encoding)
+            }
+
+            fn global_update(&mut self) -> u32 {
+                let $this = self;
+                $agent.global_update().1
+            }
+
+            fn global_message<const N: usize>(
+                &mut self,
+                encoding: Encoding,
+            ) -> Result<Message<N>, OutboxError> {
+                let $this = self;
+                $agent.global_message(encoding)
+            }
+
+            fn dual_update(&mut self) -> Residual<S> {
+                let $this = self;
+                $agent.dual_update()
+            }
+
+            fn control(&self) -> [S; NU] {
+                let $this = self;
+                $agent.control()
+            }
+        }
+    };
 }
+pub(super) use participant;
 
-impl<
-        S,
-        D,
-        const NX: usize,
-        const NU: usize,
-        const NO: usize,
-        const B: usize,
-        const H: usize,
-        const M: usize,
-    > Participant<S> for Agent<S, D, NX, NU, NO, B, H, M>
-where
-    S: Scalar,
-    D: Dynamics<S, NX, NU>,
-{
-    type State = [S; NX];
-    type Control = [S; NU];
-
-    fn begin_tick(&mut self, tick: u32, state: &[S; NX]) -> Result<(), SolveError> {
-        Agent::begin_tick(self, tick, state).map(|_| ())
-    }
-
-    fn rounds(&self) -> usize {
-        self.config().rounds
-    }
-
-    fn tick(&self) -> u32 {
-        Agent::tick(self)
-    }
-
-    fn state_message<const N: usize>(
-        &mut self,
-        encoding: Encoding,
-    ) -> Result<Message<N>, OutboxError> {
-        Agent::state_message(self, encoding)
-    }
-
-    fn select_neighbours(&mut self) -> usize {
-        Agent::select_neighbours(self);
-        self.neighbours().count()
-    }
-
-    fn neighbour(&self, k: usize) -> Option<u16> {
-        self.neighbours().nth(k)
-    }
-
-    fn local_update(&mut self, round: u16) -> Result<SsStatus<S>, SolveError> {
-        Agent::local_update(self, round)
-    }
-
-    fn copy_message<const N: usize>(
-        &mut self,
-        subject: u16,
-        encoding: Encoding,
-    ) -> Result<Option<Message<N>>, OutboxError> {
-        Agent::copy_message(self, subject, encoding)
-    }
-
-    fn global_update(&mut self) -> u32 {
-        Agent::global_update(self).1
-    }
-
-    fn global_message<const N: usize>(
-        &mut self,
-        encoding: Encoding,
-    ) -> Result<Message<N>, OutboxError> {
-        Agent::global_message(self, encoding)
-    }
-
-    fn dual_update(&mut self) -> Residual<S> {
-        Agent::dual_update(self)
-    }
-
-    fn control(&self) -> [S; NU] {
-        Agent::control(self)
-    }
+participant! {
+    impl[S, D, const NX: usize, const NU: usize, const NO: usize, const B: usize, const H: usize,
+        const M: usize] Agent<S, D, NX, NU, NO, B, H, M>
+    where [S: Scalar, D: Dynamics<S, NX, NU>],
+    |agent| agent,
+    local_update: |round| agent.local_update(round),
 }

@@ -5,6 +5,7 @@ use super::agent::Consensus;
 #[cfg(feature = "interaction")]
 use super::approach::announced;
 use super::config::AgentConfig;
+use super::hook::Block;
 use super::trajectory::Trajectory;
 use crate::cost::{collision_reach, TrackingCost};
 use crate::dynamics::Dynamics;
@@ -45,6 +46,20 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
             round: round as u32,
             iteration: 0,
         };
+        self.with_problem(dynamics, cost, |problem| solver.solve(problem, key))
+    }
+
+    /// Builds the local problem of this round for the robot `dynamics` and `cost` and hands
+    /// it to `f`: the one place where the blocks, their globals and duals and the positions to
+    /// avoid are gathered, for the stochastic search and for a [`LocalSolver`](super::LocalSolver)
+    /// alike.
+    #[inline(always)]
+    pub(super) fn with_problem<D: Dynamics<S, NX, NU>, const NO: usize, R>(
+        &self,
+        dynamics: &D,
+        cost: &TrackingCost<S, NX, NU, NO>,
+        f: impl FnOnce(&LocalProblem<'_, S, D, NX, NU, NO, B, H>) -> R,
+    ) -> R {
         let mut x0 = [[S::ZERO; NX]; B];
         let mut targets: [Option<&Trajectory<S, NX, NU, H>>; B] = [None; B];
         let mut duals = [&self.dual; B];
@@ -79,7 +94,7 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
             .collect();
         #[cfg(not(feature = "interaction"))]
         let passing: [Passing<S, NX, NU, H>; 0] = [];
-        let problem = Augmented {
+        let problem = LocalProblem {
             dynamics,
             cost,
             config: &self.config,
@@ -90,7 +105,7 @@ impl<S: Scalar, const NX: usize, const NU: usize, const B: usize, const H: usize
             silent: &silent[..self.silent.len()],
             passing: &passing,
         };
-        solver.solve(&problem, key)
+        f(&problem)
     }
 
     /// [`Agent::dual_update`](super::Agent::dual_update); the copies are rolled out with `dynamics`
@@ -165,8 +180,10 @@ fn dual_step<S: Scalar, const NX: usize, const NU: usize, const H: usize>(
     (sx, su)
 }
 
-/// The local problem of one ADMM round: own block and copies, rolled out side by side.
-struct Augmented<
+/// The local problem of one ADMM round: own block and copies, rolled out side by side. The
+/// stochastic search rolls it out itself (its [`Rollout`]); a
+/// [`LocalSolver`](super::LocalSolver) reads it through its methods (the module `hook`).
+pub struct LocalProblem<
     'a,
     S,
     D,
@@ -176,27 +193,27 @@ struct Augmented<
     const B: usize,
     const H: usize,
 > {
-    dynamics: &'a D,
-    cost: &'a TrackingCost<S, NX, NU, NO>,
-    config: &'a AgentConfig<S, NU>,
-    blocks: usize,
-    x0: [[S; NX]; B],
+    pub(super) dynamics: &'a D,
+    pub(super) cost: &'a TrackingCost<S, NX, NU, NO>,
+    pub(super) config: &'a AgentConfig<S, NU>,
+    pub(super) blocks: usize,
+    pub(super) x0: [[S; NX]; B],
     /// Global of each block, if one is known.
-    targets: [Option<&'a Trajectory<S, NX, NU, H>>; B],
-    duals: [&'a Trajectory<S, NX, NU, H>; B],
+    pub(super) targets: [Option<&'a Trajectory<S, NX, NU, H>>; B],
+    pub(super) duals: [&'a Trajectory<S, NX, NU, H>; B],
     /// Silent former neighbours: static agents at these positions.
-    silent: &'a [[S; 3]],
+    pub(super) silent: &'a [[S; 3]],
     /// Approaching agents beyond the neighbourhood.
-    passing: &'a [Passing<'a, S, NX, NU, H>],
+    pub(super) passing: &'a [Passing<'a, S, NX, NU, H>],
 }
 
 /// An approaching agent beyond the neighbourhood: its state at the start of the tick and its
 /// announced plan (`None`: not heard, it counts as standing where it is).
-type Passing<'a, S, const NX: usize, const NU: usize, const H: usize> =
+pub(super) type Passing<'a, S, const NX: usize, const NU: usize, const H: usize> =
     ([S; NX], Option<&'a Trajectory<S, NX, NU, H>>);
 
 impl<S, D, const NX: usize, const NU: usize, const NO: usize, const B: usize, const H: usize>
-    Rollout<S, NU, B> for Augmented<'_, S, D, NX, NU, NO, B, H>
+    Rollout<S, NU, B> for LocalProblem<'_, S, D, NX, NU, NO, B, H>
 where
     S: Scalar,
     D: Dynamics<S, NX, NU>,
@@ -306,11 +323,69 @@ where
 }
 
 impl<S, D, const NX: usize, const NU: usize, const NO: usize, const B: usize, const H: usize>
-    Augmented<'_, S, D, NX, NU, NO, B, H>
+    LocalProblem<'_, S, D, NX, NU, NO, B, H>
 where
     S: Scalar,
     D: Dynamics<S, NX, NU>,
 {
+    /// The robot model.
+    pub fn dynamics(&self) -> &D {
+        self.dynamics
+    }
+
+    /// The robot's tracking cost: weights, goal, radius and obstacles (block 0's cost; the
+    /// copies carry only their consensus terms).
+    pub fn cost(&self) -> &TrackingCost<S, NX, NU, NO> {
+        self.cost
+    }
+
+    /// The agent's configuration: the planning step `dt`, `rho`, `mu`, the safety margin, and
+    /// in `ss` the horizon and the control bounds.
+    pub fn config(&self) -> &AgentConfig<S, NU> {
+        self.config
+    }
+
+    /// The steps of every plan.
+    pub fn horizon(&self) -> usize {
+        self.config.ss.horizon.min(H)
+    }
+
+    /// The blocks: 1 + the neighbours of this tick.
+    pub fn blocks(&self) -> usize {
+        self.blocks
+    }
+
+    /// Block `b` (`None` past [`LocalProblem::blocks`]).
+    pub fn block(&self, b: usize) -> Option<Block<'_, S, NX, NU, H>> {
+        (b < self.blocks).then(|| Block {
+            x0: self.x0[b],
+            global: self.targets[b],
+            dual: self.duals[b],
+        })
+    }
+
+    /// Former neighbours gone silent: the own plan keeps clear of them standing at these
+    /// positions.
+    pub fn silent(&self) -> &[[S; 3]] {
+        self.silent
+    }
+
+    /// The global of copy block `b` that the own plan keeps clear of as well as of the copy
+    /// (`AgentConfig::avoid_globals`, with dss-core's `interaction` feature); `None` otherwise.
+    pub fn announced(&self, b: usize) -> Option<&Trajectory<S, NX, NU, H>> {
+        let avoid = cfg!(feature = "interaction") && self.config.avoid_globals;
+        (avoid && b >= 1 && b < self.blocks)
+            .then_some(self.targets[b])
+            .flatten()
+    }
+
+    /// Approaching agents beyond the neighbourhood that the own plan keeps clear of: the state
+    /// each was heard at this tick and its announced global (`None`: it stands there). Empty
+    /// without dss-core's `interaction` feature or approach selection.
+    pub fn passing(&self) -> &[([S; NX], Option<&Trajectory<S, NX, NU, H>>)] {
+        self.passing
+    }
+
     /// Collisions of the own motion `before -> after` over step `t` with an agent that
     /// announced the global `g` from state `x0` (a neighbour's under
     /// [`AgentConfig::avoid_globals`], an approaching agent's beyond the neighbourhood), or that

@@ -10,7 +10,8 @@
 //!
 //! where `y_j, z_j` is agent `j`'s *global* (consensus) trajectory and `lam, xi` are the duals
 //! agent `i` keeps for each block. One ADMM round, all agents in parallel:
-//! 1. [`Agent::local_update`]: SS on `L_i`; then [`Agent::copy`] gives, for each neighbour `j`,
+//! 1. [`Agent::local_update`]: SS on `L_i` (or [`Agent::local_update_with`]: another solver on
+//!    it, the module `hook`); then [`Agent::copy`] gives, for each neighbour `j`,
 //!    the copy to send to `j`.
 //! 2. [`Agent::hear_copy`] collects the copies others hold of `i`; [`Agent::global_update`] sets
 //!    `y_i, z_i` to the mean of `i`'s own trajectory and those copies, to be broadcast.
@@ -43,6 +44,7 @@ mod agent;
 mod approach;
 mod config;
 mod copies;
+mod hook;
 mod lagrangian;
 mod neighbours;
 mod trajectory;
@@ -51,5 +53,7 @@ pub use agent::Agent;
 pub(crate) use agent::Consensus;
 pub use approach::Selection;
 pub use config::AgentConfig;
+pub use hook::{Block, LocalSolver, Solving};
+pub use lagrangian::LocalProblem;
 pub use lagrangian::Residual;
 pub use trajectory::Trajectory;
