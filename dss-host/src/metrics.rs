@@ -67,6 +67,11 @@ pub struct AgentOutcome {
     pub dropped_copies: Option<u32>,
     /// How the others heard it (distributed thread swarm only).
     pub heard: Option<HeardBy>,
+    /// Its IPOPT local updates, summed over the run (distributed IPOPT, feature `ipopt`); its
+    /// `ticks_not_solved` counts its own ticks with a solve that did not converge.
+    #[cfg(feature = "ipopt")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ipopt: Option<crate::ipopt::IpoptCounters>,
 }
 
 /// How the other agents heard one agent over a run (distributed thread swarm).
@@ -628,6 +633,8 @@ impl Metrics {
                 ss: None,
                 dropped_copies: None,
                 heard: None,
+                #[cfg(feature = "ipopt")]
+                ipopt: None,
             });
         }
         per_agent

@@ -81,23 +81,15 @@ pub type Progress<'a> = &'a (dyn Fn(u32, u32) + Sync);
 /// Whether `scn` can run in `mode`, and why not: the centralised mode has no agent faults (they
 /// crash per-agent cores) and a bounded agent count ([`crate::table::unsupported`]).
 pub fn runnable(scn: &Scenario, mode: Mode) -> Result<(), String> {
-    if scn.solver == Solver::Ipopt {
-        if mode == Mode::Distributed {
-            return Err(format!(
-                "{}: the IPOPT baseline runs in the centralized mode only (--mode centralized): the distributed one needs dss-core's ADMM local update to take another solver (docs/ipopt.md)",
-                scn.name
-            ));
-        }
-        if scn.interaction != Default::default()
-            || scn.approach_radius.is_some()
-            || scn.avoid_globals
-            || scn.escape_contacts
-        {
-            return Err(format!(
-                "{}: the IPOPT baseline plans the paper's problem: run it with --paper, or without [interaction], approach_radius, avoid_globals and escape_contacts",
-                scn.name
-            ));
-        }
+    let method_keys = scn.interaction != Default::default()
+        || scn.approach_radius.is_some()
+        || scn.avoid_globals
+        || scn.escape_contacts;
+    if scn.solver == Solver::Ipopt && method_keys {
+        return Err(format!(
+            "{}: the IPOPT baseline plans the paper's problem: run it with --paper, or without [interaction], approach_radius, avoid_globals and escape_contacts",
+            scn.name
+        ));
     }
     if mode == Mode::Centralized && !scn.faults.is_empty() {
         return Err(format!(
@@ -145,6 +137,10 @@ pub fn run_ranked(
         options.mode,
         Mode::Distributed,
         "only the distributed mode has per-agent cores to split over ranks"
+    );
+    assert!(
+        scenario.solver != Solver::Ipopt,
+        "the IPOPT baseline runs in one process (its solves share MUMPS's global state)"
     );
     run_job(Job {
         scenario,
@@ -295,9 +291,21 @@ where
     let mut ipopt = None;
     let (radio_counters, inbox, stations, ss) = match options.mode {
         Mode::Distributed => {
-            let (radio, inbox, stations) = run_distributed(&world, &mut states, &mut metrics);
+            #[cfg(feature = "ipopt")]
+            let mut counters = crate::ipopt::IpoptCounters::default();
+            let (radio, inbox, stations) = run_distributed(
+                &world,
+                &mut states,
+                &mut metrics,
+                #[cfg(feature = "ipopt")]
+                &mut counters,
+            );
             let mut ss = SsCounters::default();
             stations.iter().for_each(|s| ss.merge(&s.ss));
+            #[cfg(feature = "ipopt")]
+            if scenario.solver == Solver::Ipopt {
+                ipopt = Some(counters);
+            }
             (radio, Some(inbox), stations, Some(ss))
         }
         #[cfg(feature = "ipopt")]
@@ -325,16 +333,23 @@ where
     );
     result.inbox = inbox;
     result.ss = ss;
-    #[cfg(feature = "ipopt")]
-    if ipopt.is_some() {
-        result.optimizer = scenario.optimizer_name().to_string();
-        result.settings.optimizer = result.optimizer.clone();
-        result.ipopt = ipopt;
-    }
     for (a, s) in result.per_agent.iter_mut().zip(stations) {
         a.ss = Some(s.ss);
         a.dropped_copies = Some(s.dropped_copies);
         a.heard = Some(s.heard);
+        #[cfg(feature = "ipopt")]
+        if let Some(c) = s.ipopt {
+            // The local updates were IPOPT's: no stochastic search to count.
+            a.ss = None;
+            a.ipopt = Some(c);
+        }
+    }
+    #[cfg(feature = "ipopt")]
+    if ipopt.is_some() {
+        result.optimizer = scenario.optimizer_name().to_string();
+        result.settings.optimizer = result.optimizer.clone();
+        result.ss = None;
+        result.ipopt = ipopt;
     }
     result
 }
@@ -457,6 +472,10 @@ struct Station<D, const NX: usize, const NU: usize> {
     accepted_from: HashMap<u16, Accepted>,
     /// The ticks it rejoined at after a reboot.
     rejoined_at: Vec<u32>,
+    /// Its IPOPT local solver, when the scenario's solver is IPOPT (distributed IPOPT: its
+    /// core's local updates are IPOPT's, every other phase the core's own).
+    #[cfg(feature = "ipopt")]
+    ipopt: Option<crate::ipopt::LocalIpopt<D, NX, NU>>,
 }
 
 /// The messages of one sender that one receiver accepted, and those its full guard refused.
@@ -472,9 +491,14 @@ struct StationSummary {
     ss: SsCounters,
     dropped_copies: u32,
     heard: HeardBy,
+    /// Its IPOPT solves (distributed IPOPT).
+    #[cfg(feature = "ipopt")]
+    ipopt: Option<crate::ipopt::IpoptCounters>,
 }
 
-impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, NU> {
+impl<D: Dynamics<f32, NX, NU> + Planned<NX, NU>, const NX: usize, const NU: usize>
+    Station<D, NX, NU>
+{
     /// Agent `i` with a fresh core and radio end.
     fn new(world: &World<D>, i: usize) -> Self
     where
@@ -496,12 +520,26 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
             quorum,
             accepted_from: HashMap::new(),
             rejoined_at: Vec::new(),
+            #[cfg(feature = "ipopt")]
+            ipopt: (world.scenario.solver == Solver::Ipopt).then(|| {
+                let scenario = world.scenario;
+                crate::ipopt::LocalIpopt::new(
+                    world.dynamics.clone(),
+                    crate::ipopt::settings(scenario),
+                    crate::ipopt::limits(scenario),
+                    arr64(&scenario.agents[i].goal),
+                )
+            }),
         }
     }
 
     /// Starts the tick's records: its solver status, and `rounds` rounds of residuals, none
     /// run yet.
     fn begin_tick(&mut self, rounds: usize) {
+        #[cfg(feature = "ipopt")]
+        if let Some(local) = &mut self.ipopt {
+            local.begin_tick();
+        }
         self.tick_ss = TickSs::default();
         self.residuals.clear();
         self.residuals.resize(rounds, RoundResidual::default());
@@ -612,15 +650,33 @@ impl<D: Dynamics<f32, NX, NU>, const NX: usize, const NU: usize> Station<D, NX, 
                 rejoined_at: self.rejoined_at.clone(),
                 ..HeardBy::default()
             },
+            #[cfg(feature = "ipopt")]
+            ipopt: self.ipopt.as_ref().map(|l| l.counters().clone()),
         }
     }
 
     /// Runs this agent's tick up to its next exchange (or its end), hearing `delivered` first.
     fn advance(&mut self, delivered: &Delivered, air: Air) -> Phase {
+        // Out of the station while its parts are lent to the driver, back in after.
+        #[cfg(feature = "ipopt")]
+        let mut ipopt = self.ipopt.take();
         let (agent, driver, mut link) = self.parts(delivered, air);
-        let phase = match driver.advance(agent, &mut link) {
+        let id = agent.id();
+        let stepped = match () {
+            #[cfg(feature = "ipopt")]
+            () if ipopt.is_some() => {
+                let local = ipopt.as_mut().expect("checked");
+                driver.advance(&mut agent.solving_with(local), &mut link)
+            }
+            () => driver.advance(agent, &mut link),
+        };
+        #[cfg(feature = "ipopt")]
+        {
+            self.ipopt = ipopt;
+        }
+        let phase = match stepped {
             Ok(phase) => phase,
-            Err(e) => panic!("agent {}: {e}", agent.id()),
+            Err(e) => panic!("agent {id}: {e}"),
         };
         if let Phase::GlobalOut { round } = phase {
             self.record_dual_residual(round);
@@ -636,9 +692,10 @@ fn run_distributed<D, const NX: usize, const NU: usize>(
     world: &World<D>,
     states: &mut [[f32; NX]],
     metrics: &mut Metrics,
+    #[cfg(feature = "ipopt")] ipopt: &mut crate::ipopt::IpoptCounters,
 ) -> (RadioCounters, InboxCounters, Vec<StationSummary>)
 where
-    D: Dynamics<f32, NX, NU> + Clone + Send + Sync,
+    D: Dynamics<f32, NX, NU> + Planned<NX, NU> + Clone + Send + Sync,
 {
     let (dynamics, scenario) = (world.dynamics, world.scenario);
     let encoding = if scenario.quantised {
@@ -731,13 +788,32 @@ where
             }
             radio.end_phase();
         }
+        // The tick's IPOPT solves, every agent's: a tick with one not converged is a tick not
+        // solved.
+        #[cfg(feature = "ipopt")]
+        {
+            let mut solves = Vec::new();
+            for (s, _) in stations
+                .iter_mut()
+                .zip(&running[mine.clone()])
+                .filter(|(_, &r)| r)
+            {
+                if let Some(local) = &mut s.ipopt {
+                    solves.extend_from_slice(local.end_tick());
+                }
+            }
+            if !solves.is_empty() {
+                ipopt.add_tick(&solves);
+            }
+        }
+        let by_ss = world.scenario.solver == Solver::Ss;
         let plan_tick = world.plan_ticks.contains(&tick);
         let local = stations
             .iter()
             .zip(&running[mine.clone()])
             .map(|(s, &run)| AgentRecord {
                 control: run.then(|| s.agent.control()),
-                solve: run.then_some(s.tick_ss),
+                solve: (run && by_ss).then_some(s.tick_ss),
                 residuals: s.residuals.clone(),
                 plan: (run && plan_tick).then(|| s.agent.plan().to_vec()),
             })
@@ -937,6 +1013,8 @@ impl StationEnd {
                     rejoined_at,
                     ..HeardBy::default()
                 },
+                #[cfg(feature = "ipopt")]
+                ipopt: None,
             },
             counters,
             accepted_from,
@@ -1013,7 +1091,7 @@ const HEARING_BATCH: usize = 64;
 /// that ended: the radio's receivers are read a
 /// batch at a time, and each batch's running agents advance in parallel on what they heard, so
 /// the messages of one batch only are held at once.
-fn hear<D: Dynamics<f32, NX, NU> + Send, const NX: usize, const NU: usize>(
+fn hear<D: Dynamics<f32, NX, NU> + Planned<NX, NU> + Send, const NX: usize, const NU: usize>(
     radio: &mut dyn Transport,
     stations: &mut [Station<D, NX, NU>],
     lo: usize,

@@ -1,7 +1,8 @@
 //! The IPOPT baseline in the swarm (feature `ipopt`): the centralised mode on the quick swap,
-//! and what it refuses.
+//! the distributed mode on two agents of it, and what it refuses.
 #![cfg(feature = "ipopt")]
 
+use dss_host::metrics::RunResult;
 use dss_host::scenario::{Mode, Scenario, Solver};
 use dss_host::swarm::{run, runnable, RunOptions};
 
@@ -13,6 +14,24 @@ fn quick_ipopt() -> Scenario {
     s
 }
 
+/// Asserts that `r` is an IPOPT run that completed without a collision, and that of its
+/// `solves` solves (all counted by their outcome) at least 90 % converged.
+fn assert_solved_mostly(r: &RunResult, solves: u64) {
+    assert_eq!(r.completion_percent, 100.0, "{:?}", r.per_agent);
+    assert_eq!((r.inter_agent_collisions, r.obstacle_collisions), (0, 0));
+    assert_eq!(r.optimizer, "ipopt");
+    assert!(r.ss.is_none());
+    let c = r.ipopt.as_ref().expect("IPOPT counters");
+    assert_eq!(c.solves, solves);
+    assert_eq!(
+        c.solved + c.time_limit + c.failed.values().sum::<u64>(),
+        c.solves
+    );
+    assert!(c.solved >= c.solves * 9 / 10, "{c:?}");
+    let json = serde_json::to_value(r).unwrap();
+    assert_eq!(json["ipopt"]["solves"], solves);
+}
+
 #[test]
 fn centralized_ipopt_swaps_four_agents_around_the_disc() {
     let scn = quick_ipopt();
@@ -22,19 +41,7 @@ fn centralized_ipopt_swaps_four_agents_around_the_disc() {
         &RunOptions::of(&scn, Mode::Centralized, 1),
         &|_, _| {},
     );
-    assert_eq!(r.completion_percent, 100.0, "{:?}", r.per_agent);
-    assert_eq!((r.inter_agent_collisions, r.obstacle_collisions), (0, 0));
-    assert_eq!(r.optimizer, "ipopt");
-    assert!(r.ss.is_none());
-    let c = r.ipopt.as_ref().expect("IPOPT counters");
-    assert_eq!(c.solves, scn.ticks as u64);
-    assert_eq!(
-        c.solved + c.time_limit + c.failed.values().sum::<u64>(),
-        c.solves
-    );
-    assert!(c.solved >= c.solves * 9 / 10, "{c:?}");
-    let json = serde_json::to_value(&r).unwrap();
-    assert_eq!(json["ipopt"]["solves"], scn.ticks as u64);
+    assert_solved_mostly(&r, scn.ticks as u64);
 }
 
 #[test]
@@ -58,14 +65,82 @@ fn a_time_limit_too_short_for_any_solve_holds_the_agents_and_is_reported() {
 }
 
 #[test]
-fn the_distributed_mode_and_the_method_keys_are_refused() {
+fn the_method_keys_are_refused() {
     let scn = quick_ipopt();
-    let e = runnable(&scn, Mode::Distributed).unwrap_err();
-    assert!(e.contains("centralized mode only"), "{e}");
+    runnable(&scn, Mode::Distributed).expect("distributed IPOPT runs");
     let mut method = Scenario::quick_default();
     method.solver = Solver::Ipopt;
-    let e = runnable(&method, Mode::Centralized).unwrap_err();
-    assert!(e.contains("--paper"), "{e}");
+    for mode in [Mode::Centralized, Mode::Distributed] {
+        let e = runnable(&method, mode).unwrap_err();
+        assert!(e.contains("--paper"), "{e}");
+    }
+}
+
+/// The upper lane of the quick swap: two unicycles 3.2 m apart swapping ends head-on, as
+/// published (10 ADMM rounds a tick), solved by IPOPT, for 150 ticks (they arrive at tick 120).
+/// With 3 rounds a tick the consensus does not reach the copies (each agent plans the other to
+/// give way, both dodge to the same side) and they collide.
+fn swap_two() -> Scenario {
+    let mut s = quick_ipopt();
+    s.agents.truncate(2);
+    s.ticks = 150;
+    s
+}
+
+/// results.json without what depends on the clock (the run's and the solves' wall times).
+fn json_without_timing(r: &RunResult) -> serde_json::Value {
+    let mut v = serde_json::to_value(r).unwrap();
+    let clocked = |c: &mut serde_json::Value| {
+        let c = c.as_object_mut().expect("IPOPT counters");
+        c.remove("max_solve_s");
+        c.remove("total_solve_s");
+    };
+    clocked(&mut v["ipopt"]);
+    for a in v["per_agent"].as_array_mut().unwrap() {
+        clocked(&mut a["ipopt"]);
+    }
+    let o = v.as_object_mut().unwrap();
+    o.remove("wall_time_s");
+    o.remove("threads");
+    v
+}
+
+#[test]
+fn distributed_ipopt_swaps_two_agents_head_on() {
+    let scn = swap_two();
+    let r = run(
+        &scn,
+        &RunOptions::of(&scn, Mode::Distributed, 1),
+        &|_, _| {},
+    );
+    // One solve per agent, tick and round, counted per agent and for the run.
+    assert_solved_mostly(&r, 2 * 10 * scn.ticks as u64);
+    for a in &r.per_agent {
+        assert!(a.ss.is_none());
+        let own = a.ipopt.as_ref().expect("per-agent IPOPT counters");
+        assert_eq!(own.solves, 10 * scn.ticks as u64);
+    }
+    let json = serde_json::to_value(&r).unwrap();
+    assert_eq!(
+        json["per_agent"][1]["ipopt"]["solves"],
+        10 * scn.ticks as u64
+    );
+}
+
+#[test]
+fn distributed_ipopt_gives_the_same_results_on_one_or_two_threads() {
+    let mut scn = swap_two();
+    scn.ticks = 40;
+    let threads = |threads| RunOptions {
+        threads,
+        ..RunOptions::of(&scn, Mode::Distributed, 1)
+    };
+    let one = run(&scn, &threads(1), &|_, _| {});
+    let two = run(&scn, &threads(2), &|_, _| {});
+    assert_eq!(one.threads, 1);
+    assert_eq!(two.threads, 2);
+    assert_eq!(json_without_timing(&one), json_without_timing(&two));
+    assert!(one.ipopt.as_ref().unwrap().solves > 0);
 }
 
 #[test]

@@ -14,13 +14,20 @@
 //! `Solved_To_Acceptable_Level`) by the tick's wall-time limit, or that fails, leaves the plan
 //! as it was (the previous plan, shifted): the agent holds it, and the tick is counted by
 //! IPOPT's status ([`IpoptCounters`]).
+//!
+//! The centralised mode plans every agent in one program ([`Planner`]); the distributed mode
+//! solves each agent's ADMM local update by IPOPT ([`LocalIpopt`], through dss-core's
+//! `LocalSolver` hook), the same program in its local form ([`Goals::Local`]).
 
 pub mod dual;
+pub mod local;
 pub mod model;
 pub mod nlp;
 
+pub use local::LocalIpopt;
+
 pub use model::Model;
-pub use nlp::{Disc, Predicted, Settings, Weights};
+pub use nlp::{Disc, Goals, Local, Predicted, Settings, Tie, Weights};
 
 use crate::scenario::Scenario;
 use crate::swarm::arr64;
@@ -186,6 +193,54 @@ pub fn limits(scenario: &Scenario) -> Limits {
     }
 }
 
+/// Solves the program `build` makes for a deadline `time_limit` seconds (`None`: none) after
+/// the solve starts, one solve at a time in the process ([`SOLVING`]), with the baseline's
+/// options and `limits`; returns how it went and, if it converged, its solution.
+pub(crate) fn run<'a, M: Model<NX, NU> + 'a, const NX: usize, const NU: usize>(
+    limits: &Limits,
+    time_limit: Option<f64>,
+    build: impl FnOnce(Option<Instant>) -> Program<'a, M, NX, NU>,
+) -> (Solve, Option<Vec<f64>>) {
+    // A solve that panicked left nothing behind that the next one reads.
+    let _one_at_a_time = SOLVING.lock().unwrap_or_else(|e| e.into_inner());
+    let started = Instant::now();
+    let deadline = time_limit.map(|s| started + Duration::from_secs_f64(s));
+    let (outcome, iterations, solution) = {
+        let mut solver = Ipopt::new(build(deadline))
+            .expect("a program with variables and a consistent Jacobian");
+        let options: [(&str, ipopt::IpoptOption); 5] = [
+            ("hessian_approximation", "limited-memory".into()),
+            ("print_level", 0.into()),
+            ("sb", "yes".into()),
+            ("max_iter", (limits.max_iterations as i32).into()),
+            ("tol", limits.tolerance.into()),
+        ];
+        for (name, value) in options {
+            solver
+                .set_option(name, value)
+                .unwrap_or_else(|| panic!("IPOPT refused the option {name}"));
+        }
+        solver.set_intermediate_callback(Some(nlp::check_deadline));
+        let result = solver.solve();
+        let iterations = result.solver_data.problem.iterations();
+        let timed_out = result.solver_data.problem.timed_out;
+        let outcome = match result.status {
+            SolveStatus::SolveSucceeded | SolveStatus::SolvedToAcceptableLevel => Outcome::Solved,
+            SolveStatus::UserRequestedStop if timed_out => Outcome::TimeLimit,
+            status => Outcome::Failed(status),
+        };
+        let solution = (outcome == Outcome::Solved)
+            .then(|| result.solver_data.solution.primal_variables.to_vec());
+        (outcome, iterations, solution)
+    };
+    let solve = Solve {
+        outcome,
+        iterations,
+        wall_s: started.elapsed().as_secs_f64(),
+    };
+    (solve, solution)
+}
+
 /// A receding-horizon IPOPT planner for one or more agents planned jointly: it keeps every
 /// agent's plan between ticks.
 #[derive(Clone, Debug)]
@@ -226,60 +281,22 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> Planner<M, NX, NU> {
     /// becomes IPOPT's solution if it converged in time, else stays as it was.
     pub fn tick(&mut self, x0: &[[f64; NX]], predicted: &[Predicted]) -> Solve {
         assert_eq!(x0.len(), self.goals.len(), "one state per agent");
-        // A solve that panicked left nothing behind that the next one reads.
-        let _one_at_a_time = SOLVING.lock().unwrap_or_else(|e| e.into_inner());
-        let started = Instant::now();
-        let deadline = self
-            .limits
-            .time_limit
-            .map(|s| started + Duration::from_secs_f64(s));
-        let (outcome, iterations, solution) = {
-            let program = Program::new(
+        let goals = Goals::Joint(&self.goals);
+        let (solve, solution) = run(&self.limits, self.limits.time_limit, |deadline| {
+            Program::new(
                 &self.model,
                 &self.settings,
                 x0,
-                &self.goals,
+                goals,
                 predicted,
                 &self.plan,
                 deadline,
-            );
-            let mut solver =
-                Ipopt::new(program).expect("a program with variables and a consistent Jacobian");
-            let options: [(&str, ipopt::IpoptOption); 5] = [
-                ("hessian_approximation", "limited-memory".into()),
-                ("print_level", 0.into()),
-                ("sb", "yes".into()),
-                ("max_iter", (self.limits.max_iterations as i32).into()),
-                ("tol", self.limits.tolerance.into()),
-            ];
-            for (name, value) in options {
-                solver
-                    .set_option(name, value)
-                    .unwrap_or_else(|| panic!("IPOPT refused the option {name}"));
-            }
-            solver.set_intermediate_callback(Some(nlp::check_deadline));
-            let result = solver.solve();
-            let iterations = result.solver_data.problem.iterations();
-            let timed_out = result.solver_data.problem.timed_out;
-            let outcome = match result.status {
-                SolveStatus::SolveSucceeded | SolveStatus::SolvedToAcceptableLevel => {
-                    Outcome::Solved
-                }
-                SolveStatus::UserRequestedStop if timed_out => Outcome::TimeLimit,
-                status => Outcome::Failed(status),
-            };
-            let solution = (outcome == Outcome::Solved)
-                .then(|| result.solver_data.solution.primal_variables.to_vec());
-            (outcome, iterations, solution)
-        };
+            )
+        });
         if let Some(solution) = solution {
             self.plan = solution;
         }
-        Solve {
-            outcome,
-            iterations,
-            wall_s: started.elapsed().as_secs_f64(),
-        }
+        solve
     }
 
     /// Agent `a`'s control now: the first of its plan.

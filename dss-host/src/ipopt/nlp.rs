@@ -45,6 +45,47 @@ pub struct Weights<const NX: usize, const NU: usize> {
     pub u_ref: [f64; NU],
 }
 
+/// Whom a program plans and what it pulls them to.
+#[derive(Clone, Copy, Debug)]
+pub enum Goals<'a, const NX: usize, const NU: usize> {
+    /// The centralised program: every planned agent to its goal, each kept clear of the discs,
+    /// of every other planned agent and of the predicted robots.
+    Joint(&'a [[f64; NX]]),
+    /// The ADMM local problem of one agent (dss-core's `LocalProblem`): planned agent 0 is its
+    /// own plan, to the goal and clear of the discs, of every copy and of the predicted robots;
+    /// planned agents 1.. are its copies of the neighbours' plans, with no cost of their own;
+    /// each with its consensus term.
+    Local(&'a Local<NX, NU>),
+}
+
+/// The consensus side of an ADMM local problem ([`Goals::Local`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Local<const NX: usize, const NU: usize> {
+    /// The own goal.
+    pub goal: [f64; NX],
+    /// The state penalty `rho`.
+    pub rho: f64,
+    /// The control penalty `mu`.
+    pub mu: f64,
+    /// Per planned agent (block): the global and duals it is tied to, `None`: no term.
+    pub ties: Vec<Option<Tie<NX, NU>>>,
+}
+
+/// One block's consensus term `sum_t lam[t]' (x[t+1] - y[t]) + rho/2 |x[t+1] - y[t]|^2 +
+/// xi[t]' (u[t] - z[t]) + mu/2 |u[t] - z[t]|^2` (`x[t+1]` the state after step `t`), one entry
+/// per step of the horizon.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tie<const NX: usize, const NU: usize> {
+    /// The global's states `y`.
+    pub y: Vec<[f64; NX]>,
+    /// The global's controls `z`.
+    pub z: Vec<[f64; NU]>,
+    /// The state duals `lam`.
+    pub lam: Vec<[f64; NX]>,
+    /// The control duals `xi`.
+    pub xi: Vec<[f64; NU]>,
+}
+
 /// What a tick's program is made of besides the agents' states and goals.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings<const NX: usize, const NU: usize> {
@@ -111,8 +152,8 @@ pub struct Program<'a, M, const NX: usize, const NU: usize> {
     settings: &'a Settings<NX, NU>,
     /// Planned agents' states now.
     x0: &'a [[f64; NX]],
-    /// Their goals.
-    goals: &'a [[f64; NX]],
+    /// Their goals (and, for a local problem, consensus terms).
+    goals: Goals<'a, NX, NU>,
     /// Other robots' predicted positions.
     predicted: &'a [Predicted],
     /// The starting point (every agent's plan, `[a][t][j]` flattened).
@@ -130,19 +171,24 @@ pub struct Program<'a, M, const NX: usize, const NU: usize> {
 
 impl<'a, M: Model<NX, NU>, const NX: usize, const NU: usize> Program<'a, M, NX, NU> {
     /// The program of agents at `x0` going to `goals`, keeping clear of the discs, of each other
-    /// and of `predicted`, from the controls `start` (`x0.len() * horizon * NU` of them),
-    /// stopping after `deadline`. A constraint that cannot bind within the horizon (the
-    /// model's reach keeps the pair farther apart than the clearance) is left out.
+    /// and of `predicted` (all pairs for [`Goals::Joint`], agent 0's for [`Goals::Local`]), from
+    /// the controls `start` (`x0.len() * horizon * NU` of them), stopping after `deadline`. A
+    /// constraint that cannot bind within the horizon (the model's reach keeps the pair farther
+    /// apart than the clearance) is left out.
     pub fn new(
         model: &'a M,
         settings: &'a Settings<NX, NU>,
         x0: &'a [[f64; NX]],
-        goals: &'a [[f64; NX]],
+        goals: Goals<'a, NX, NU>,
         predicted: &'a [Predicted],
         start: &'a [f64],
         deadline: Option<Instant>,
     ) -> Self {
-        assert_eq!(x0.len(), goals.len(), "one goal per agent");
+        let (planned, local) = match goals {
+            Goals::Joint(g) => (g.len(), false),
+            Goals::Local(l) => (l.ties.len(), true),
+        };
+        assert_eq!(x0.len(), planned, "one goal or tie per agent");
         assert_eq!(
             start.len(),
             x0.len() * settings.horizon * NU,
@@ -171,7 +217,10 @@ impl<'a, M: Model<NX, NU>, const NX: usize, const NU: usize> Program<'a, M, NX, 
                 });
             }
         };
-        for a in 0..x0.len() {
+        // A local problem's copies avoid nothing themselves: only the own plan (agent 0) keeps
+        // clear, of the discs, of each copy and of the predicted robots.
+        let avoiding = if local { 1 } else { x0.len() };
+        for a in 0..avoiding {
             for (k, d) in settings.discs.iter().enumerate() {
                 let clearance = d.radius + r + settings.margin;
                 if planar_distance(&p0[a], &d.center) - reach[a] < clearance {
@@ -358,13 +407,21 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> BasicProblem for Progra
         let w = &self.settings.weights;
         let h = self.settings.horizon;
         let mut cost = 0.0;
-        for (a, goal) in self.goals.iter().enumerate() {
-            for t in 0..h {
-                cost += weighted_sq(&w.q, &r.x[a][t + 1], goal);
-                let ut: [f64; NU] = core::array::from_fn(|j| u[self.var(a, t, j)]);
-                cost += weighted_sq(&w.r, &ut, &w.u_ref);
+        for a in 0..self.x0.len() {
+            let ut = |t: usize| -> [f64; NU] { core::array::from_fn(|j| u[self.var(a, t, j)]) };
+            if let Some(goal) = self.goal(a) {
+                for t in 0..h {
+                    cost += weighted_sq(&w.q, &r.x[a][t + 1], goal);
+                    cost += weighted_sq(&w.r, &ut(t), &w.u_ref);
+                }
+                cost += weighted_sq(&w.qf, &r.x[a][h], goal);
             }
-            cost += weighted_sq(&w.qf, &r.x[a][h], goal);
+            if let Some((tie, rho, mu)) = self.tie(a) {
+                for t in 0..h {
+                    cost += tie_term(&r.x[a][t + 1], &tie.y[t], &tie.lam[t], rho);
+                    cost += tie_term(&ut(t), &tie.z[t], &tie.xi[t], mu);
+                }
+            }
         }
         *obj = cost;
         cost.is_finite()
@@ -375,21 +432,45 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> BasicProblem for Progra
         let r = self.rollout.borrow();
         let w = &self.settings.weights;
         let h = self.settings.horizon;
-        for (a, goal) in self.goals.iter().enumerate() {
+        for a in 0..self.x0.len() {
+            let (goal, tie) = (self.goal(a), self.tie(a));
+            // d cost / d x[t] of the terms at x[t] itself (t = 1..=H; the terminal's at H).
+            let at_state = |t: usize| -> [f64; NX] {
+                let x = &r.x[a][t];
+                let mut d: [f64; NX] = match goal {
+                    Some(g) if t == h => {
+                        core::array::from_fn(|k| 2.0 * (w.q[k] + w.qf[k]) * (x[k] - g[k]))
+                    }
+                    Some(g) => core::array::from_fn(|k| 2.0 * w.q[k] * (x[k] - g[k])),
+                    None => [0.0; NX],
+                };
+                if let Some((tie, rho, _)) = tie {
+                    for (k, d) in d.iter_mut().enumerate() {
+                        *d += tie.lam[t - 1][k] + rho * (x[k] - tie.y[t - 1][k]);
+                    }
+                }
+                d
+            };
             // The adjoint: lambda = d cost / d x[t] through everything after x[t].
-            let mut lambda: [f64; NX] =
-                core::array::from_fn(|k| 2.0 * (w.q[k] + w.qf[k]) * (r.x[a][h][k] - goal[k]));
+            let mut lambda = at_state(h);
             for t in (0..h).rev() {
                 let (at, bt) = (&r.a[a][t], &r.b[a][t]);
                 for j in 0..NU {
                     let v = self.var(a, t, j);
                     let through: f64 = (0..NX).map(|i| bt[i][j] * lambda[i]).sum();
-                    grad[v] = 2.0 * w.r[j] * (u[v] - w.u_ref[j]) + through;
+                    let mut own = match goal {
+                        Some(_) => 2.0 * w.r[j] * (u[v] - w.u_ref[j]),
+                        None => 0.0,
+                    };
+                    if let Some((tie, _, mu)) = tie {
+                        own += tie.xi[t][j] + mu * (u[v] - tie.z[t][j]);
+                    }
+                    grad[v] = own + through;
                 }
-                let stage: [f64; NX] = core::array::from_fn(|k| match t {
-                    0 => 0.0,
-                    _ => 2.0 * w.q[k] * (r.x[a][t][k] - goal[k]),
-                });
+                let stage = match t {
+                    0 => [0.0; NX],
+                    _ => at_state(t),
+                };
                 lambda = core::array::from_fn(|k| {
                     stage[k] + (0..NX).map(|i| at[i][k] * lambda[i]).sum::<f64>()
                 });
@@ -397,6 +478,34 @@ impl<M: Model<NX, NU>, const NX: usize, const NU: usize> BasicProblem for Progra
         }
         grad.iter().all(|g| g.is_finite())
     }
+}
+
+impl<M, const NX: usize, const NU: usize> Program<'_, M, NX, NU> {
+    /// Planned agent `a`'s goal: every agent's in a joint program, agent 0's in a local one.
+    fn goal(&self, a: usize) -> Option<&[f64; NX]> {
+        match self.goals {
+            Goals::Joint(g) => g.get(a),
+            Goals::Local(l) => (a == 0).then_some(&l.goal),
+        }
+    }
+
+    /// Planned agent `a`'s consensus term with `rho` and `mu`, if it has one.
+    fn tie(&self, a: usize) -> Option<(&Tie<NX, NU>, f64, f64)> {
+        match self.goals {
+            Goals::Joint(_) => None,
+            Goals::Local(l) => l.ties.get(a)?.as_ref().map(|t| (t, l.rho, l.mu)),
+        }
+    }
+}
+
+/// `lam' (v - y) + penalty/2 |v - y|^2`: one step's consensus term of a state or control.
+fn tie_term<const N: usize>(v: &[f64; N], y: &[f64; N], lam: &[f64; N], penalty: f64) -> f64 {
+    (0..N)
+        .map(|k| {
+            let d = v[k] - y[k];
+            d * (lam[k] + 0.5 * penalty * d)
+        })
+        .sum()
 }
 
 /// `sum_k w_k (a_k - b_k)^2`.
@@ -592,22 +701,10 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn objective_gradient_and_constraint_jacobian_match_finite_differences() {
-        let s = settings();
-        let x0 = [[0.0, 0.0, 0.3], [1.0, 0.2, 3.0]];
-        let goals = [[1.5, 0.0, 0.0], [-0.5, 0.3, 3.1]];
-        let predicted = [Predicted {
-            positions: (0..6).map(|t| [0.3 + 0.05 * t as f64, 0.4, 0.0]).collect(),
-            radius: 0.25,
-        }];
-        let u: Vec<f64> = (0..2 * 6 * 2)
-            .map(|k| 0.4 * ((k * 7 % 11) as f64 / 11.0 - 0.3))
-            .collect();
-        let p = Program::new(&Unicycle, &s, &x0, &goals, &predicted, &u, None);
-        // Two agents near each other, a disc and a predicted robot: every kind is present.
-        assert_eq!(p.constraint_count(), 6 * (2 + 1 + 2));
-
+    /// Asserts that the objective gradient and the constraint Jacobian of `p` at `u` match
+    /// central finite differences.
+    fn assert_derivatives<M: Model<3, 2>>(p: &Program<'_, M, 3, 2>, u: &[f64]) {
+        let u = u.to_vec();
         let mut grad = vec![0.0; u.len()];
         assert!(p.objective_grad(&u, &mut grad));
         let fd = numeric(&u, |v| {
@@ -649,19 +746,91 @@ mod tests {
     }
 
     #[test]
+    fn objective_gradient_and_constraint_jacobian_match_finite_differences() {
+        let s = settings();
+        let x0 = [[0.0, 0.0, 0.3], [1.0, 0.2, 3.0]];
+        let goals = [[1.5, 0.0, 0.0], [-0.5, 0.3, 3.1]];
+        let predicted = [Predicted {
+            positions: (0..6).map(|t| [0.3 + 0.05 * t as f64, 0.4, 0.0]).collect(),
+            radius: 0.25,
+        }];
+        let u: Vec<f64> = (0..2 * 6 * 2)
+            .map(|k| 0.4 * ((k * 7 % 11) as f64 / 11.0 - 0.3))
+            .collect();
+        let p = Program::new(
+            &Unicycle,
+            &s,
+            &x0,
+            Goals::Joint(&goals),
+            &predicted,
+            &u,
+            None,
+        );
+        // Two agents near each other, a disc and a predicted robot: every kind is present.
+        assert_eq!(p.constraint_count(), 6 * (2 + 1 + 2));
+
+        assert_derivatives(&p, &u);
+    }
+
+    #[test]
+    fn the_local_problem_s_gradient_and_jacobian_match_finite_differences() {
+        let s = settings();
+        // The own plan, a copy tied to its global and a copy with none fresh.
+        let x0 = [[0.0, 0.0, 0.3], [1.0, 0.2, 3.0], [0.4, -0.5, 1.2]];
+        let tie = |k: f64| Tie {
+            y: (0..6)
+                .map(|t| [0.1 * t as f64 + k, -0.05 * k, 0.2])
+                .collect(),
+            z: (0..6).map(|t| [0.3 - 0.02 * t as f64, k]).collect(),
+            lam: (0..6).map(|t| [0.2 * k, -0.1, 0.05 * t as f64]).collect(),
+            xi: (0..6).map(|t| [0.01 * t as f64, -0.3 * k]).collect(),
+        };
+        let local = Local {
+            goal: [1.5, 0.0, 0.0],
+            rho: 0.7,
+            mu: 0.3,
+            ties: vec![Some(tie(0.5)), None, Some(tie(-0.4))],
+        };
+        let predicted = [Predicted {
+            positions: vec![[0.3, 0.4, 0.0]],
+            radius: 0.25,
+        }];
+        let u: Vec<f64> = (0..3 * 6 * 2)
+            .map(|k| 0.4 * ((k * 5 % 13) as f64 / 13.0 - 0.4))
+            .collect();
+        let goals = Goals::Local(&local);
+        let p = Program::new(&Unicycle, &s, &x0, goals, &predicted, &u, None);
+        // The own plan's only: the disc, both copies and the predicted robot (all in reach);
+        // the copies keep clear of nothing themselves.
+        assert_eq!(p.constraint_count(), 6 * (1 + 2 + 1));
+        assert!(p.constraints.iter().all(|c| c.agent == 0));
+        assert_derivatives(&p, &u);
+        // Without ties nor a goal for the copies, their controls do not enter the objective.
+        let untied = Local {
+            ties: vec![None; 3],
+            ..local.clone()
+        };
+        let p = Program::new(&Unicycle, &s, &x0, Goals::Local(&untied), &[], &u, None);
+        let mut grad = vec![0.0; u.len()];
+        assert!(p.objective_grad(&u, &mut grad));
+        assert!(grad[12..].iter().all(|g| *g == 0.0), "{grad:?}");
+        assert!(grad[..12].iter().any(|g| *g != 0.0));
+    }
+
+    #[test]
     fn constraints_that_cannot_bind_are_left_out() {
         let mut s = settings();
         s.discs[0].center = [50.0, 0.0];
         let x0 = [[0.0, 0.0, 0.0], [30.0, 0.0, 0.0]];
         let goals = x0;
         let u = vec![0.0; 2 * 6 * 2];
-        let p = Program::new(&Unicycle, &s, &x0, &goals, &[], &u, None);
+        let p = Program::new(&Unicycle, &s, &x0, Goals::Joint(&goals), &[], &u, None);
         // Reach 6 * 0.1 * 1 m/s = 0.6 m each: neither the disc nor the other agent is in reach
         // (the program holds only the free row).
         assert_eq!(p.constraint_count(), 0);
         assert_eq!(p.num_constraints(), 1);
         s.discs[0].center = [0.9, 0.0];
-        let p = Program::new(&Unicycle, &s, &x0, &goals, &[], &u, None);
+        let p = Program::new(&Unicycle, &s, &x0, Goals::Joint(&goals), &[], &u, None);
         assert_eq!(p.constraint_count(), 6);
     }
 }
