@@ -100,16 +100,6 @@ pub enum Shape<S> {
         /// update follows one noisy sample, too large and it averages everything.
         eta: S,
     },
-    /// MPPI with its temperature set each iteration from the costs: `exp(-dj / eta)` with `eta`
-    /// such that the weights' effective sample size `(sum w)^2 / sum w^2` is `ess` times the
-    /// number of samples at the best collision count (the others weigh 0); see
-    /// [`ess_temperature`]. One `ess` works across cost scales, where an absolute `eta` must
-    /// match each task's (the same reason the elite shapes set `gamma` by a fraction).
-    #[cfg(feature = "interaction")]
-    MppiEss {
-        /// Effective sample size as a fraction of the candidates, in `(0, 1]`.
-        ess: S,
-    },
     /// Tsallis MPPI (q-exponential with an elite threshold).
     Tsallis {
         /// Entropic index, `q < 1` (0.5 gives weights `(1 - dj/gamma)^2`).
@@ -128,6 +118,20 @@ pub enum Shape<S> {
         elite: S,
         /// Steepness relative to `gamma` (> 0); 10 is close to the hard indicator.
         steepness: S,
+    },
+    /// MPPI with its temperature set each iteration from the costs: `exp(-dj / eta)` with `eta`
+    /// such that the weights' effective sample size `(sum w)^2 / sum w^2` is `ess` times the
+    /// number of samples at the best collision count (the others weigh 0); see
+    /// [`ess_temperature`]. One `ess` works across cost scales, where an absolute `eta` must
+    /// match each task's (the same reason the elite shapes set `gamma` by a fraction).
+    ///
+    /// The last variant, so that the others keep their serde index with and without the
+    /// `interaction` feature: a host with it and a firmware without it encode the shapes they
+    /// share alike (firmware-proto's `Init`).
+    #[cfg(feature = "interaction")]
+    MppiEss {
+        /// Effective sample size as a fraction of the candidates, in `(0, 1]`.
+        ess: S,
     },
 }
 
@@ -185,14 +189,7 @@ impl<S: Scalar> Shape<S> {
                 require_positive("mppi.eta", eta)?;
             }
             #[cfg(feature = "interaction")]
-            Shape::MppiEss { ess } => {
-                if !elite_ok(ess) {
-                    return Err(ConfigError::OutOfRange {
-                        field: "mppi.ess",
-                        valid: "(0, 1]",
-                    });
-                }
-            }
+            Shape::MppiEss { ess } => require_fraction("mppi.ess", ess)?,
             Shape::Tsallis { q, elite } => {
                 if !q.is_finite() || q >= S::ONE {
                     return Err(ConfigError::OutOfRange {
@@ -283,6 +280,19 @@ impl<S: Scalar> Shape<S> {
                 }
             }
         }
+    }
+}
+
+/// `Ok` if `value` is in `(0, 1]`, else the out-of-range error naming `field`.
+#[cfg(feature = "interaction")]
+fn require_fraction<S: Scalar>(field: &'static str, value: S) -> Result<(), ConfigError> {
+    if value.is_finite() && value > S::ZERO && value <= S::ONE {
+        Ok(())
+    } else {
+        Err(ConfigError::OutOfRange {
+            field,
+            valid: "(0, 1]",
+        })
     }
 }
 
@@ -445,6 +455,28 @@ mod tests {
         .validate()
         .is_err());
         assert!(Shape::<f32>::tsallis_default().validate().is_ok());
+    }
+
+    /// The first byte of `shape` in postcard: its variant index.
+    fn wire_index(shape: Shape<f32>) -> u8 {
+        let mut buf = [0u8; 16];
+        postcard::to_slice(&shape, &mut buf).expect("fits")[0]
+    }
+
+    #[test]
+    fn the_shapes_keep_their_wire_index_with_every_feature() {
+        // firmware-proto's Init carries a Shape from a host built with `interaction` to a
+        // firmware built without it: the shapes both know must encode alike.
+        assert_eq!(wire_index(Shape::Mppi { eta: 1.0 }), 0);
+        assert_eq!(wire_index(Shape::tsallis_default()), 1);
+        assert_eq!(wire_index(Shape::cem_default()), 2);
+        let soft = Shape::CemSoft {
+            elite: 0.1,
+            steepness: 10.0,
+        };
+        assert_eq!(wire_index(soft), 3);
+        #[cfg(feature = "interaction")]
+        assert_eq!(wire_index(Shape::MppiEss { ess: 0.1 }), 4);
     }
 
     /// Kish's effective sample size of the weights `exp(-dj / eta)`, in f64.
