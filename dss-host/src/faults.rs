@@ -143,6 +143,30 @@ pub fn faults(base: &RadioConfig, ticks: u32, agents: usize) -> Vec<Fault> {
         ..clean
     };
     out.push(Fault::radio("reordering".into(), radio));
+    out.extend(corruption_rows(clean));
+    let mac = RadioConfig {
+        auth: true,
+        ..clean
+    };
+    out.extend(mac_rows(clean));
+    for insider in INSIDERS {
+        let radio = RadioConfig {
+            insider: Some(insider),
+            ..mac
+        };
+        out.push(Fault::radio(insider_name(&insider), radio));
+    }
+    if agents >= 2 {
+        out.extend(agent_faults(RadioConfig { loss: 0.1, ..clean }, ticks));
+    }
+    out
+}
+
+/// The corruption rows on `clean`: single-bit errors at 1, 10 and 50 % of frames, and 4-bit
+/// errors, 16- and 32-bit bursts at 50 %, each with 10 % loss, 10 % duplication and reordering.
+fn corruption_rows(clean: RadioConfig) -> Vec<Fault> {
+    let pct = |p: f64| (p * 100.0).round() as u32;
+    let mut out = Vec::new();
     let around = RadioConfig {
         loss: 0.1,
         duplication: 0.1,
@@ -171,6 +195,13 @@ pub fn faults(base: &RadioConfig, ticks: u32, agents: usize) -> Vec<Fault> {
         let name = format!("{what} {} % + loss 10 %, dup. 10 %, reorder", pct(p));
         out.push(Fault::radio(name, radio));
     }
+    out
+}
+
+/// The MAC rows on `clean`: the MAC alone, with the attacker, the attacker without the MAC,
+/// replays alone without it, and every fault at once.
+fn mac_rows(clean: RadioConfig) -> Vec<Fault> {
+    let mut out = Vec::new();
     let mac = RadioConfig {
         auth: true,
         ..clean
@@ -210,16 +241,6 @@ pub fn faults(base: &RadioConfig, ticks: u32, agents: usize) -> Vec<Fault> {
     };
     let name = "all: bursty 20 %, dup. 10 %, reorder, corruption 5 %, MAC, attacker";
     out.push(Fault::radio(name.into(), radio));
-    for insider in INSIDERS {
-        let radio = RadioConfig {
-            insider: Some(insider),
-            ..mac
-        };
-        out.push(Fault::radio(insider_name(&insider), radio));
-    }
-    if agents >= 2 {
-        out.extend(agent_faults(RadioConfig { loss: 0.1, ..clean }, ticks));
-    }
     out
 }
 

@@ -733,21 +733,7 @@ where
     let rounds = scenario.admm_rounds.get(world.options.optimizer);
     let exchanges = Phase::exchanges(rounds as u16);
     for tick in 0..scenario.ticks {
-        for f in scenario.faults.iter().filter(|f| f.tick == tick) {
-            down[f.agent] = Some(match f.kind {
-                FaultKind::Crash => u32::MAX,
-                FaultKind::Reboot => tick.saturating_add(f.down_ticks),
-            });
-            states[f.agent] = dynamics.stopped(&states[f.agent]);
-        }
-        for i in 0..agents {
-            if down[i] == Some(tick) {
-                if mine.contains(&i) {
-                    stations[i - lo].reboot(world, i);
-                }
-                down[i] = None;
-            }
-        }
+        apply_faults(world, tick, &mine, &mut down, states, &mut stations);
         // Up: not down (it hears); running: up with its clock synced (it runs the tick).
         let up: Vec<bool> = down.iter().map(Option::is_none).collect();
         let synced = share(
@@ -788,36 +774,9 @@ where
             }
             radio.end_phase();
         }
-        // The tick's IPOPT solves, every agent's: a tick with one not converged is a tick not
-        // solved.
         #[cfg(feature = "ipopt")]
-        {
-            let mut solves = Vec::new();
-            for (s, _) in stations
-                .iter_mut()
-                .zip(&running[mine.clone()])
-                .filter(|(_, &r)| r)
-            {
-                if let Some(local) = &mut s.ipopt {
-                    solves.extend_from_slice(local.end_tick());
-                }
-            }
-            if !solves.is_empty() {
-                ipopt.add_tick(&solves);
-            }
-        }
-        let by_ss = world.scenario.solver == Solver::Ss;
-        let plan_tick = world.plan_ticks.contains(&tick);
-        let local = stations
-            .iter()
-            .zip(&running[mine.clone()])
-            .map(|(s, &run)| AgentRecord {
-                control: run.then(|| s.agent.control()),
-                solve: (run && by_ss).then_some(s.tick_ss),
-                residuals: s.residuals.clone(),
-                plan: (run && plan_tick).then(|| s.agent.plan().to_vec()),
-            })
-            .collect();
+        add_ipopt_solves(&mut stations, &running[mine.clone()], ipopt);
+        let local = local_records(world, tick, &stations, &running[mine.clone()]);
         let records = share(world.group, local, AgentRecord::write, AgentRecord::read);
         let controls: Vec<Option<[f32; NU]>> = records.iter().map(|r| r.control).collect();
         let solves: Vec<Option<TickSs>> = records.iter().map(|r| r.solve).collect();
@@ -826,6 +785,19 @@ where
         on_running(&mut stations, &up[mine.clone()], |_, s| s.end_tick());
         (world.progress)(tick + 1, scenario.ticks);
     }
+    let (inbox, summaries) = station_ends(world, &stations);
+    (radio.counters(), inbox, summaries)
+}
+
+/// At the end of the run: every agent's inbox counters summed, and each agent's summary, in
+/// agent order (every rank's, with a group).
+fn station_ends<D, const NX: usize, const NU: usize>(
+    world: &World<D>,
+    stations: &[Station<D, NX, NU>],
+) -> (InboxCounters, Vec<StationSummary>)
+where
+    D: Dynamics<f32, NX, NU> + Planned<NX, NU> + Clone + Send + Sync,
+{
     let local = stations
         .iter()
         .map(|s| StationEnd {
@@ -839,7 +811,82 @@ where
     for e in &ends {
         inbox.add(&e.counters);
     }
-    (radio.counters(), inbox, summaries(ends))
+    (inbox, summaries(ends))
+}
+
+/// The agent faults of `tick`: an agent that crashes or reboots stops and is marked down (until
+/// the tick it comes back, `u32::MAX` for good); an agent whose down time ends at `tick`
+/// reboots (its station, if this process steps it) and is up again.
+fn apply_faults<D, const NX: usize, const NU: usize>(
+    world: &World<D>,
+    tick: u32,
+    mine: &core::ops::Range<usize>,
+    down: &mut [Option<u32>],
+    states: &mut [[f32; NX]],
+    stations: &mut [Station<D, NX, NU>],
+) where
+    D: Dynamics<f32, NX, NU> + Planned<NX, NU> + Clone + Send + Sync,
+{
+    for f in world.scenario.faults.iter().filter(|f| f.tick == tick) {
+        down[f.agent] = Some(match f.kind {
+            FaultKind::Crash => u32::MAX,
+            FaultKind::Reboot => tick.saturating_add(f.down_ticks),
+        });
+        states[f.agent] = world.dynamics.stopped(&states[f.agent]);
+    }
+    for i in 0..down.len() {
+        if down[i] == Some(tick) {
+            if mine.contains(&i) {
+                stations[i - mine.start].reboot(world, i);
+            }
+            down[i] = None;
+        }
+    }
+}
+
+/// The tick's IPOPT solves, every running agent's, into `ipopt`: a tick with one not
+/// converged is a tick not solved.
+#[cfg(feature = "ipopt")]
+fn add_ipopt_solves<D, const NX: usize, const NU: usize>(
+    stations: &mut [Station<D, NX, NU>],
+    running: &[bool],
+    ipopt: &mut crate::ipopt::IpoptCounters,
+) where
+    D: Dynamics<f32, NX, NU> + Planned<NX, NU> + Clone + Send + Sync,
+{
+    let mut solves = Vec::new();
+    for (s, _) in stations.iter_mut().zip(running).filter(|(_, &r)| r) {
+        if let Some(local) = &mut s.ipopt {
+            solves.extend_from_slice(local.end_tick());
+        }
+    }
+    if !solves.is_empty() {
+        ipopt.add_tick(&solves);
+    }
+}
+
+/// What this process's stations did in `tick`, in agent order (`running`: whether each ran).
+fn local_records<D, const NX: usize, const NU: usize>(
+    world: &World<D>,
+    tick: u32,
+    stations: &[Station<D, NX, NU>],
+    running: &[bool],
+) -> Vec<AgentRecord<NU>>
+where
+    D: Dynamics<f32, NX, NU> + Planned<NX, NU> + Clone + Send + Sync,
+{
+    let by_ss = world.scenario.solver == Solver::Ss;
+    let plan_tick = world.plan_ticks.contains(&tick);
+    stations
+        .iter()
+        .zip(running)
+        .map(|(s, &run)| AgentRecord {
+            control: run.then(|| s.agent.control()),
+            solve: (run && by_ss).then_some(s.tick_ss),
+            residuals: s.residuals.clone(),
+            plan: (run && plan_tick).then(|| s.agent.plan().to_vec()),
+        })
+        .collect()
 }
 
 /// `local` (this process's agents, in order) alone, or with `group` every rank's, in agent
