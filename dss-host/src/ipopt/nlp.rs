@@ -146,6 +146,77 @@ struct Rollout<const NX: usize, const NU: usize> {
     sensitivity: Option<Vec<Vec<[[f64; NU]; 3]>>>,
 }
 
+/// The distance constraints of agents at `x0` whose first `avoiding` keep clear, at every
+/// step, of the discs, of the other agents and of the `predicted` robots, except those that
+/// cannot bind within the horizon (the model's reach keeps them apart); one free constraint if
+/// none is left. A local problem's copies avoid nothing themselves (`avoiding = 1`: only the
+/// own plan keeps clear).
+fn constraints<M: Model<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    settings: &Settings<NX, NU>,
+    x0: &[[f64; NX]],
+    predicted: &[Predicted],
+    avoiding: usize,
+) -> Vec<Constraint> {
+    let h = settings.horizon;
+    let span = h as f64 * settings.dt;
+    let reach: Vec<f64> = x0
+        .iter()
+        .map(|x| {
+            model
+                .reach(x, &settings.bounds, span)
+                .unwrap_or(f64::INFINITY)
+        })
+        .collect();
+    let p0: Vec<[f64; 3]> = x0.iter().map(M::position).collect();
+    let r = settings.agent_radius;
+    let mut constraints = Vec::new();
+    let mut add = |agent: usize, clearance: f64, from: From| {
+        for step in 1..=h {
+            constraints.push(Constraint {
+                agent,
+                step,
+                clearance,
+                from,
+            });
+        }
+    };
+    for a in 0..avoiding {
+        for (k, d) in settings.discs.iter().enumerate() {
+            let clearance = d.radius + r + settings.margin;
+            if planar_distance(&p0[a], &d.center) - reach[a] < clearance {
+                add(a, clearance, From::Disc(k));
+            }
+        }
+        for b in a + 1..x0.len() {
+            let clearance = 2.0 * r + settings.margin;
+            if distance(&p0[a], &p0[b]) - reach[a] - reach[b] < clearance {
+                add(a, clearance, From::Agent(b));
+            }
+        }
+        for (k, o) in predicted.iter().enumerate() {
+            let clearance = r + o.radius + settings.margin;
+            let nearest = o
+                .positions
+                .iter()
+                .map(|q| distance(&p0[a], q))
+                .fold(f64::INFINITY, f64::min);
+            if nearest - reach[a] < clearance {
+                add(a, clearance, From::Predicted(k));
+            }
+        }
+    }
+    if constraints.is_empty() {
+        constraints.push(Constraint {
+            agent: 0,
+            step: 1,
+            clearance: 0.0,
+            from: From::Free,
+        });
+    }
+    constraints
+}
+
 /// The program of one tick for IPOPT.
 pub struct Program<'a, M, const NX: usize, const NU: usize> {
     model: &'a M,
@@ -194,65 +265,8 @@ impl<'a, M: Model<NX, NU>, const NX: usize, const NU: usize> Program<'a, M, NX, 
             x0.len() * settings.horizon * NU,
             "a start per control"
         );
-        let h = settings.horizon;
-        let span = h as f64 * settings.dt;
-        let reach: Vec<f64> = x0
-            .iter()
-            .map(|x| {
-                model
-                    .reach(x, &settings.bounds, span)
-                    .unwrap_or(f64::INFINITY)
-            })
-            .collect();
-        let p0: Vec<[f64; 3]> = x0.iter().map(M::position).collect();
-        let r = settings.agent_radius;
-        let mut constraints = Vec::new();
-        let mut add = |agent: usize, clearance: f64, from: From| {
-            for step in 1..=h {
-                constraints.push(Constraint {
-                    agent,
-                    step,
-                    clearance,
-                    from,
-                });
-            }
-        };
-        // A local problem's copies avoid nothing themselves: only the own plan (agent 0) keeps
-        // clear, of the discs, of each copy and of the predicted robots.
         let avoiding = if local { 1 } else { x0.len() };
-        for a in 0..avoiding {
-            for (k, d) in settings.discs.iter().enumerate() {
-                let clearance = d.radius + r + settings.margin;
-                if planar_distance(&p0[a], &d.center) - reach[a] < clearance {
-                    add(a, clearance, From::Disc(k));
-                }
-            }
-            for b in a + 1..x0.len() {
-                let clearance = 2.0 * r + settings.margin;
-                if distance(&p0[a], &p0[b]) - reach[a] - reach[b] < clearance {
-                    add(a, clearance, From::Agent(b));
-                }
-            }
-            for (k, o) in predicted.iter().enumerate() {
-                let clearance = r + o.radius + settings.margin;
-                let nearest = o
-                    .positions
-                    .iter()
-                    .map(|q| distance(&p0[a], q))
-                    .fold(f64::INFINITY, f64::min);
-                if nearest - reach[a] < clearance {
-                    add(a, clearance, From::Predicted(k));
-                }
-            }
-        }
-        if constraints.is_empty() {
-            constraints.push(Constraint {
-                agent: 0,
-                step: 1,
-                clearance: 0.0,
-                from: From::Free,
-            });
-        }
+        let constraints = constraints(model, settings, x0, predicted, avoiding);
         let jacobian_non_zeros = constraints
             .iter()
             .map(|c| match c.from {
