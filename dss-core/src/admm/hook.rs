@@ -238,6 +238,9 @@ mod tests {
         NonFinite,
         /// Checks the problem's blocks and moves the own plan far past the bounds.
         PastBounds,
+        /// The agent's own stochastic search: a solver of the agent's SS configuration on the
+        /// hook's plans, with the noise key of the agent's round.
+        Search(SsConfig<f32, 2>, NoiseKey),
     }
 
     /// A solver that follows its script and counts its calls.
@@ -269,6 +272,17 @@ mod tests {
             self.calls += 1;
             self.blocks = self.blocks.max(problem.blocks());
             match self.script {
+                Script::Search(config, key) => {
+                    let mut solver = Solver::<f32, 2, B, 8, 64>::new(config).unwrap();
+                    for (b, plan) in plans.iter().enumerate() {
+                        solver.plan_mut(b).copy_from_slice(plan);
+                    }
+                    let status = solver.solve(problem, key);
+                    for (b, plan) in plans.iter_mut().enumerate() {
+                        plan.copy_from_slice(solver.plan(b));
+                    }
+                    return status;
+                }
                 Script::Keep => {}
                 Script::NonFinite => {
                     plans[0][0] = [5.0, -5.0];
@@ -306,31 +320,6 @@ mod tests {
         assert_eq!(hooked[0].copy(1).unwrap().1, &rest[..]);
     }
 
-    /// The agent's own stochastic search, run through the hook: a solver of the agent's SS
-    /// configuration on the hook's plans, with the noise key of the agent's round.
-    struct Ss {
-        config: SsConfig<f32, 2>,
-        key: NoiseKey,
-    }
-
-    impl LocalSolver<f32, 3, 2, 8> for Ss {
-        fn solve<D: Dynamics<f32, 3, 2>, const NO: usize, const B: usize>(
-            &mut self,
-            problem: &LocalProblem<'_, f32, D, 3, 2, NO, B, 8>,
-            plans: &mut [[[f32; 2]; 8]],
-        ) -> Result<SsStatus<f32>, SolveError> {
-            let mut solver = Solver::<f32, 2, B, 8, 64>::new(self.config).unwrap();
-            for (b, plan) in plans.iter().enumerate() {
-                solver.plan_mut(b).copy_from_slice(plan);
-            }
-            let status = solver.solve(problem, self.key);
-            for (b, plan) in plans.iter_mut().enumerate() {
-                plan.copy_from_slice(solver.plan(b));
-            }
-            status
-        }
-    }
-
     #[test]
     fn the_stochastic_search_through_the_hook_is_bit_identical_to_the_local_update() {
         let mut by_ss = pair();
@@ -347,10 +336,7 @@ mod tests {
                 round: 1,
                 iteration: 0,
             };
-            let mut ss = Ss {
-                config: config.ss,
-                key,
-            };
+            let mut ss = Scripted::new(Script::Search(config.ss, key));
             let a = by_ss[i].local_update(1).unwrap();
             let b = hooked[i].local_update_with(1, &mut ss).unwrap();
             assert_eq!(a, b);
