@@ -773,11 +773,11 @@ impl<S: Scalar, const NU: usize, const B: usize, const H: usize, const M: usize>
     #[cfg(feature = "interaction")]
     #[cfg_attr(feature = "host", inline(always))]
     fn weigh_by_ess(&mut self, ess: S, best_cost: S, best_collisions: u16) -> (S, u32) {
-        let samples = self.config.samples;
+        let (samples, penalty) = (self.config.samples, self.config.collision_penalty);
         for m in 0..samples {
-            let c = self.ws.costs[m];
-            self.ws.shifted[m] = if c.is_finite() && self.ws.collisions[m] == best_collisions {
-                (c - best_cost).max(S::ZERO)
+            let n = self.ws.collisions[m];
+            self.ws.shifted[m] = if n == best_collisions {
+                shifted_cost(self.ws.costs[m], n, best_cost, best_collisions, penalty)
             } else {
                 S::MAX
             };
